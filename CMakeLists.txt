@@ -1,0 +1,55 @@
+cmake_minimum_required(VERSION 3.25)
+project(Formations VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Exact curvilinear formations of simple cars as a Bullet action")
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+# Asserts stay on in RelWithDebInfo (programmer errors must be caught outside Debug too).
+string(REPLACE "-DNDEBUG" "" CMAKE_CXX_FLAGS_RELWITHDEBINFO "${CMAKE_CXX_FLAGS_RELWITHDEBINFO}")
+
+option(BUILD_SHARED_LIBS "Build shared libraries" OFF)
+option(FORMATIONS_WERROR "Treat warnings as errors" ON)
+
+list(APPEND CMAKE_MODULE_PATH "${PROJECT_SOURCE_DIR}/cmake")
+include(GNUInstallDirs)
+include(FormationsBullet)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+
+# Warnings for our own targets only.
+add_library(formations_warnings INTERFACE)
+target_compile_options(formations_warnings INTERFACE -Wall -Wextra -Wpedantic
+                       $<$<BOOL:${FORMATIONS_WERROR}>:-Werror>)
+install(TARGETS formations_warnings EXPORT FormationsTargets)
+
+add_subdirectory(vehicles)
+add_subdirectory(plugin)
+if(EXISTS "${PROJECT_SOURCE_DIR}/render/CMakeLists.txt")
+  add_subdirectory(render)
+endif()
+
+if(PROJECT_IS_TOP_LEVEL)
+  add_subdirectory(demo)
+  include(CTest)
+  if(BUILD_TESTING)
+    add_subdirectory(tests)
+  endif()
+endif()
+
+# Installed package: find_package(Formations) gives Formations::core, ::bullet, ...
+include(CMakePackageConfigHelpers)
+install(EXPORT FormationsTargets NAMESPACE Formations::
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/Formations)
+configure_package_config_file(cmake/FormationsConfig.cmake.in
+        "${PROJECT_BINARY_DIR}/FormationsConfig.cmake"
+        INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/Formations)
+write_basic_package_version_file("${PROJECT_BINARY_DIR}/FormationsConfigVersion.cmake"
+        COMPATIBILITY SameMinorVersion)
+install(FILES "${PROJECT_BINARY_DIR}/FormationsConfig.cmake"
+              "${PROJECT_BINARY_DIR}/FormationsConfigVersion.cmake"
+              cmake/FormationsBullet.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/Formations)

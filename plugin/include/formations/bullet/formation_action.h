@@ -1,0 +1,103 @@
+#pragma once
+/// @file The Bullet adapter: a btActionInterface that drives a Team's vehicles as kinematic bodies.
+#include <formations/team.h>
+
+#include <BulletDynamics/Dynamics/btActionInterface.h>
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <vector>
+
+class btBroadphaseProxy;
+class btCollisionShape;
+class btDiscreteDynamicsWorld;
+class btIDebugDraw;
+class btRigidBody;
+
+namespace formations::bullet {
+
+/// Collision group of formation vehicles. Kinematic bodies added with Bullet's defaults are
+/// put in StaticFilter with a mask that drops kinematic–kinematic pairs; vehicles use this
+/// group and kVehicleMask so that vehicle–vehicle contacts reach the narrowphase (STYLE.md).
+constexpr int kVehicleGroup = 1 << 6;
+/// Collision mask of formation vehicles: other vehicles and ordinary dynamic bodies (not the
+/// static world, whose contacts would only cost time).
+constexpr int kVehicleMask = kVehicleGroup | 1 /*btBroadphaseProxy::DefaultFilter*/;
+
+/// Index of a vehicle in a team: −1 is the leader, 0.. the followers.
+using VehicleId = int;
+
+/// Two vehicles whose bodies overlap.
+struct VehicleContact {
+  VehicleId a = 0;       ///< the smaller id
+  VehicleId b = 0;       ///< the larger id
+  double depth = 0.0;    ///< deepest penetration, m (> 0)
+};
+
+/// How the action builds its bodies.
+struct ActionOptions {
+  bool virtualLeader = false;  ///< the leader has no body (a virtual reference agent)
+  double bodyZ = 0.0;          ///< height of the bodies' centres above the plane z = 0, m
+  int group = kVehicleGroup;   ///< collision group of the vehicle bodies
+  int mask = kVehicleMask;     ///< collision mask of the vehicle bodies
+};
+
+/// Drives a Team inside a user's btDiscreteDynamicsWorld. Add it with world.addAction(&action);
+/// Bullet then calls updateAction once per fixed substep, which steps the team by that dt and
+/// writes each vehicle's pose into its kinematic body (world and interpolation transforms,
+/// linear and angular velocity). The vehicles move in the world's x–y plane, z up.
+///
+/// The action owns its bodies and shapes; it adds them to `world` on construction and removes
+/// them on destruction, so it must be destroyed before the world (asserted in debug builds).
+class FormationAction : public btActionInterface {
+ public:
+  /// Builds one kinematic box body per vehicle (the vehicle type's length × width × height)
+  /// and adds them to `world`.
+  FormationAction(btDiscreteDynamicsWorld& world, std::unique_ptr<Team> team, ActionOptions options = {});
+  ~FormationAction() override;
+  FormationAction(const FormationAction&) = delete;
+  FormationAction& operator=(const FormationAction&) = delete;
+
+  /// Called by Bullet every fixed substep: steps the team by dt (s), moves the bodies and
+  /// records the vehicle–vehicle contacts of this substep's collision detection.
+  void updateAction(btCollisionWorld* world, btScalar dt) override;
+  /// Draws the leader's path, the current slots and each follower's recent path.
+  void debugDraw(btIDebugDraw* drawer) override;
+
+  /// The team being driven.
+  Team& team() noexcept { return *team_; }
+  const Team& team() const noexcept { return *team_; }
+  /// The leader's body, or nullptr for a virtual leader.
+  btRigidBody* leaderBody() const noexcept;
+  /// Follower i's body.
+  btRigidBody* followerBody(std::size_t i) const noexcept;
+  /// The vehicle a body belongs to, or std::nullopt if it is not one of this action's.
+  std::optional<VehicleId> vehicleOf(const btCollisionObject* body) const noexcept;
+
+  /// Vehicle–vehicle contacts found in the collision detection of the last substep (that is,
+  /// between the poses written one substep earlier), sorted by (a, b).
+  const std::vector<VehicleContact>& contacts() const noexcept { return contacts_; }
+  /// Re-runs the world's collision detection now and refreshes contacts() for the current poses.
+  void detectContactsNow();
+  /// Substeps with at least one vehicle–vehicle contact since construction.
+  std::int64_t contactSteps() const noexcept { return contactSteps_; }
+  /// Sum over substeps of the number of contacting vehicle pairs since construction.
+  std::int64_t contactPairsTotal() const noexcept { return contactPairsTotal_; }
+
+ private:
+  void writeBodies(double dt) noexcept;
+  void collectContacts() noexcept;
+
+  btDiscreteDynamicsWorld& world_;
+  std::unique_ptr<Team> team_;
+  ActionOptions options_;
+  std::vector<std::unique_ptr<btCollisionShape>> shapes_;  // one per vehicle type
+  std::vector<std::unique_ptr<btRigidBody>> bodies_;        // leader (if any) first, then followers
+  std::vector<std::vector<Eigen::Vector2d>> trails_;        // recent follower positions for debugDraw
+  std::vector<VehicleContact> contacts_;
+  std::int64_t contactSteps_ = 0;
+  std::int64_t contactPairsTotal_ = 0;
+};
+
+}  // namespace formations::bullet

@@ -1,0 +1,69 @@
+#pragma once
+/// @file Telemetry CSV and the run summary, written atomically (temp name, then rename).
+#include <formations/team.h>
+
+#include <cstdint>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace formations::scenario {
+
+/// The exact telemetry header.
+inline constexpr const char* kTelemetryHeader = "step,t,id,role,mode,x,y,theta,u,K,d,p,q,err_pos,err_theta";
+
+/// Ground truth of a follower (paper IV.A): where its reference (p, q) puts it on the recorded
+/// leader path, γ(d+p) + q·n(d+p), and the path heading θ_L(d+p) there. Computed from the path
+/// alone, independently of the control law.
+struct GroundTruth {
+  double errPos = 0.0;    ///< distance to the ground-truth position, m
+  double errTheta = 0.0;  ///< heading − θ_L(d+p), wrapped to (−π, π], rad
+};
+/// Ground-truth errors of follower i of `team` now.
+GroundTruth groundTruth(const Team& team, std::size_t i) noexcept;
+
+/// Writes `DIR/telemetry.csv`, one row per vehicle per step; doubles round-trip (shortest
+/// representation that reads back bit-exactly). Rows go to `telemetry.csv.tmp`, renamed on close().
+class TelemetryWriter {
+ public:
+  /// Opens `path`.tmp for writing; throws std::runtime_error naming the path if it cannot.
+  explicit TelemetryWriter(std::filesystem::path path);
+  ~TelemetryWriter();  ///< closes (flush + rename) if still open
+  TelemetryWriter(const TelemetryWriter&) = delete;
+  TelemetryWriter& operator=(const TelemetryWriter&) = delete;
+
+  /// Appends the rows of the team's current state (the leader, then every follower).
+  void write(const Team& team);
+  /// Flushes, closes and renames to the final name. Safe to call twice.
+  void close();
+  /// Rows written so far.
+  std::int64_t rows() const noexcept { return rows_; }
+
+ private:
+  std::filesystem::path path_, tmp_;
+  std::FILE* file_ = nullptr;
+  std::string buffer_;
+  std::int64_t rows_ = 0;
+};
+
+/// Running statistics for summary.json.
+class SummaryBuilder {
+ public:
+  /// Records the errors of the team's current state.
+  void observe(const Team& team);
+  /// Writes `path` atomically: per follower max and final err_pos, err_theta; event totals;
+  /// vehicle contacts; leader clamp steps; limit violations; steps; wall time (s).
+  void write(const std::filesystem::path& path, const Team& team, const std::string& scenarioName,
+             std::int64_t contactSteps, std::int64_t contactPairs, double wallSeconds,
+             bool interrupted) const;
+
+ private:
+  struct PerFollower {
+    double maxErrPos = 0.0, maxErrTheta = 0.0, finalErrPos = 0.0, finalErrTheta = 0.0;
+    double maxErrPosStatic = 0.0, maxErrPosSwitching = 0.0;
+  };
+  std::vector<PerFollower> followers_;
+};
+
+}  // namespace formations::scenario

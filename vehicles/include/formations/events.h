@@ -1,0 +1,36 @@
+#pragma once
+/// @file Runtime events a team reports instead of failing.
+#include <cstdint>
+
+namespace formations {
+
+/// What happened. Each kind is a condition the team handled with a safe command.
+enum class EventKind : std::uint8_t {
+  kLeaderClamped,         ///< leader request left the admissible set; value = {u requested, K requested}
+  kLeaderCommandInvalid,  ///< leader request was not finite; the previous controls were held
+  kLimitViolation,        ///< a follower control left its limits (a defect; must never happen); value = {u, K}
+  kSpeedRatioNonPositive, ///< N = 1 − q·K <= 0 under a follower; it held its previous controls
+  kSwitchStarted,         ///< a formation switch began; value = {d0, Δd}
+  kSwitchEnded,           ///< a formation switch completed; value = {d, 0}
+  kSwitchLengthened,      ///< Δd was lengthened to keep every follower inside its limits; value = {requested, chosen}
+  kSwitchRejected,        ///< a requested switch cannot be done; value = {d0, Δd}
+  kSwitchDelayed,         ///< a switch had to start later (lock lead or a previous switch); value = {requested d0, new d0}
+  kLockStarted,           ///< the leader's curvature is locked for a switch; value = {d, K}
+  kLockEnded,             ///< the curvature lock was released; value = {d, K}
+  kLockHeld,              ///< the leader asked for another curvature during a lock; value = {K requested, K held}
+  kCount
+};
+
+/// Name of an event kind, for logs and summaries (snake_case).
+const char* toString(EventKind kind) noexcept;
+
+/// One reported event.
+struct Event {
+  EventKind kind = EventKind::kLeaderClamped;
+  std::int64_t step = 0;   ///< step index at which it happened (1 = the first step)
+  double t = 0.0;          ///< simulated time at the end of that step, s
+  int follower = -1;       ///< follower index, or −1 for the leader / the team
+  double value[2] = {0.0, 0.0};  ///< payload, see EventKind
+};
+
+}  // namespace formations

@@ -1,0 +1,221 @@
+#pragma once
+/// @file A leader and its followers: the pure core of the formation method (no Bullet).
+#include <formations/control/admissible.h>
+#include <formations/control/leader_controller.h>
+#include <formations/control/limits.h>
+#include <formations/events.h>
+#include <formations/geometry/leader_path.h>
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace formations {
+
+/// A kind of vehicle: its limits (Eq. 2) and its body.
+struct VehicleType {
+  std::string name;              ///< unique, used by followers and the leader
+  control::VehicleLimits limits; ///< Eq. 2
+  double length = 4.0;           ///< body extent along the heading, m
+  double width = 2.0;            ///< body extent across the heading, m
+  double height = 1.5;           ///< body extent upwards, m
+  double radius = 2.0;           ///< radius of a circle that holds the body footprint, m
+  std::string mesh;              ///< mesh file for rendering, relative to the assets folder
+};
+
+/// A follower's place in a formation, in curvilinear coordinates.
+struct Slot {
+  double p = 0.0;  ///< along the leader's past path, m (<= 0: behind the leader)
+  double q = 0.0;  ///< along the left normal, m
+};
+
+/// A named formation: slot i belongs to follower i.
+struct Formation {
+  std::string name;
+  std::vector<Slot> slots;
+};
+
+/// How p(d) moves during a switch.
+enum class PProfile : std::uint8_t {
+  kLinear,  ///< Eq. 11, corrected by ERRATA: p0 + (p1 − p0)·τ (speed jumps at both ends)
+  kCubic,   ///< the smoothstep of Eq. 10, like q (speed continuous at both ends)
+};
+
+/// One entry of the formation schedule.
+struct ScheduleEntry {
+  double at = 0.0;        ///< leader arc length where the switch starts, m
+  std::string formation;  ///< target formation
+  double over = 0.0;      ///< leader distance the switch takes, m (0: instant, only for the first entry)
+  PProfile profile = PProfile::kCubic;
+};
+
+/// A follower to create.
+struct FollowerSpec {
+  std::string type;                       ///< a VehicleType name
+  std::optional<geometry::Pose2> pose;    ///< start pose (world); none: in its slot
+};
+
+/// Everything a Team is built from: the C++ API equivalent of a scenario file.
+struct TeamSpec {
+  std::vector<VehicleType> vehicleTypes;
+  std::string leaderType;                                ///< a VehicleType name
+  geometry::Pose2 leaderPose;                            ///< world frame
+  std::shared_ptr<control::LeaderController> controller; ///< must be set
+  std::vector<Formation> formations;
+  std::vector<FollowerSpec> followers;
+  std::vector<ScheduleEntry> schedule;  ///< first entry (at = 0) picks the initial formation
+  double historyMargin = 50.0;          ///< leader history kept beyond the farthest follower, m
+  int piecesPerStep = 4;                ///< sub-pieces per step for varying controls (switching)
+};
+
+/// Bad configuration: names the field (JSON-style path, e.g. `formations.vee[3][1]`) and what
+/// would be valid. Thrown only while a team is built, never from step().
+class ConfigError : public std::runtime_error {
+ public:
+  ConfigError(std::string path, const std::string& message)
+      : std::runtime_error(path + ": " + message), path_(std::move(path)) {}
+  /// The offending field.
+  const std::string& path() const noexcept { return path_; }
+
+ private:
+  std::string path_;
+};
+
+/// A follower's mode.
+enum class FollowerMode : std::uint8_t { kStatic, kSwitching, kAcquiring };
+/// Name of a mode as written in telemetry (`static`, `switching`, `acquiring`).
+const char* toString(FollowerMode mode) noexcept;
+
+/// A follower's state after a step.
+struct FollowerState {
+  geometry::Pose2 pose;       ///< world frame
+  control::Controls controls; ///< controls at the end of the last step
+  FollowerMode mode = FollowerMode::kStatic;
+  Slot reference;             ///< reference (p, q) at the current leader distance, m
+  int type = 0;               ///< index into the team's vehicle types
+};
+
+/// A leader and its followers, stepped at a fixed dt. Pure math: no Bullet.
+class Team {
+ public:
+  /// Validates `spec` and builds the team; throws ConfigError naming the bad field.
+  explicit Team(TeamSpec spec);
+
+  /// Advances the leader by one step of dt seconds with exact arcs, then every follower
+  /// piecewise exactly (Eq. 9; Eqs. 5–8 while switching). Never throws, never produces NaN:
+  /// trouble becomes an Event and a safe command.
+  void step(double dt) noexcept;
+
+  /// Requests a switch to formation `name` starting at leader distance d0 over Δd (m).
+  /// Throws ConfigError for an unknown formation or a bad distance.
+  void requestSwitch(const ScheduleEntry& entry);
+
+  /// Number of steps taken.
+  std::int64_t stepCount() const noexcept { return step_; }
+  /// Simulated time, s.
+  double time() const noexcept { return t_; }
+  /// The leader's arc length, m.
+  double leaderDistance() const noexcept { return path_.endS(); }
+  /// The leader's pose, world frame.
+  const geometry::Pose2& leaderPose() const noexcept { return path_.endPose(); }
+  /// Controls the leader applied over the last step.
+  const control::Controls& leaderControls() const noexcept { return leaderControls_; }
+  /// The leader's past path.
+  const geometry::LeaderPath& path() const noexcept { return path_; }
+  /// The followers' states, in spec order.
+  const std::vector<FollowerState>& followers() const noexcept { return followers_; }
+  /// Vehicle types, indexed by FollowerState::type.
+  const std::vector<VehicleType>& vehicleTypes() const noexcept { return spec_.vehicleTypes; }
+  /// Index of the leader's vehicle type.
+  int leaderType() const noexcept { return leaderType_; }
+  /// The formations, by index.
+  const std::vector<Formation>& formations() const noexcept { return spec_.formations; }
+  /// Index of the formation the team is in (the target one while switching).
+  int currentFormation() const noexcept { return formation_; }
+  /// The admissible leader set of the team.
+  const control::AdmissibleLeaderSet& admissible() const noexcept { return admissible_; }
+  /// Whether the leader's curvature is locked for a switch.
+  bool curvatureLocked() const noexcept { return lock_.active; }
+
+  /// Events since the last clearEvents(); bounded (see droppedEvents()).
+  const std::vector<Event>& events() const noexcept { return events_; }
+  /// Forgets the stored events (the per-kind totals stay).
+  void clearEvents() noexcept { events_.clear(); }
+  /// Events that did not fit in the bounded store since the last clearEvents().
+  std::int64_t droppedEvents() const noexcept { return dropped_; }
+  /// Total events of each kind since construction.
+  std::int64_t eventTotal(EventKind kind) const noexcept { return totals_[static_cast<int>(kind)]; }
+  /// Steps in which the leader's request was clamped into the admissible set.
+  std::int64_t clampedSteps() const noexcept { return clampedSteps_; }
+  /// Steps in which a curvature lock overrode the leader's requested curvature.
+  std::int64_t lockHeldSteps() const noexcept { return lockHeldSteps_; }
+  /// Follower control pieces that left their limits (must stay 0).
+  std::int64_t limitViolations() const noexcept { return totals_[static_cast<int>(EventKind::kLimitViolation)]; }
+
+ private:
+  struct Switch {
+    bool active = false;
+    double d0 = 0.0, d1 = 0.0;
+    Slot from, to;
+    PProfile profile = PProfile::kCubic;
+  };
+  struct Internal {
+    geometry::LeaderPath::Index cursor = 0;
+    Slot slot;       // static slot (the start slot while switching)
+    Switch sw;       // switch plan, when switching
+    double qMin = 1.0, qMax = 1.0;  // range of Q (Eq. 6) over the switch
+  };
+  struct Lock {
+    bool active = false;
+    double start = 0.0, end = 0.0;
+    double K = 0.0;
+  };
+  struct PendingSwitch {
+    ScheduleEntry entry;
+    int formation = 0;
+    bool locked = false;
+  };
+
+  void report(EventKind kind, int follower, double a = 0.0, double b = 0.0) noexcept;
+  control::Controls clampLeader(control::Controls request, double dt) noexcept;
+  void advanceFollower(std::size_t i, double dBegin, double L, double uL) noexcept;
+  void updateSchedule(double dt) noexcept;
+  void beginSwitch(PendingSwitch& pending) noexcept;
+  void advanceStaticRange(std::size_t i, const Slot& slot, double da, double db, double uL) noexcept;
+  void restrictStatic(control::SpeedInterval& iv, std::size_t i, const Slot& slot, double da, double db,
+                      double Knew, double dNew) const noexcept;
+  void delayPending(std::size_t k, double newAt) noexcept;
+  double minSlotP(int formation) const noexcept;
+  bool curvatureConstant(double sa, double sb, double K) const noexcept;
+
+  TeamSpec spec_;
+  int leaderType_ = 0;
+  control::AdmissibleLeaderSet admissible_;
+  geometry::LeaderPath path_;
+  control::Controls leaderControls_;
+  std::vector<FollowerState> followers_;
+  std::vector<Internal> internal_;
+  int formation_ = 0;
+  std::vector<PendingSwitch> pending_;  // sorted by start
+  std::size_t nextPending_ = 0;
+  Lock lock_;
+  bool lockHeldReported_ = false;
+  bool switchRunning_ = false;
+  int switchTarget_ = 0;
+  double switchEnd_ = 0.0;
+  bool clamping_ = false;
+  std::int64_t clampedSteps_ = 0;
+  std::int64_t lockHeldSteps_ = 0;
+  std::int64_t step_ = 0;
+  double t_ = 0.0;
+  double minP_ = 0.0;
+  std::vector<Event> events_;
+  std::int64_t dropped_ = 0;
+  std::array<std::int64_t, static_cast<int>(EventKind::kCount)> totals_{};
+};
+
+}  // namespace formations

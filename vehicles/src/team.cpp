@@ -1,0 +1,548 @@
+#include <formations/control/static_formation.h>
+#include <formations/control/switching.h>
+#include <formations/geometry/arc.h>
+#include <formations/team.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <cstdio>
+#include <limits>
+
+namespace formations {
+namespace {
+
+using control::Controls;
+using geometry::Pose2;
+
+constexpr std::size_t kEventCapacity = 4096;
+constexpr double kLimitSlack = 1e-9;  // relative, for rounding in limit checks
+constexpr double kPlanMargin = 1e-6;  // relative, switch plans keep this far inside the limits
+
+bool finite(double v) { return std::isfinite(v); }
+
+std::string num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+void requirePositive(double v, const std::string& path, const char* what) {
+  if (!finite(v) || !(v > 0.0)) throw ConfigError(path, std::string("must be a finite number > 0 (") + what + "), got " + num(v));
+}
+
+// Gauss–Legendre nodes and weights on [0, 1], 3 points (exact for degree 5).
+constexpr double kGaussX[3] = {0.5 - 0.3872983346207417, 0.5, 0.5 + 0.3872983346207417};
+constexpr double kGaussW[3] = {5.0 / 18.0, 8.0 / 18.0, 5.0 / 18.0};
+
+control::SwitchProfile profileOf(double d0, double d1, const Slot& a, const Slot& b, PProfile pr) {
+  return {a.p, a.q, b.p, b.q, d0, d1 - d0, pr == PProfile::kCubic};
+}
+
+}  // namespace
+
+const char* toString(EventKind kind) noexcept {
+  switch (kind) {
+    case EventKind::kLeaderClamped: return "leader_clamped";
+    case EventKind::kLeaderCommandInvalid: return "leader_command_invalid";
+    case EventKind::kLimitViolation: return "limit_violation";
+    case EventKind::kSpeedRatioNonPositive: return "speed_ratio_non_positive";
+    case EventKind::kSwitchStarted: return "switch_started";
+    case EventKind::kSwitchEnded: return "switch_ended";
+    case EventKind::kSwitchLengthened: return "switch_lengthened";
+    case EventKind::kSwitchRejected: return "switch_rejected";
+    case EventKind::kSwitchDelayed: return "switch_delayed";
+    case EventKind::kLockStarted: return "lock_started";
+    case EventKind::kLockEnded: return "lock_ended";
+    case EventKind::kLockHeld: return "lock_held";
+    case EventKind::kCount: break;
+  }
+  return "unknown";
+}
+
+const char* toString(FollowerMode mode) noexcept {
+  switch (mode) {
+    case FollowerMode::kStatic: return "static";
+    case FollowerMode::kSwitching: return "switching";
+    case FollowerMode::kAcquiring: return "acquiring";
+  }
+  return "unknown";
+}
+
+Team::Team(TeamSpec spec) : spec_(std::move(spec)) {
+  // --- vehicle types
+  if (spec_.vehicleTypes.empty()) throw ConfigError("vehicle_types", "at least one vehicle type is needed");
+  std::map<std::string, int> typeIndex;
+  for (std::size_t k = 0; k < spec_.vehicleTypes.size(); ++k) {
+    const VehicleType& t = spec_.vehicleTypes[k];
+    const std::string path = "vehicle_types." + t.name;
+    if (t.name.empty()) throw ConfigError("vehicle_types", "a vehicle type needs a non-empty name");
+    if (!typeIndex.emplace(t.name, static_cast<int>(k)).second) throw ConfigError(path, "duplicate vehicle type name");
+    requirePositive(t.limits.u_min, path + ".u_min", "minimum speed, m/s");
+    requirePositive(t.limits.u_max, path + ".u_max", "maximum speed, m/s");
+    if (!(t.limits.u_max > t.limits.u_min))
+      throw ConfigError(path + ".u_max", "must be > u_min = " + num(t.limits.u_min) + ", got " + num(t.limits.u_max));
+    requirePositive(t.limits.K_max, path + ".K_max", "maximum curvature, 1/m");
+    requirePositive(t.length, path + ".length", "m");
+    requirePositive(t.width, path + ".width", "m");
+    requirePositive(t.height, path + ".height", "m");
+    requirePositive(t.radius, path + ".radius", "m");
+  }
+  auto findType = [&](const std::string& name, const std::string& path) {
+    auto it = typeIndex.find(name);
+    if (it == typeIndex.end()) {
+      std::string known;
+      for (auto& [n, i] : typeIndex) known += (known.empty() ? "" : ", ") + n;
+      throw ConfigError(path, "unknown vehicle type '" + name + "' (known: " + known + ")");
+    }
+    return it->second;
+  };
+  leaderType_ = findType(spec_.leaderType, "leader.type");
+  const Pose2& lp = spec_.leaderPose;
+  if (!finite(lp.x) || !finite(lp.y) || !finite(lp.theta)) throw ConfigError("leader.pose", "must be three finite numbers [x, y, heading]");
+  if (!spec_.controller) throw ConfigError("leader.controller", "a leader controller is required");
+  requirePositive(spec_.historyMargin, "history_margin", "m");
+  if (spec_.piecesPerStep < 1 || spec_.piecesPerStep > 1024)
+    throw ConfigError("pieces_per_step", "must be an integer in [1, 1024], got " + std::to_string(spec_.piecesPerStep));
+
+  // --- formations
+  const std::size_t n = spec_.followers.size();
+  if (spec_.formations.empty()) throw ConfigError("formations", "at least one formation is needed");
+  std::map<std::string, int> formationIndex;
+  for (std::size_t k = 0; k < spec_.formations.size(); ++k) {
+    const Formation& f = spec_.formations[k];
+    const std::string path = "formations." + f.name;
+    if (f.name.empty()) throw ConfigError("formations", "a formation needs a non-empty name");
+    if (!formationIndex.emplace(f.name, static_cast<int>(k)).second) throw ConfigError(path, "duplicate formation name");
+    if (f.slots.size() < n)
+      throw ConfigError(path, "has " + std::to_string(f.slots.size()) + " slots but there are " + std::to_string(n) +
+                                  " followers (slot i belongs to follower i)");
+    for (std::size_t i = 0; i < f.slots.size(); ++i) {
+      const Slot& s = f.slots[i];
+      const std::string sp = path + "[" + std::to_string(i) + "]";
+      if (!finite(s.p)) throw ConfigError(sp + "[0]", "p must be a finite number, got " + num(s.p));
+      if (!finite(s.q)) throw ConfigError(sp + "[1]", "q must be a finite number, got " + num(s.q));
+      if (s.p > 0.0) throw ConfigError(sp + "[0]", "p must be <= 0 (behind the leader), got " + num(s.p));
+    }
+  }
+
+  // --- followers
+  followers_.resize(n);
+  internal_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::string path = "followers[" + std::to_string(i) + "]";
+    followers_[i].type = findType(spec_.followers[i].type, path + ".type");
+    if (spec_.followers[i].pose)
+      throw ConfigError(path + ".pose", "acquiring a slot from a free pose is not supported yet; omit pose to start in the slot");
+  }
+
+  // --- schedule
+  auto lookupFormation = [&](const std::string& name, const std::string& path) {
+    auto it = formationIndex.find(name);
+    if (it == formationIndex.end()) {
+      std::string known;
+      for (auto& [nm, i] : formationIndex) known += (known.empty() ? "" : ", ") + nm;
+      throw ConfigError(path, "unknown formation '" + name + "' (known: " + known + ")");
+    }
+    return it->second;
+  };
+  formation_ = 0;
+  for (std::size_t k = 0; k < spec_.schedule.size(); ++k) {
+    const ScheduleEntry& e = spec_.schedule[k];
+    const std::string path = "schedule[" + std::to_string(k) + "]";
+    const int f = lookupFormation(e.formation, path + ".formation");
+    if (!finite(e.at)) throw ConfigError(path + ".at", "must be a finite leader distance, m");
+    if (!finite(e.over) || e.over < 0.0) throw ConfigError(path + ".over", "must be a finite distance >= 0, m");
+    if (k == 0) {
+      if (e.at != 0.0 || e.over != 0.0)
+        throw ConfigError(path, "the first entry picks the initial formation: it needs at = 0 and no 'over'");
+      formation_ = f;
+      continue;
+    }
+    const ScheduleEntry& prev = spec_.schedule[k - 1];
+    if (!(e.over > 0.0)) throw ConfigError(path + ".over", "a switch needs over > 0 (leader distance, m)");
+    if (e.at < prev.at + prev.over)
+      throw ConfigError(path + ".at", "must be >= " + num(prev.at + prev.over) +
+                                          " (the previous switch ends there; overlapping switches are not supported)");
+    pending_.push_back({e, f, false});
+  }
+
+  // --- admissible set over every slot a follower can hold (any formation, and by monotonicity
+  // of the smoothstep any q between two of them)
+  std::vector<control::AdmissibleMember> members;
+  for (const Formation& f : spec_.formations)
+    for (std::size_t i = 0; i < n; ++i) members.push_back({f.slots[i].q, spec_.vehicleTypes[followers_[i].type].limits});
+  const control::VehicleLimits& leaderLimits = spec_.vehicleTypes[leaderType_].limits;
+  admissible_ = control::AdmissibleLeaderSet(leaderLimits, members);
+  if (!admissible_.feasible())
+    throw ConfigError("followers", "no leader speed keeps every follower within its speed limits even on a straight line "
+                                   "(the speed ranges of the leader and follower types do not overlap)");
+  if (!(admissible_.curvatureBound() > 0.0))
+    throw ConfigError("formations", "the leader could not turn at all without some follower leaving its limits "
+                                    "(a slot is too far out for its vehicle type); bring |q| in");
+
+  minP_ = 0.0;
+  for (const Formation& f : spec_.formations)
+    for (std::size_t i = 0; i < n; ++i) minP_ = std::min(minP_, f.slots[i].p);
+
+  // --- initial state: the leader drove straight before t = 0, every follower sits in its slot
+  path_ = geometry::LeaderPath(lp, 0.0);
+  const Formation& f0 = spec_.formations[formation_];
+  for (std::size_t i = 0; i < n; ++i) {
+    const Slot s = f0.slots[i];
+    internal_[i].slot = s;
+    const Eigen::Vector2d x = path_.pointAt(s.p, s.q);
+    followers_[i].pose = {x.x(), x.y(), path_.poseAt(s.p).theta};
+    followers_[i].reference = s;
+    followers_[i].mode = FollowerMode::kStatic;
+    internal_[i].cursor = path_.firstIndex() - 1;
+  }
+  leaderControls_ = {admissible_.straightSpeeds().lo, 0.0};
+  events_.reserve(kEventCapacity);
+}
+
+void Team::report(EventKind kind, int follower, double a, double b) noexcept {
+  ++totals_[static_cast<int>(kind)];
+  if (events_.size() >= kEventCapacity) {
+    ++dropped_;
+    return;
+  }
+  Event e;
+  e.kind = kind;
+  e.step = step_;
+  e.t = t_;
+  e.follower = follower;
+  e.value[0] = a;
+  e.value[1] = b;
+  events_.push_back(e);
+}
+
+
+void Team::requestSwitch(const ScheduleEntry& entry) {
+  int f = -1;
+  for (std::size_t k = 0; k < spec_.formations.size(); ++k)
+    if (spec_.formations[k].name == entry.formation) f = static_cast<int>(k);
+  if (f < 0) throw ConfigError("formation", "unknown formation '" + entry.formation + "'");
+  if (!finite(entry.at)) throw ConfigError("at", "must be a finite leader distance, m");
+  if (!finite(entry.over) || !(entry.over > 0.0)) throw ConfigError("over", "must be a finite distance > 0, m");
+  // Only formations known at construction are covered by the admissible set, so the request
+  // names one of them; it queues behind every switch already pending.
+  pending_.push_back({entry, f, false});
+}
+
+double Team::minSlotP(int formation) const noexcept {
+  double m = 0.0;
+  const Formation& f = spec_.formations[formation];
+  for (std::size_t i = 0; i < followers_.size(); ++i) m = std::min(m, f.slots[i].p);
+  return m;
+}
+
+bool Team::curvatureConstant(double sa, double sb, double K) const noexcept {
+  for (auto j = path_.find(sa); j < path_.endIndex(); ++j) {
+    const geometry::PathSegment seg = path_.segment(j);
+    if (j >= path_.firstIndex() && seg.s0 >= sb) break;
+    if (seg.K != K) return false;
+  }
+  return true;
+}
+
+void Team::delayPending(std::size_t k, double newAt) noexcept {
+  report(EventKind::kSwitchDelayed, -1, pending_[k].entry.at, newAt);
+  pending_[k].entry.at = newAt;
+}
+
+void Team::updateSchedule(double dt) noexcept {
+  const double d = path_.endS();
+  const bool havePending = nextPending_ < pending_.size();
+  const double lockStart = havePending ? pending_[nextPending_].entry.at + minSlotP(formation_) : 0.0;
+
+  if (lock_.active && !switchRunning_ && d >= lock_.end) {
+    if (havePending && d >= lockStart && !pending_[nextPending_].locked) {
+      pending_[nextPending_].locked = true;  // the next switch inherits the held curvature
+      lock_.end = std::numeric_limits<double>::infinity();
+    } else {
+      lock_.active = false;
+      report(EventKind::kLockEnded, -1, d, lock_.K);
+    }
+  }
+  if (switchRunning_ || !havePending) return;
+
+  PendingSwitch& p = pending_[nextPending_];
+  // A switch that should have begun already starts now: its profile cannot reach into the past.
+  if (p.entry.at < d) delayPending(nextPending_, d);
+  const double start = p.entry.at + minSlotP(formation_);
+  if (!p.locked && d >= start) {
+    if (!lock_.active && !curvatureConstant(start, d, leaderControls_.K)) {
+      // The leader turned under the projection points before the lock could begin: the
+      // lock starts now and the switch moves back by the lock's lead.
+      delayPending(nextPending_, d - minSlotP(formation_));
+    }
+    if (!lock_.active) {
+      lock_.active = true;
+      lock_.K = leaderControls_.K;
+      lockHeldReported_ = false;
+      report(EventKind::kLockStarted, -1, d, lock_.K);
+    }
+    lock_.end = std::numeric_limits<double>::infinity();
+    p.locked = true;
+  }
+  const double uMax = spec_.vehicleTypes[leaderType_].limits.u_max;
+  if (p.locked && p.entry.at - d <= uMax * dt) {
+    beginSwitch(p);
+    ++nextPending_;
+  }
+}
+
+void Team::beginSwitch(PendingSwitch& pending) noexcept {
+  const Formation& to = spec_.formations[pending.formation];
+  const control::VehicleLimits& leaderLimits = spec_.vehicleTypes[leaderType_].limits;
+  const double KL = lock_.K;
+  const double d0 = pending.entry.at;
+  const std::size_t n = followers_.size();
+  constexpr int kSamples = 2048;
+
+  // Feasible when every follower's curvature stays inside its limit over the whole profile and
+  // one leader speed keeps every follower's speed u_L·Q inside its limits at every τ.
+  auto feasible = [&](double length, bool store) {
+    control::SpeedInterval speeds{leaderLimits.u_min, leaderLimits.u_max};
+    for (std::size_t i = 0; i < n; ++i) {
+      const control::VehicleLimits& lim = spec_.vehicleTypes[followers_[i].type].limits;
+      const control::SwitchProfile prof = profileOf(d0, d0 + length, internal_[i].slot, to.slots[i], pending.entry.profile);
+      // Both static ends are part of the motion (the step that holds d0 or d1 has them too).
+      double qLo = 1.0 - prof.q0 * KL, qHi = qLo;
+      const double n1 = 1.0 - prof.q1 * KL;
+      qLo = std::min(qLo, n1);
+      qHi = std::max(qHi, n1);
+      for (int k = 0; k <= kSamples; ++k) {
+        const double dd = d0 + length * (k < kSamples ? k / double(kSamples) : 1.0 - 1e-12);
+        const auto c = control::dynamicControls(1.0, KL, prof.at(dd));
+        if (!c || std::abs(c->K) > lim.K_max * (1.0 - kPlanMargin)) return false;
+        qLo = std::min(qLo, c->u);
+        qHi = std::max(qHi, c->u);
+      }
+      speeds.restrictBy({lim.u_min * (1.0 + kPlanMargin), lim.u_max * (1.0 - kPlanMargin), lim.K_max}, qLo, qHi);
+      if (speeds.empty()) return false;
+      if (store) {
+        internal_[i].qMin = qLo;
+        internal_[i].qMax = qHi;
+      }
+    }
+    return true;
+  };
+
+  double length = pending.entry.over;
+  bool ok = false;
+  for (int it = 0; it < 100 && !(ok = feasible(length, false)); ++it) length *= 1.25;
+  if (!ok) {
+    report(EventKind::kSwitchRejected, -1, d0, pending.entry.over);
+    lock_.end = path_.endS();  // released at the next step
+    return;
+  }
+  feasible(length, true);
+  if (length != pending.entry.over) report(EventKind::kSwitchLengthened, -1, pending.entry.over, length);
+
+  double maxP1 = -std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < n; ++i) {
+    Internal& in = internal_[i];
+    in.sw = {true, d0, d0 + length, in.slot, to.slots[i], pending.entry.profile};
+    followers_[i].mode = FollowerMode::kSwitching;
+    maxP1 = std::max(maxP1, to.slots[i].p);
+  }
+  if (n == 0) maxP1 = 0.0;
+  lock_.end = d0 + length + maxP1;
+  switchRunning_ = true;
+  switchTarget_ = pending.formation;
+  switchEnd_ = d0 + length;
+  report(EventKind::kSwitchStarted, -1, d0, length);
+  for (std::size_t k = nextPending_ + 1; k < pending_.size(); ++k)
+    if (pending_[k].entry.at < switchEnd_) delayPending(k, switchEnd_);
+}
+
+void Team::restrictStatic(control::SpeedInterval& iv, std::size_t i, const Slot& slot, double da,
+                          double db, double Knew, double dNew) const noexcept {
+  const double sa = da + slot.p, sb = db + slot.p;
+  double kLo = std::numeric_limits<double>::infinity(), kHi = -kLo;
+  if (sb > dNew) kLo = kHi = Knew;  // the projection reaches the segment laid this step
+  for (auto j = path_.find(sa, internal_[i].cursor); j < path_.endIndex(); ++j) {
+    const geometry::PathSegment seg = path_.segment(j);
+    if (j >= path_.firstIndex() && seg.s0 >= sb) break;
+    kLo = std::min(kLo, seg.K);
+    kHi = std::max(kHi, seg.K);
+  }
+  const double n1 = 1.0 - slot.q * kLo, n2 = 1.0 - slot.q * kHi;
+  iv.restrictBy(spec_.vehicleTypes[followers_[i].type].limits, std::min(n1, n2), std::max(n1, n2));
+}
+
+Controls Team::clampLeader(Controls req, double dt) noexcept {
+  const control::VehicleLimits& leaderLimits = spec_.vehicleTypes[leaderType_].limits;
+  Controls c = req;
+  if (lock_.active) {
+    if (req.K != lock_.K) {
+      if (!lockHeldReported_) report(EventKind::kLockHeld, -1, req.K, lock_.K);
+      lockHeldReported_ = true;
+      ++lockHeldSteps_;
+    }
+    c.K = lock_.K;
+  } else {
+    const double Kc = admissible_.curvatureBound();
+    c.K = std::clamp(req.K, -Kc, Kc);
+  }
+
+  // Leader speeds that keep every follower inside its limits over every piece it may drive
+  // this step, whatever the step's length up to the leader's top speed.
+  const double d = path_.endS(), dMax = d + leaderLimits.u_max * dt;
+  control::SpeedInterval iv{leaderLimits.u_min, leaderLimits.u_max};
+  for (std::size_t i = 0; i < followers_.size(); ++i) {
+    const Internal& in = internal_[i];
+    if (!in.sw.active) {
+      restrictStatic(iv, i, in.slot, d, dMax, c.K, d);
+      continue;
+    }
+    const control::VehicleLimits& lim = spec_.vehicleTypes[followers_[i].type].limits;
+    if (d < in.sw.d1 && dMax > in.sw.d0) iv.restrictBy(lim, in.qMin, in.qMax);
+    if (d < in.sw.d0) restrictStatic(iv, i, in.sw.from, d, std::min(dMax, in.sw.d0), c.K, d);
+    if (dMax > in.sw.d1) restrictStatic(iv, i, in.sw.to, std::max(d, in.sw.d1), dMax, c.K, d);
+  }
+  c.u = iv.empty() ? iv.lo : std::clamp(req.u, iv.lo, iv.hi);
+
+  const bool clamped = std::abs(c.u - req.u) > 1e-12 * std::max(1.0, std::abs(req.u)) ||
+                       (!lock_.active && c.K != req.K);
+  if (clamped) {
+    ++clampedSteps_;
+    if (!clamping_) report(EventKind::kLeaderClamped, -1, req.u, req.K);
+  }
+  clamping_ = clamped;
+  return c;
+}
+
+void Team::advanceStaticRange(std::size_t i, const Slot& slot, double da, double db, double uL) noexcept {
+  FollowerState& f = followers_[i];
+  Internal& in = internal_[i];
+  const control::VehicleLimits& lim = spec_.vehicleTypes[f.type].limits;
+  const double sb = db + slot.p;
+  double s = da + slot.p;
+  auto j = path_.find(s, in.cursor);
+  while (s < sb) {
+    const geometry::PathSegment seg = path_.segment(j);
+    const bool last = j + 1 >= path_.endIndex();
+    const double segEnd = j < path_.firstIndex() ? path_.beginS() : seg.endS();
+    const double e = last ? sb : std::min(sb, segEnd);
+    const double len = e - s;
+    if (len > 0.0) {
+      // Eq. 9 over one piece of constant leader curvature: an exact arc of curvature K/N and
+      // length N·ℓ, which keeps the follower at (p, q) for any past path.
+      const auto c = control::staticControls(uL, seg.K, slot.q);
+      if (c) {
+        f.pose = geometry::advanceArc(f.pose, c->K, len * c->u / uL);
+        f.controls = *c;
+        if (!lim.admits(*c, kLimitSlack)) report(EventKind::kLimitViolation, static_cast<int>(i), c->u, c->K);
+      } else {
+        // Safe command: keep the previous controls rather than stop or reverse.
+        report(EventKind::kSpeedRatioNonPositive, static_cast<int>(i), seg.K, slot.q);
+        f.pose = geometry::advanceArc(f.pose, f.controls.K, f.controls.u * len / uL);
+      }
+    }
+    s = e;
+    if (s < sb) ++j;
+  }
+  in.cursor = j;
+}
+
+void Team::advanceFollower(std::size_t i, double dBegin, double L, double uL) noexcept {
+  Internal& in = internal_[i];
+  FollowerState& f = followers_[i];
+  const double dEnd = dBegin + L;
+  if (!in.sw.active) {
+    advanceStaticRange(i, in.slot, dBegin, dEnd, uL);
+    f.reference = in.slot;
+    return;
+  }
+  const Switch& sw = in.sw;
+  if (dBegin < sw.d0) advanceStaticRange(i, sw.from, dBegin, std::min(dEnd, sw.d0), uL);
+
+  const double a = std::max(dBegin, sw.d0), b = std::min(dEnd, sw.d1);
+  if (b > a) {
+    // Inside the switch the controls vary continuously: split into sub-pieces and give each
+    // the constant arc whose length ∫Q dd and turn ∫K·Q dd match the ideal follower's
+    // (3-point Gauss–Legendre), so heading and distance are right to high order.
+    const control::SwitchProfile prof = profileOf(sw.d0, sw.d1, sw.from, sw.to, sw.profile);
+    const control::VehicleLimits& lim = spec_.vehicleTypes[f.type].limits;
+    const int m = spec_.piecesPerStep;
+    const double h = (b - a) / m;
+    for (int k = 0; k < m; ++k) {
+      const double pa = a + k * h;
+      double length = 0.0, turn = 0.0;
+      bool ok = true;
+      for (int g = 0; g < 3; ++g) {
+        const double dd = pa + kGaussX[g] * h;
+        const control::CurvilinearJet jet = prof.at(dd);
+        const double KL = path_.curvatureAt(dd + jet.p);
+        const auto c = control::dynamicControls(1.0, KL, jet);
+        if (!c) {
+          ok = false;
+          break;
+        }
+        length += kGaussW[g] * c->u * h;
+        turn += kGaussW[g] * c->K * c->u * h;
+      }
+      if (!ok) {
+        report(EventKind::kSpeedRatioNonPositive, static_cast<int>(i), pa, 0.0);
+        f.pose = geometry::advanceArc(f.pose, f.controls.K, f.controls.u * h / uL);
+        continue;
+      }
+      const Controls c{uL * length / h, turn / length};
+      f.pose = geometry::advanceArc(f.pose, c.K, length);
+      f.controls = c;
+      if (!lim.admits(c, kLimitSlack)) report(EventKind::kLimitViolation, static_cast<int>(i), c.u, c.K);
+    }
+  }
+
+  if (dEnd >= sw.d1) {
+    const Slot target = sw.to;
+    in.sw.active = false;
+    in.slot = target;
+    f.mode = FollowerMode::kStatic;
+    in.cursor = path_.find(std::max(dBegin, target.p + sw.d1));
+    if (dEnd > sw.d1) advanceStaticRange(i, target, std::max(dBegin, sw.d1), dEnd, uL);
+    f.reference = target;
+    return;
+  }
+  const control::CurvilinearJet jet = profileOf(sw.d0, sw.d1, sw.from, sw.to, sw.profile).at(dEnd);
+  f.reference = {jet.p, jet.q};
+}
+
+void Team::step(double dt) noexcept {
+  if (!(dt > 0.0) || !finite(dt)) return;  // nothing sensible to do; callers validate dt
+  ++step_;
+  const double t0 = t_;
+  t_ += dt;
+  updateSchedule(dt);
+
+  control::LeaderState st;
+  st.pose = path_.endPose();
+  st.d = path_.endS();
+  st.t = t0;
+  st.last = leaderControls_;
+  st.curvatureBound = admissible_.curvatureBound();
+  st.speedMin = admissible_.straightSpeeds().lo;
+  st.speedMax = admissible_.straightSpeeds().hi;
+  Controls req = spec_.controller->command(st, dt);
+  if (!finite(req.u) || !finite(req.K)) {
+    report(EventKind::kLeaderCommandInvalid, -1, req.u, req.K);
+    req = leaderControls_;
+  }
+  const Controls c = clampLeader(req, dt);
+  leaderControls_ = c;
+  const double dBegin = path_.endS(), L = c.u * dt;
+  path_.append(c.K, L, c.u);
+  for (std::size_t i = 0; i < followers_.size(); ++i) advanceFollower(i, dBegin, L, c.u);
+
+  if (switchRunning_ && path_.endS() >= switchEnd_) {
+    switchRunning_ = false;
+    formation_ = switchTarget_;
+    report(EventKind::kSwitchEnded, -1, path_.endS(), 0.0);
+  }
+  path_.trimBefore(path_.endS() + minP_ - spec_.historyMargin);
+}
+
+}  // namespace formations
