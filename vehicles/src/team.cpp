@@ -398,8 +398,11 @@ Controls Team::clampLeader(Controls req, double dt) noexcept {
       restrictStatic(iv, i, in.slot, d, dMax, c.K, d);
       continue;
     }
+    // The plan sampled Q densely; its extremes may lie between samples, so keep the same
+    // relative margin inside the limits that the plan was checked with.
     const control::VehicleLimits& lim = spec_.vehicleTypes[followers_[i].type].limits;
-    if (d < in.sw.d1 && dMax > in.sw.d0) iv.restrictBy(lim, in.qMin, in.qMax);
+    const control::VehicleLimits inner{lim.u_min * (1.0 + kPlanMargin), lim.u_max * (1.0 - kPlanMargin), lim.K_max};
+    if (d < in.sw.d1 && dMax > in.sw.d0) iv.restrictBy(inner, in.qMin, in.qMax);
     if (d < in.sw.d0) restrictStatic(iv, i, in.sw.from, d, std::min(dMax, in.sw.d0), c.K, d);
     if (dMax > in.sw.d1) restrictStatic(iv, i, in.sw.to, std::max(d, in.sw.d1), dMax, c.K, d);
   }

@@ -69,7 +69,7 @@ struct TeamSpec {
   std::vector<FollowerSpec> followers;
   std::vector<ScheduleEntry> schedule;  ///< first entry (at = 0) picks the initial formation
   double historyMargin = 50.0;          ///< leader history kept beyond the farthest follower, m
-  int piecesPerStep = 4;                ///< sub-pieces per step for varying controls (switching)
+  int piecesPerStep = 16;               ///< sub-pieces per step for varying controls (switching)
 };
 
 /// Bad configuration: names the field (JSON-style path, e.g. `formations.vee[3][1]`) and what

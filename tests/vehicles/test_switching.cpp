@@ -1,0 +1,270 @@
+#include <formations/control/switching.h>
+#include <formations/team.h>
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "team_fixture.h"
+
+using namespace formations;
+namespace ft = formations::testing;
+
+namespace {
+
+// The ideal follower trajectory X(d) = γ(d + p(d)) + q(d)·n(d + p(d)) on a leader circle of
+// curvature K through the origin with heading 0 (a straight line for K = 0), written directly.
+Eigen::Vector2d ideal(const control::SwitchProfile& prof, double K, double d) {
+  const control::CurvilinearJet j = prof.at(d);
+  const double s = d + j.p;
+  double gx, gy, th;
+  if (K == 0.0) {
+    gx = s, gy = 0.0, th = 0.0;
+  } else {
+    th = K * s;
+    gx = std::sin(th) / K;
+    gy = (1 - std::cos(th)) / K;
+  }
+  return {gx - j.q * std::sin(th), gy + j.q * std::cos(th)};
+}
+
+}  // namespace
+
+TEST(DynamicControls, MatchFiniteDifferencesOfTheIdealTrajectory) {
+  std::mt19937_64 rng(31);
+  std::uniform_real_distribution<double> slot(-120.0, 120.0), pSlot(-180.0, -10.0), len(150.0, 600.0),
+      tau(0.02, 0.98), K(-0.004, 0.004);
+  int checked = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    control::SwitchProfile prof{pSlot(rng), slot(rng), pSlot(rng), slot(rng), 100.0, len(rng), trial % 2 == 0};
+    const double KL = trial % 5 == 0 ? 0.0 : K(rng);
+    const double d = prof.d0 + tau(rng) * prof.length;
+    const auto c = control::dynamicControls(1.0, KL, prof.at(d));
+    if (!c) continue;
+    // Central differences, Richardson-extrapolated from h and 2h (h = 0.1 m): truncation is
+    // O(h⁴) and negligible, rounding is ~1e-16·|X|/h² ≈ 1e-11 in X''. The corrected Eq. 8 is
+    // exact (checked symbolically), so the tolerances only cover the difference scheme.
+    auto derivs = [&](double h, Eigen::Vector2d& v, Eigen::Vector2d& a) {
+      const Eigen::Vector2d xm = ideal(prof, KL, d - h), x0 = ideal(prof, KL, d), xp = ideal(prof, KL, d + h);
+      v = (xp - xm) / (2 * h);
+      a = (xp - 2 * x0 + xm) / (h * h);
+    };
+    Eigen::Vector2d v1, a1, v2, a2;
+    derivs(0.1, v1, a1);
+    derivs(0.2, v2, a2);
+    const Eigen::Vector2d v = (4 * v1 - v2) / 3, a = (4 * a1 - a2) / 3;
+    const double speed = v.norm();
+    const double curvature = (v.x() * a.y() - v.y() * a.x()) / (speed * speed * speed);
+    EXPECT_NEAR(c->u, speed, 1e-9 * speed) << "trial " << trial;
+    EXPECT_NEAR(c->K, curvature, 1e-9) << "trial " << trial << " KL " << KL;
+    ++checked;
+  }
+  EXPECT_GT(checked, 350);
+}
+
+TEST(DynamicControls, StraightLeaderFollowerTracesTheGraphOfQ) {
+  // ERRATA's check: K_L = 0 and constant p: the follower traces y = q(x) and its curvature is
+  // q''/(1+q'²)^{3/2}. The printed Eq. 8 (N·p'' in place of N·q'') would give 0.
+  control::SwitchProfile prof{-60.0, 60.0, -60.0, -60.0, 0.0, 200.0, true};
+  for (double d : {10.0, 50.0, 99.0, 150.0, 190.0}) {
+    const control::CurvilinearJet j = prof.at(d);
+    const auto c = control::dynamicControls(40.0, 0.0, j);
+    ASSERT_TRUE(c);
+    EXPECT_NEAR(c->K, j.ddq / std::pow(1 + j.dq * j.dq, 1.5), 1e-15);
+    EXPECT_NEAR(c->u, 40.0 * std::sqrt(1 + j.dq * j.dq), 1e-12);
+    EXPECT_NE(c->K, 0.0);
+  }
+}
+
+TEST(DynamicControls, ProfilesMatchEq10AndCorrectedEq11) {
+  control::SwitchProfile lin{-10.0, 5.0, -70.0, 25.0, 50.0, 100.0, false};
+  const auto a = lin.at(75.0);
+  EXPECT_DOUBLE_EQ(a.p, -25.0);  // p0 + (p1 − p0)·τ, τ = 0.25 (the p0 that ERRATA restores)
+  EXPECT_DOUBLE_EQ(a.dp, -0.6);
+  EXPECT_DOUBLE_EQ(a.ddp, 0.0);
+  EXPECT_DOUBLE_EQ(a.q, 5.0 + 20.0 * 0.25 * 0.25 * 2.5);
+  EXPECT_EQ(lin.at(49.0).p, -10.0);
+  EXPECT_EQ(lin.at(151.0).q, 25.0);
+  EXPECT_EQ(lin.at(151.0).dp, 0.0);
+  // Cubic p: speed continuous at both ends (p' = 0 there).
+  control::SwitchProfile cub{-10.0, 5.0, -70.0, 25.0, 50.0, 100.0, true};
+  EXPECT_NEAR(cub.at(50.0).dp, 0.0, 1e-15);
+  EXPECT_NEAR(cub.at(150.0 - 1e-9).dp, 0.0, 1e-9);
+}
+
+namespace {
+
+Formation line(double spacing = 60.0) {
+  return {"line", {{-spacing, 0}, {-2 * spacing, 0}, {-3 * spacing, 0}, {-4 * spacing, 0}, {-5 * spacing, 0}}};
+}
+Formation abreast(double spacing = 60.0) {
+  return {"abreast", {{0, spacing}, {0, -spacing}, {0, 2 * spacing}, {0, -2 * spacing}, {-spacing, 0}}};
+}
+
+double smooth(double t) { return t <= 0 ? 0 : t >= 1 ? 1 : t * t * (3 - 2 * t); }
+
+struct SwitchRun {
+  double maxDuring = 0.0, maxOutside = 0.0, maxAfter = 0.0;
+  double lengthChosen = 0.0;
+  Team* team = nullptr;
+};
+
+// Runs a team through `schedule` and measures every follower against the ideal X(d) written in
+// the test (its own smoothstep/linear profile, with d0 and Δd from the switch_started events).
+SwitchRun runSwitches(std::shared_ptr<control::LeaderController> controller, std::vector<ScheduleEntry> schedule,
+                      double seconds, double dt, int pieces, std::unique_ptr<Team>& holder) {
+  TeamSpec spec = ft::basicSpec(std::move(controller), {ft::vee(), line(), abreast()});
+  spec.schedule.insert(spec.schedule.end(), schedule.begin(), schedule.end());
+  spec.piecesPerStep = pieces;
+  holder = std::make_unique<Team>(spec);
+  Team& team = *holder;
+  ft::Observer obs(team);
+  SwitchRun r;
+  r.team = &team;
+  std::vector<Slot> from = spec.formations[0].slots;
+  struct Active { double d0, d1; std::vector<Slot> a, b; PProfile prof; };
+  std::vector<Active> done;
+  std::optional<Active> cur;
+  std::size_t nextEntry = 1;
+  const int steps = static_cast<int>(seconds / dt);
+  for (int k = 0; k < steps; ++k) {
+    team.clearEvents();
+    team.step(dt);
+    obs.afterStep(team, dt);
+    for (const Event& e : team.events()) {
+      if (e.kind == EventKind::kSwitchStarted) {
+        const ScheduleEntry& se = spec.schedule[nextEntry++];
+        int f = 0;
+        for (std::size_t m = 0; m < spec.formations.size(); ++m) if (spec.formations[m].name == se.formation) f = int(m);
+        cur = Active{e.value[0], e.value[0] + e.value[1], from, spec.formations[f].slots, se.profile};
+        r.lengthChosen = e.value[1];
+        from = spec.formations[f].slots;
+      }
+    }
+    const double d = obs.d();
+    for (std::size_t i = 0; i < 5; ++i) {
+      double p = from[i].p, q = from[i].q;
+      bool during = false, after = !done.empty();
+      if (cur) {
+        const double tau = (d - cur->d0) / (cur->d1 - cur->d0);
+        const Slot a = cur->a[i], b = cur->b[i];
+        q = a.q + (b.q - a.q) * smooth(tau);
+        p = cur->prof == PProfile::kCubic ? a.p + (b.p - a.p) * smooth(tau)
+                                          : a.p + (b.p - a.p) * std::clamp(tau, 0.0, 1.0);
+        during = tau > 0 && tau < 1;
+        if (tau >= 1) after = true;
+      }
+      const double err = obs.error(team, i, p, q);
+      (during ? r.maxDuring : r.maxOutside) = std::max(during ? r.maxDuring : r.maxOutside, err);
+      if (after && !during) r.maxAfter = std::max(r.maxAfter, err);
+      // The team's own reference must agree with the test's profile.
+      EXPECT_NEAR(team.followers()[i].reference.q, q, 1e-9);
+      EXPECT_NEAR(team.followers()[i].reference.p, p, 1e-9);
+    }
+    if (cur && d >= cur->d1) {
+      done.push_back(*cur);
+      cur.reset();
+    }
+  }
+  EXPECT_EQ(team.limitViolations(), 0);
+  EXPECT_EQ(team.eventTotal(EventKind::kSpeedRatioNonPositive), 0);
+  return r;
+}
+
+std::shared_ptr<control::LeaderController> constantLeader(double u, double K) {
+  return std::make_shared<control::ScriptController>(std::vector<control::ScriptSegment>{{1.0, u, K}});
+}
+
+}  // namespace
+
+TEST(Switching, StraightAndTurningLeadersStayOnTheIdealTrajectory) {
+  for (double K : {0.0, 0.003, -0.004}) {
+    for (PProfile prof : {PProfile::kCubic, PProfile::kLinear}) {
+      std::unique_ptr<Team> team;
+      const SwitchRun r = runSwitches(constantLeader(60.0, K),
+                                      {{300.0, "line", 800.0, prof}, {1500.0, "abreast", 600.0, prof},
+                                       {2600.0, "vee", 700.0, prof}},
+                                      70.0, 1.0 / 60.0, 16, team);
+      RecordProperty("during_K" + std::to_string(K), std::to_string(r.maxDuring));
+      EXPECT_LE(r.maxDuring, 1e-3) << "K " << K;
+      EXPECT_LE(r.maxOutside, 1e-5) << "K " << K;
+      EXPECT_EQ(team->eventTotal(EventKind::kSwitchStarted), 3);
+      EXPECT_EQ(team->eventTotal(EventKind::kSwitchEnded), 3);
+      EXPECT_EQ(team->formations()[team->currentFormation()].name, "vee");
+    }
+  }
+}
+
+TEST(Switching, ErrorShrinksWithMorePiecesAndSmallerSteps) {
+  // A short (300 m) switch on a turning leader: the harshest of the paper-scale cases.
+  const std::vector<ScheduleEntry> s{{300.0, "line", 300.0, PProfile::kCubic}};
+  auto run = [&](double dt, int pieces) {
+    std::unique_ptr<Team> t;
+    return runSwitches(constantLeader(60.0, 0.003), s, 25.0, dt, pieces, t).maxDuring;
+  };
+  const double e1 = run(1.0 / 60.0, 1), e4 = run(1.0 / 60.0, 4), e16 = run(1.0 / 60.0, 16);
+  const double e240 = run(1.0 / 240.0, 16);
+  RecordProperty("err_pieces1_dt60", std::to_string(e1));
+  RecordProperty("err_pieces16_dt60", std::to_string(e16));
+  RecordProperty("err_pieces16_dt240", std::to_string(e240));
+  std::printf("switch error: 1 piece/60 Hz %.3g m, 4 pieces %.3g m, 16 pieces %.3g m, 16 pieces/240 Hz %.3g m\n",
+              e1, e4, e16, e240);
+  // Second order in the piece length: 4x the pieces, about 16x less error.
+  EXPECT_LT(e4, e1 / 8);
+  EXPECT_LT(e16, e4 / 8);
+  EXPECT_LT(e240, e16);
+  EXPECT_LE(e16, 1e-5);
+}
+
+TEST(Switching, LeaderCurvatureIsLockedUnderEveryProjectionPoint) {
+  // A leader that wants to turn all the time: the lock must hold its curvature from
+  // d0 + min(p) until d1 + max(p1), and say so with events.
+  auto wavy = std::make_shared<control::CallbackController>([](const control::LeaderState& s, double) {
+    return control::Controls{70.0, 0.004 * std::sin(s.t * 0.5)};
+  });
+  TeamSpec spec = ft::basicSpec(wavy, {ft::vee(), line()});
+  spec.schedule.push_back({1000.0, "line", 500.0, PProfile::kCubic});
+  Team team(spec);
+  const double dt = 1.0 / 60.0;
+  std::vector<std::pair<double, double>> dk;  // (d at step start, K applied)
+  for (int k = 0; k < 60 * 40; ++k) {
+    const double d = team.leaderDistance();
+    team.step(dt);
+    dk.emplace_back(d, team.leaderControls().K);
+  }
+  EXPECT_EQ(team.eventTotal(EventKind::kLockStarted), 1);
+  EXPECT_EQ(team.eventTotal(EventKind::kLockEnded), 1);
+  EXPECT_GE(team.eventTotal(EventKind::kLockHeld), 1);
+  EXPECT_GT(team.lockHeldSteps(), 0);
+  // Lock region: [1000 + min p0, 1500 + max p1] = [820, 1440].
+  double Klock = std::nan("");
+  for (auto [d, K] : dk) {
+    if (d >= 820.0 && d + 70.0 * dt <= 1440.0) {
+      if (std::isnan(Klock)) Klock = K;
+      EXPECT_EQ(K, Klock) << "d " << d;
+    }
+  }
+  EXPECT_EQ(team.limitViolations(), 0);
+  EXPECT_EQ(team.formations()[team.currentFormation()].name, "line");
+}
+
+TEST(Switching, TooShortASwitchIsLengthenedToStayInsideLimits) {
+  std::unique_ptr<Team> team;
+  const SwitchRun r = runSwitches(constantLeader(100.0, 0.002), {{300.0, "abreast", 40.0, PProfile::kCubic}}, 30.0,
+                                  1.0 / 60.0, 16, team);
+  EXPECT_EQ(team->eventTotal(EventKind::kSwitchLengthened), 1);
+  EXPECT_GT(r.lengthChosen, 40.0);
+  EXPECT_LE(r.maxDuring, 1e-3);
+  EXPECT_EQ(team->limitViolations(), 0);
+}
+
+TEST(Switching, OverlappingScheduleIsRejectedAtConstruction) {
+  TeamSpec spec = ft::basicSpec(constantLeader(60, 0), {ft::vee(), line()});
+  spec.schedule.push_back({300.0, "line", 500.0, PProfile::kCubic});
+  spec.schedule.push_back({600.0, "vee", 500.0, PProfile::kCubic});
+  try {
+    Team t(spec);
+    ADD_FAILURE();
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.path(), "schedule[2].at");
+  }
+}
