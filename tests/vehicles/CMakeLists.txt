@@ -1,4 +1,4 @@
 formations_add_test(formations_core_tests
   SOURCES test_arc.cpp test_leader_path.cpp test_static_formation.cpp test_admissible.cpp
-          test_switching.cpp test_leader_controller.cpp
+          test_switching.cpp test_leader_controller.cpp test_acquisition.cpp
   LIBS Formations::core)

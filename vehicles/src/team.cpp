@@ -18,6 +18,7 @@ using geometry::Pose2;
 constexpr std::size_t kEventCapacity = 4096;
 constexpr double kLimitSlack = 1e-9;  // relative, for rounding in limit checks
 constexpr double kPlanMargin = 1e-6;  // relative, switch plans keep this far inside the limits
+constexpr int kRetrySteps = 10;       // steps between acquisition planning attempts after a failure
 
 bool finite(double v) { return std::isfinite(v); }
 
@@ -55,6 +56,16 @@ const char* toString(EventKind kind) noexcept {
     case EventKind::kLockStarted: return "lock_started";
     case EventKind::kLockEnded: return "lock_ended";
     case EventKind::kLockHeld: return "lock_held";
+    case EventKind::kNoProjection: return "no_projection";
+    case EventKind::kAcquireStarted: return "acquire_started";
+    case EventKind::kAcquireReplanned: return "acquire_replanned";
+    case EventKind::kAcquireCompleted: return "acquire_completed";
+    case EventKind::kAcquireInfeasible: return "acquire_infeasible";
+    case EventKind::kAcquireConflict: return "acquire_conflict";
+    case EventKind::kConflictResolved: return "conflict_resolved";
+    case EventKind::kConflictUnresolved: return "conflict_unresolved";
+    case EventKind::kDisturbed: return "disturbed";
+    case EventKind::kReacquire: return "reacquire";
     case EventKind::kCount: break;
   }
   return "unknown";
@@ -132,8 +143,10 @@ Team::Team(TeamSpec spec) : spec_(std::move(spec)) {
   for (std::size_t i = 0; i < n; ++i) {
     const std::string path = "followers[" + std::to_string(i) + "]";
     followers_[i].type = findType(spec_.followers[i].type, path + ".type");
-    if (spec_.followers[i].pose)
-      throw ConfigError(path + ".pose", "acquiring a slot from a free pose is not supported yet; omit pose to start in the slot");
+    if (const auto& pose = spec_.followers[i].pose) {
+      if (!finite(pose->x) || !finite(pose->y) || !finite(pose->theta))
+        throw ConfigError(path + ".pose", "must be three finite numbers [x, y, heading]");
+    }
   }
 
   // --- schedule
@@ -198,6 +211,15 @@ Team::Team(TeamSpec spec) : spec_(std::move(spec)) {
     internal_[i].cursor = path_.firstIndex() - 1;
   }
   leaderControls_ = {admissible_.straightSpeeds().lo, 0.0};
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!spec_.followers[i].pose) continue;
+    // Starts elsewhere: acquires its slot (Hermite curve) from its first step on.
+    const control::VehicleLimits& lim = spec_.vehicleTypes[followers_[i].type].limits;
+    followers_[i].pose = *spec_.followers[i].pose;
+    followers_[i].controls = {std::clamp(leaderControls_.u, lim.u_min, lim.u_max), 0.0};
+    followers_[i].mode = FollowerMode::kAcquiring;
+    internal_[i].acquiring = true;
+  }
   events_.reserve(kEventCapacity);
 }
 
@@ -306,6 +328,7 @@ void Team::beginSwitch(PendingSwitch& pending) noexcept {
   auto feasible = [&](double length, bool store) {
     control::SpeedInterval speeds{leaderLimits.u_min, leaderLimits.u_max};
     for (std::size_t i = 0; i < n; ++i) {
+      if (internal_[i].acquiring) continue;  // it retargets instead
       const control::VehicleLimits& lim = spec_.vehicleTypes[followers_[i].type].limits;
       const control::SwitchProfile prof = profileOf(d0, d0 + length, internal_[i].slot, to.slots[i], pending.entry.profile);
       // Both static ends are part of the motion (the step that holds d0 or d1 has them too).
@@ -344,6 +367,11 @@ void Team::beginSwitch(PendingSwitch& pending) noexcept {
   double maxP1 = -std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < n; ++i) {
     Internal& in = internal_[i];
+    if (in.acquiring) {
+      in.slot = to.slots[i];
+      in.planned = false;  // plans again, for the new slot, next step
+      continue;
+    }
     in.sw = {true, d0, d0 + length, in.slot, to.slots[i], pending.entry.profile};
     followers_[i].mode = FollowerMode::kSwitching;
     maxP1 = std::max(maxP1, to.slots[i].p);
@@ -394,6 +422,16 @@ Controls Team::clampLeader(Controls req, double dt) noexcept {
   control::SpeedInterval iv{leaderLimits.u_min, leaderLimits.u_max};
   for (std::size_t i = 0; i < followers_.size(); ++i) {
     const Internal& in = internal_[i];
+    if (in.acquiring) {
+      // A committed curve needs u_L·|H'| inside the limits; the plan sampled |H'| with a
+      // margin of kAcquisitionMargin, of which half is kept here for the unsampled extremes.
+      if (in.planned) {
+        const control::VehicleLimits& lim = spec_.vehicleTypes[followers_[i].type].limits;
+        const double m = 0.5 * control::kAcquisitionMargin;
+        iv.restrictBy({lim.u_min * (1.0 + m), lim.u_max * (1.0 - m), lim.K_max}, in.plan.hMin, in.plan.hMax);
+      }
+      continue;
+    }
     if (!in.sw.active) {
       restrictStatic(iv, i, in.slot, d, dMax, c.K, d);
       continue;
@@ -451,10 +489,48 @@ void Team::advanceStaticRange(std::size_t i, const Slot& slot, double da, double
   in.cursor = j;
 }
 
-void Team::advanceFollower(std::size_t i, double dBegin, double L, double uL) noexcept {
+template <class Fn>
+void Team::advancePieces(std::size_t i, double a, double b, double uL, Fn&& unitControls) noexcept {
+  // Where the controls vary continuously, split [a, b] (leader distance) into sub-pieces and
+  // give each the constant arc whose length ∫u/u_L dd and turn ∫K·u/u_L dd match the ideal
+  // follower's (3-point Gauss–Legendre), so heading and distance are right to high order.
+  FollowerState& f = followers_[i];
+  const control::VehicleLimits& lim = spec_.vehicleTypes[f.type].limits;
+  const int m = spec_.piecesPerStep;
+  const double h = (b - a) / m;
+  for (int k = 0; k < m; ++k) {
+    const double pa = a + k * h;
+    double length = 0.0, turn = 0.0;
+    bool ok = true;
+    for (int g = 0; g < 3 && ok; ++g) {
+      const std::optional<Controls> c = unitControls(pa + kGaussX[g] * h);
+      ok = c.has_value();
+      if (ok) {
+        length += kGaussW[g] * c->u * h;
+        turn += kGaussW[g] * c->K * c->u * h;
+      }
+    }
+    if (!ok || !(length > 0.0)) {
+      // Safe command: keep the previous controls rather than stop or reverse.
+      report(EventKind::kSpeedRatioNonPositive, static_cast<int>(i), pa, 0.0);
+      f.pose = geometry::advanceArc(f.pose, f.controls.K, f.controls.u * h / uL);
+      continue;
+    }
+    const Controls c{uL * length / h, turn / length};
+    f.pose = geometry::advanceArc(f.pose, c.K, length);
+    f.controls = c;
+    if (!lim.admits(c, kLimitSlack)) report(EventKind::kLimitViolation, static_cast<int>(i), c.u, c.K);
+  }
+}
+
+void Team::advanceFollower(std::size_t i, double dBegin, double L, double uL, double dt) noexcept {
   Internal& in = internal_[i];
   FollowerState& f = followers_[i];
   const double dEnd = dBegin + L;
+  if (in.acquiring) {
+    advanceAcquiring(i, dBegin, L, uL, dt);
+    return;
+  }
   if (!in.sw.active) {
     advanceStaticRange(i, in.slot, dBegin, dEnd, uL);
     f.reference = in.slot;
@@ -464,40 +540,12 @@ void Team::advanceFollower(std::size_t i, double dBegin, double L, double uL) no
   if (dBegin < sw.d0) advanceStaticRange(i, sw.from, dBegin, std::min(dEnd, sw.d0), uL);
 
   const double a = std::max(dBegin, sw.d0), b = std::min(dEnd, sw.d1);
+  const control::SwitchProfile prof = profileOf(sw.d0, sw.d1, sw.from, sw.to, sw.profile);
   if (b > a) {
-    // Inside the switch the controls vary continuously: split into sub-pieces and give each
-    // the constant arc whose length ∫Q dd and turn ∫K·Q dd match the ideal follower's
-    // (3-point Gauss–Legendre), so heading and distance are right to high order.
-    const control::SwitchProfile prof = profileOf(sw.d0, sw.d1, sw.from, sw.to, sw.profile);
-    const control::VehicleLimits& lim = spec_.vehicleTypes[f.type].limits;
-    const int m = spec_.piecesPerStep;
-    const double h = (b - a) / m;
-    for (int k = 0; k < m; ++k) {
-      const double pa = a + k * h;
-      double length = 0.0, turn = 0.0;
-      bool ok = true;
-      for (int g = 0; g < 3; ++g) {
-        const double dd = pa + kGaussX[g] * h;
-        const control::CurvilinearJet jet = prof.at(dd);
-        const double KL = path_.curvatureAt(dd + jet.p);
-        const auto c = control::dynamicControls(1.0, KL, jet);
-        if (!c) {
-          ok = false;
-          break;
-        }
-        length += kGaussW[g] * c->u * h;
-        turn += kGaussW[g] * c->K * c->u * h;
-      }
-      if (!ok) {
-        report(EventKind::kSpeedRatioNonPositive, static_cast<int>(i), pa, 0.0);
-        f.pose = geometry::advanceArc(f.pose, f.controls.K, f.controls.u * h / uL);
-        continue;
-      }
-      const Controls c{uL * length / h, turn / length};
-      f.pose = geometry::advanceArc(f.pose, c.K, length);
-      f.controls = c;
-      if (!lim.admits(c, kLimitSlack)) report(EventKind::kLimitViolation, static_cast<int>(i), c.u, c.K);
-    }
+    advancePieces(i, a, b, uL, [&](double dd) {
+      const control::CurvilinearJet jet = prof.at(dd);
+      return control::dynamicControls(1.0, path_.curvatureAt(dd + jet.p), jet);
+    });
   }
 
   if (dEnd >= sw.d1) {
@@ -505,13 +553,224 @@ void Team::advanceFollower(std::size_t i, double dBegin, double L, double uL) no
     in.sw.active = false;
     in.slot = target;
     f.mode = FollowerMode::kStatic;
-    in.cursor = path_.find(std::max(dBegin, target.p + sw.d1));
+    in.cursor = path_.find(std::max(dBegin, sw.d1) + target.p);
     if (dEnd > sw.d1) advanceStaticRange(i, target, std::max(dBegin, sw.d1), dEnd, uL);
     f.reference = target;
     return;
   }
-  const control::CurvilinearJet jet = profileOf(sw.d0, sw.d1, sw.from, sw.to, sw.profile).at(dEnd);
+  const control::CurvilinearJet jet = prof.at(dEnd);
   f.reference = {jet.p, jet.q};
+}
+
+void Team::advanceAcquiring(std::size_t i, double dBegin, double L, double uL, double dt) noexcept {
+  Internal& in = internal_[i];
+  FollowerState& f = followers_[i];
+  const control::VehicleLimits& lim = spec_.vehicleTypes[f.type].limits;
+  f.reference = in.slot;
+  if (!in.planned) {
+    // Approaching the leader (no projection point yet) or waiting for a feasible/conflict-free
+    // curve: drive by time with controls inside the limits.
+    Controls c;
+    auto pursue = [&](const Eigen::Vector2d& target) {
+      const Eigen::Vector2d to = target - f.pose.position();
+      const double alpha = geometry::wrapAngle(std::atan2(to.y(), to.x()) - f.pose.theta);
+      return 2.0 * std::sin(alpha) / std::max(to.norm(), 1e-9);  // pure-pursuit curvature
+    };
+    if (!path_.project(f.pose.position(), -std::numeric_limits<double>::infinity(), path_.endS())) {
+      // No projection point: pure pursuit of the leader's position at the slowest speed, so
+      // that the leader comes closer and passes it (paper III.B, "moves towards the leader").
+      c = {lim.u_min, pursue(path_.endPose().position())};
+    } else {
+      // No curve yet (limits or conflicts): home on a point one turning radius ahead of the
+      // slot, at the slot's speed plus a catch-up term, so the next plan starts closer.
+      const geometry::Pose2 slot = slotPose(path_.endS() + in.slot.p, in.slot.q);
+      const Eigen::Vector2d aim = slot.position() + slot.tangent() / lim.K_max;
+      const double along = (slot.position() - f.pose.position()).dot(slot.tangent());
+      const double N = 1.0 - in.slot.q * leaderControls_.K;
+      c = {uL * std::max(N, 0.0) + 0.05 * along, pursue(aim)};
+    }
+    c.u = std::clamp(c.u, lim.u_min, lim.u_max);
+    c.K = std::clamp(c.K, -lim.K_max, lim.K_max);
+    f.pose = geometry::advanceArc(f.pose, c.K, c.u * dt);
+    f.controls = c;
+    return;
+  }
+  const control::AcquisitionPlan& plan = in.plan;
+  const double dEnd = dBegin + L, d1 = plan.d0 + plan.length;
+  const double a = std::max(dBegin, plan.d0), b = std::min(dEnd, d1);
+  if (b > a) {
+    advancePieces(i, a, b, uL, [&](double dd) {
+      return control::hermiteControls(1.0, plan.curve, plan.length, (dd - plan.d0) / plan.length);
+    });
+  }
+  if (dEnd >= d1) {
+    in.acquiring = false;
+    in.planned = false;
+    f.mode = FollowerMode::kStatic;
+    in.cursor = path_.find(d1 + in.slot.p);
+    if (dEnd > d1) advanceStaticRange(i, in.slot, d1, dEnd, uL);
+    report(EventKind::kAcquireCompleted, static_cast<int>(i), slotError(i).first, plan.length);
+  }
+}
+
+geometry::Pose2 Team::slotPose(double s, double q) const noexcept {
+  // Behind the leader the recorded path; ahead of it the arc of the leader's current controls.
+  geometry::Pose2 base = s <= path_.endS() ? path_.poseAt(s)
+                                           : geometry::advanceArc(path_.endPose(), leaderControls_.K, s - path_.endS());
+  const Eigen::Vector2d x = base.position() + q * base.normal();
+  return {x.x(), x.y(), base.theta};
+}
+
+std::pair<double, double> Team::slotError(std::size_t i) const noexcept {
+  const FollowerState& f = followers_[i];
+  const double s = path_.endS() + f.reference.p;
+  const Eigen::Vector2d x = path_.pointAt(s, f.reference.q);
+  return {(f.pose.position() - x).norm(), geometry::wrapAngle(f.pose.theta - path_.poseAt(s).theta)};
+}
+
+const control::AcquisitionPlan* Team::acquisition(std::size_t i) const noexcept {
+  return internal_[i].acquiring && internal_[i].planned ? &internal_[i].plan : nullptr;
+}
+
+geometry::Pose2 Team::predictPose(int v, double d) const noexcept {
+  const double now = path_.endS();
+  if (v < 0) return geometry::advanceArc(path_.endPose(), leaderControls_.K, d - now);
+  const std::size_t i = static_cast<std::size_t>(v);
+  const Internal& in = internal_[i];
+  const FollowerState& f = followers_[i];
+  if (in.acquiring) {
+    if (in.planned) {
+      if (d <= in.plan.d0 + in.plan.length) return in.plan.poseAt(d);
+      return slotPose(d + in.slot.p, in.slot.q);
+    }
+    const double uL = std::max(leaderControls_.u, 1e-9);
+    return geometry::advanceArc(f.pose, f.controls.K, f.controls.u * (d - now) / uL);
+  }
+  if (in.sw.active) {
+    const control::CurvilinearJet jet = profileOf(in.sw.d0, in.sw.d1, in.sw.from, in.sw.to, in.sw.profile).at(d);
+    return slotPose(d + jet.p, jet.q);
+  }
+  return slotPose(d + in.slot.p, in.slot.q);
+}
+
+void Team::disturb(std::size_t i, double dx, double dy, double dtheta) noexcept {
+  if (i >= followers_.size() || !finite(dx) || !finite(dy) || !finite(dtheta)) return;
+  followers_[i].pose.x += dx;
+  followers_[i].pose.y += dy;
+  followers_[i].pose.theta += dtheta;
+  report(EventKind::kDisturbed, static_cast<int>(i), dx, dy);
+}
+
+bool Team::tryPlan(std::size_t i, bool replan) noexcept {
+  Internal& in = internal_[i];
+  FollowerState& f = followers_[i];
+  const double d = path_.endS();
+  if (!path_.project(f.pose.position(), -std::numeric_limits<double>::infinity(), d)) {
+    if (!in.episodeReported) report(EventKind::kNoProjection, static_cast<int>(i), f.pose.x, f.pose.y);
+    in.episodeReported = true;
+    in.planned = false;
+    return false;
+  }
+  control::AcquisitionRequest r;
+  r.follower = f.pose;
+  const control::VehicleLimits& lim = spec_.vehicleTypes[f.type].limits;
+  // Speed continuity at τ = 0, kept just inside the plan's margin so that a follower at a
+  // speed limit can still plan (a jump of at most 2·kAcquisitionMargin relative).
+  const double m2 = 2.0 * control::kAcquisitionMargin;
+  r.followerSpeed = std::clamp(f.controls.u, lim.u_min * (1.0 + m2), lim.u_max * (1.0 - m2));
+  r.limits = lim;
+  r.p = in.slot.p;
+  r.q = in.slot.q;
+  r.uL = leaderControls_.u;
+  r.KL = leaderControls_.K;
+  r.minLength = 1.0;
+  // Long curves around a turning leader only loop: look no farther than 30 times the distance
+  // to the slot (plus a floor for nearby slots).
+  const Eigen::Vector2d slotNow = path_.pointAt(d + in.slot.p, in.slot.q);
+  r.maxLength = 500.0 + 30.0 * (slotNow - f.pose.position()).norm();
+  const auto base = control::planAcquisition(path_, r);
+  if (!base) {
+    if (!in.episodeReported) report(EventKind::kAcquireInfeasible, static_cast<int>(i), in.slot.p, in.slot.q);
+    in.episodeReported = true;
+    if (!replan) in.planned = false;
+    return false;
+  }
+  // Collision resolution: reshape the curve (|R1|, |R4|) and lengthen Δd, in this order, and
+  // take the first variant that conflicts with nobody.
+  struct Variant { double r1, r4, stretch; };
+  static constexpr Variant kVariants[] = {{1, 1, 1},     {1, 1, 1.5},   {0.6, 1, 1},   {1.6, 1, 1},
+                                          {1, 0.6, 1},   {1, 1.6, 1},   {1, 1, 2.5},   {0.6, 0.6, 1.5},
+                                          {1.6, 1.6, 1.5}, {1, 1, 4},   {0.6, 1.6, 2.5}, {1, 1, 6}};
+  std::optional<std::pair<int, double>> firstConflict;
+  std::optional<control::AcquisitionPlan> chosen;
+  int variant = 0;
+  for (const Variant& v : kVariants) {
+    std::optional<control::AcquisitionPlan> plan = base;
+    if (variant > 0) {
+      r.r1Scale = v.r1;
+      r.r4Scale = v.r4;
+      r.minLength = base->length * v.stretch;
+      plan = control::planAcquisition(path_, r);
+    }
+    if (plan) {
+      const auto conflict = checker_ ? checker_->firstConflict(*this, i, *plan) : std::nullopt;
+      if (!conflict) {
+        chosen = plan;
+        break;
+      }
+      if (!firstConflict) firstConflict = conflict;
+    }
+    if (!checker_) break;
+    ++variant;
+  }
+  if (firstConflict && !in.episodeReported)
+    report(EventKind::kAcquireConflict, static_cast<int>(i), firstConflict->first, firstConflict->second);
+  if (!chosen) {
+    // Stagger: keep the current motion (or the curve already committed) and try again next step.
+    if (!in.episodeReported)
+      report(EventKind::kConflictUnresolved, static_cast<int>(i), firstConflict ? firstConflict->first : 0,
+             firstConflict ? firstConflict->second : d);
+    in.episodeReported = true;
+    return false;
+  }
+  if (firstConflict) report(EventKind::kConflictResolved, static_cast<int>(i), variant, chosen->length);
+  in.plan = *chosen;
+  in.planned = true;
+  in.episodeReported = false;
+  report(replan ? EventKind::kAcquireReplanned : EventKind::kAcquireStarted, static_cast<int>(i), chosen->d0,
+         chosen->length);
+  return true;
+}
+
+void Team::updateAcquisitions() noexcept {
+  const double d = path_.endS();
+  for (std::size_t i = 0; i < followers_.size(); ++i) {
+    Internal& in = internal_[i];
+    FollowerState& f = followers_[i];
+    if (!in.acquiring && !in.sw.active) {
+      const auto [ep, et] = slotError(i);
+      if ((spec_.reacquireDistance > 0.0 && ep > spec_.reacquireDistance) ||
+          (spec_.reacquireHeading > 0.0 && std::abs(et) > spec_.reacquireHeading)) {
+        report(EventKind::kReacquire, static_cast<int>(i), ep, et);
+        in.acquiring = true;
+        in.planned = false;
+        in.episodeReported = false;
+        f.mode = FollowerMode::kAcquiring;
+      }
+    }
+    if (!in.acquiring) continue;
+    if (in.retryIn > 0) {
+      --in.retryIn;
+      continue;
+    }
+    if (!in.planned) {
+      // After a failure, planning is retried every kRetrySteps steps, not every step.
+      if (!tryPlan(i, false)) in.retryIn = kRetrySteps;
+    } else if (in.plan.KL != leaderControls_.K && in.plan.d0 + in.plan.length + in.slot.p > d) {
+      // The leader's predicted path moved under the target: replan from the current pose (III.B).
+      tryPlan(i, true);
+    }
+  }
 }
 
 void Team::step(double dt) noexcept {
@@ -520,6 +779,7 @@ void Team::step(double dt) noexcept {
   const double t0 = t_;
   t_ += dt;
   updateSchedule(dt);
+  updateAcquisitions();
 
   control::LeaderState st;
   st.pose = path_.endPose();
@@ -538,7 +798,7 @@ void Team::step(double dt) noexcept {
   leaderControls_ = c;
   const double dBegin = path_.endS(), L = c.u * dt;
   path_.append(c.K, L, c.u);
-  for (std::size_t i = 0; i < followers_.size(); ++i) advanceFollower(i, dBegin, L, c.u);
+  for (std::size_t i = 0; i < followers_.size(); ++i) advanceFollower(i, dBegin, L, c.u, dt);
 
   if (switchRunning_ && path_.endS() >= switchEnd_) {
     switchRunning_ = false;

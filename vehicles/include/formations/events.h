@@ -18,6 +18,16 @@ enum class EventKind : std::uint8_t {
   kLockStarted,           ///< the leader's curvature is locked for a switch; value = {d, K}
   kLockEnded,             ///< the curvature lock was released; value = {d, K}
   kLockHeld,              ///< the leader asked for another curvature during a lock; value = {K requested, K held}
+  kNoProjection,          ///< a follower has no projection point on the leader's path and approaches the leader; value = {x, y}
+  kAcquireStarted,        ///< a follower committed a Hermite acquisition; value = {d0, Δd}
+  kAcquireReplanned,      ///< the leader's curvature changed and the acquisition was replanned; value = {d0, Δd}
+  kAcquireCompleted,      ///< a follower reached its slot and is static; value = {err_pos at completion (m), Δd}
+  kAcquireInfeasible,     ///< no Hermite curve within limits was found this step (it keeps its motion); value = {p, q}
+  kAcquireConflict,       ///< a candidate curve would collide; value = {other vehicle (−1 leader), d of first overlap}
+  kConflictResolved,      ///< a conflict was resolved by reshaping/lengthening/delaying; value = {variant, Δd}
+  kConflictUnresolved,    ///< no conflict-free curve this step: the start is staggered; value = {other vehicle, d}
+  kDisturbed,             ///< a follower's pose was moved from outside; value = {dx or dθ, dy}
+  kReacquire,             ///< a static follower left its slot by more than the tolerance; value = {err_pos, err_theta}
   kCount
 };
 

@@ -1,6 +1,7 @@
 #pragma once
 /// @file A leader and its followers: the pure core of the formation method (no Bullet).
 #include <formations/control/admissible.h>
+#include <formations/control/hermite.h>
 #include <formations/control/leader_controller.h>
 #include <formations/control/limits.h>
 #include <formations/events.h>
@@ -69,7 +70,9 @@ struct TeamSpec {
   std::vector<FollowerSpec> followers;
   std::vector<ScheduleEntry> schedule;  ///< first entry (at = 0) picks the initial formation
   double historyMargin = 50.0;          ///< leader history kept beyond the farthest follower, m
-  int piecesPerStep = 16;               ///< sub-pieces per step for varying controls (switching)
+  int piecesPerStep = 16;               ///< sub-pieces per step for varying controls (switching, acquiring)
+  double reacquireDistance = 1.0;       ///< a static follower farther than this from its slot re-acquires it, m (<= 0: never)
+  double reacquireHeading = 0.1;        ///< ... or whose heading differs by more than this, rad (<= 0: never)
 };
 
 /// Bad configuration: names the field (JSON-style path, e.g. `formations.vee[3][1]`) and what
@@ -89,6 +92,20 @@ class ConfigError : public std::runtime_error {
 enum class FollowerMode : std::uint8_t { kStatic, kSwitching, kAcquiring };
 /// Name of a mode as written in telemetry (`static`, `switching`, `acquiring`).
 const char* toString(FollowerMode mode) noexcept;
+
+class Team;
+
+/// Checks candidate acquisition curves against the rest of the team before a follower commits
+/// to one (the Bullet adapter implements it with Bullet's collision world).
+class PlanChecker {
+ public:
+  virtual ~PlanChecker() = default;
+  /// The first vehicle (−1 = leader, 0.. followers) that `follower` would overlap if it drove
+  /// `plan` while every other vehicle moves as Team::predictPose says, with the leader distance
+  /// at which the overlap happens; std::nullopt if none.
+  virtual std::optional<std::pair<int, double>> firstConflict(const Team& team, std::size_t follower,
+                                                              const control::AcquisitionPlan& plan) = 0;
+};
 
 /// A follower's state after a step.
 struct FollowerState {
@@ -113,6 +130,20 @@ class Team {
   /// Requests a switch to formation `name` starting at leader distance d0 over Δd (m).
   /// Throws ConfigError for an unknown formation or a bad distance.
   void requestSwitch(const ScheduleEntry& entry);
+
+  /// Moves follower i by (dx, dy) m and dθ rad in the world frame, as a disturbance from outside.
+  /// A static follower then re-acquires its slot if it is off by more than the tolerances.
+  void disturb(std::size_t i, double dx, double dy, double dtheta) noexcept;
+  /// Sets the checker used before committing acquisition curves (nullptr: no checking). Not owned.
+  void setPlanChecker(PlanChecker* checker) noexcept { checker_ = checker; }
+  /// Where vehicle v (−1 = leader) will be when the leader reaches distance d (m, >= now),
+  /// assuming the leader keeps its current controls: static followers hold their slots, switching
+  /// ones follow their profile, acquiring ones their committed curve, others keep their controls.
+  geometry::Pose2 predictPose(int v, double d) const noexcept;
+  /// The committed acquisition of follower i, or nullptr when it is not on one.
+  const control::AcquisitionPlan* acquisition(std::size_t i) const noexcept;
+  /// Distance (m) and heading difference (rad) of follower i from its reference now.
+  std::pair<double, double> slotError(std::size_t i) const noexcept;
 
   /// Number of steps taken.
   std::int64_t stepCount() const noexcept { return step_; }
@@ -165,9 +196,14 @@ class Team {
   };
   struct Internal {
     geometry::LeaderPath::Index cursor = 0;
-    Slot slot;       // static slot (the start slot while switching)
+    Slot slot;       // static slot (the start slot while switching; the target while acquiring)
     Switch sw;       // switch plan, when switching
     double qMin = 1.0, qMax = 1.0;  // range of Q (Eq. 6) over the switch
+    bool acquiring = false;         // on a Hermite curve, approaching, or waiting for one
+    bool planned = false;           // `plan` is committed
+    bool episodeReported = false;   // no-projection / infeasible / conflict already reported
+    int retryIn = 0;                // steps until the next planning attempt after a failure
+    control::AcquisitionPlan plan;
   };
   struct Lock {
     bool active = false;
@@ -182,13 +218,19 @@ class Team {
 
   void report(EventKind kind, int follower, double a = 0.0, double b = 0.0) noexcept;
   control::Controls clampLeader(control::Controls request, double dt) noexcept;
-  void advanceFollower(std::size_t i, double dBegin, double L, double uL) noexcept;
+  void advanceFollower(std::size_t i, double dBegin, double L, double uL, double dt) noexcept;
   void updateSchedule(double dt) noexcept;
   void beginSwitch(PendingSwitch& pending) noexcept;
   void advanceStaticRange(std::size_t i, const Slot& slot, double da, double db, double uL) noexcept;
   void restrictStatic(control::SpeedInterval& iv, std::size_t i, const Slot& slot, double da, double db,
                       double Knew, double dNew) const noexcept;
   void delayPending(std::size_t k, double newAt) noexcept;
+  void updateAcquisitions() noexcept;
+  bool tryPlan(std::size_t i, bool replan) noexcept;
+  void advanceAcquiring(std::size_t i, double dBegin, double L, double uL, double dt) noexcept;
+  template <class Fn>
+  void advancePieces(std::size_t i, double a, double b, double uL, Fn&& unitControls) noexcept;
+  geometry::Pose2 slotPose(double s, double q) const noexcept;
   double minSlotP(int formation) const noexcept;
   bool curvatureConstant(double sa, double sb, double K) const noexcept;
 
@@ -202,6 +244,7 @@ class Team {
   int formation_ = 0;
   std::vector<PendingSwitch> pending_;  // sorted by start
   std::size_t nextPending_ = 0;
+  PlanChecker* checker_ = nullptr;
   Lock lock_;
   bool lockHeldReported_ = false;
   bool switchRunning_ = false;

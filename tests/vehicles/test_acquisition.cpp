@@ -1,0 +1,182 @@
+#include <formations/control/hermite.h>
+#include <formations/geometry/arc.h>
+#include <formations/team.h>
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "team_fixture.h"
+
+using namespace formations;
+namespace ft = formations::testing;
+
+TEST(Hermite, ControlsMatchFiniteDifferencesOfTheCurve) {
+  std::mt19937_64 rng(41);
+  std::uniform_real_distribution<double> c(-300.0, 300.0), len(50.0, 800.0), tau(0.01, 0.99), uL(20.0, 100.0);
+  for (int k = 0; k < 300; ++k) {
+    control::HermiteCurve h{{c(rng), c(rng)}, {c(rng), c(rng)}, {c(rng), c(rng)}, {c(rng), c(rng)}};
+    const double L = len(rng), t = tau(rng), u = uL(rng);
+    const auto ctl = control::hermiteControls(u, h, L, t);
+    ASSERT_TRUE(ctl);
+    // The follower's position as a function of the leader distance d = d0 + τ·Δd, differenced
+    // in d (h = 1e-3·Δd) with Richardson extrapolation; the leader moves at u, so speed = u·|dX/dd|.
+    auto X = [&](double dd) { return h.point(dd / L); };
+    const double d = t * L, e = 1e-3 * L;
+    auto derivs = [&](double step, Eigen::Vector2d& v, Eigen::Vector2d& a) {
+      v = (X(d + step) - X(d - step)) / (2 * step);
+      a = (X(d + step) - 2 * X(d) + X(d - step)) / (step * step);
+    };
+    Eigen::Vector2d v1, a1, v2, a2;
+    derivs(e, v1, a1);
+    derivs(2 * e, v2, a2);
+    const Eigen::Vector2d v = (4 * v1 - v2) / 3, a = (4 * a1 - a2) / 3;
+    const double speed = v.norm();
+    EXPECT_NEAR(ctl->u, u * speed, 1e-8 * u * speed);
+    EXPECT_NEAR(ctl->K, (v.x() * a.y() - v.y() * a.x()) / std::pow(speed, 3), 1e-7 * std::abs(ctl->K) + 1e-12);
+  }
+}
+
+TEST(Hermite, PlanIsTheShortestWithinLimitsAndSpeedContinuous) {
+  geometry::LeaderPath path(geometry::Pose2{0, 0, 0}, 0.0);
+  path.append(0.002, 50.0, 60.0);
+  control::AcquisitionRequest r;
+  r.follower = {-150.0, 90.0, -0.8};
+  r.followerSpeed = 45.0;
+  r.limits = {30.0, 120.0, 0.01};
+  r.p = -60.0;
+  r.q = -60.0;
+  r.uL = 60.0;
+  r.KL = 0.002;
+  const auto plan = control::planAcquisition(path, r);
+  ASSERT_TRUE(plan);
+  // Dense independent check of the limits (4096 points, not the planner's 256).
+  for (int k = 0; k <= 4096; ++k) {
+    const auto c = control::hermiteControls(r.uL, plan->curve, plan->length, k / 4096.0);
+    ASSERT_TRUE(c);
+    EXPECT_LE(std::abs(c->K), r.limits.K_max);
+    EXPECT_GE(c->u, r.limits.u_min);
+    EXPECT_LE(c->u, r.limits.u_max);
+  }
+  // Speed continuous at both ends (ERRATA on R1 and R4): u(0) = the follower's speed, u(1) = u_L·N1.
+  EXPECT_NEAR(control::hermiteControls(r.uL, plan->curve, plan->length, 0.0)->u, 45.0, 1e-9);
+  EXPECT_NEAR(control::hermiteControls(r.uL, plan->curve, plan->length, 1.0)->u, 60.0 * (1 + 60.0 * 0.002), 1e-9);
+  // Starts at the follower, heading along it; ends in the slot on the predicted arc.
+  EXPECT_NEAR((plan->curve.P1 - r.follower.position()).norm(), 0.0, 1e-12);
+  const geometry::Pose2 start = plan->poseAt(plan->d0);
+  EXPECT_NEAR(geometry::wrapAngle(start.theta - r.follower.theta), 0.0, 1e-12);
+  const geometry::Pose2 leaderThen = geometry::advanceArc(path.endPose(), 0.002, plan->length + r.p);
+  const Eigen::Vector2d slot = leaderThen.position() + r.q * leaderThen.normal();
+  EXPECT_NEAR((plan->curve.P4 - slot).norm(), 0.0, 1e-9);
+  // Shortest: a clearly shorter curve breaks a limit somewhere.
+  control::AcquisitionRequest shorter = r;
+  shorter.maxLength = plan->length * 0.97;
+  EXPECT_FALSE(control::planAcquisition(path, shorter));
+  RecordProperty("chosen_length_m", std::to_string(plan->length));
+}
+
+namespace {
+
+struct AcquireRun {
+  double maxCompletionErr = 0.0;
+  double maxStaticErrAfter = 0.0;
+  int completed = 0;
+};
+
+AcquireRun runAcquisition(TeamSpec spec, double seconds, std::unique_ptr<Team>& holder) {
+  holder = std::make_unique<Team>(spec);
+  Team& team = *holder;
+  ft::Observer obs(team);
+  AcquireRun r;
+  const double dt = 1.0 / 60.0;
+  std::vector<bool> done(spec.followers.size(), false);
+  for (int k = 0; k < static_cast<int>(seconds / dt); ++k) {
+    team.clearEvents();
+    team.step(dt);
+    obs.afterStep(team, dt);
+    for (const Event& e : team.events()) {
+      if (e.kind == EventKind::kAcquireCompleted) {
+        ++r.completed;
+        done[e.follower] = true;
+        // Completion error recomputed independently from the rebuilt path.
+        const Slot s = team.followers()[e.follower].reference;
+        r.maxCompletionErr = std::max(r.maxCompletionErr, obs.error(team, e.follower, s.p, s.q));
+      }
+    }
+    for (std::size_t i = 0; i < done.size(); ++i) {
+      if (!done[i] || team.followers()[i].mode != FollowerMode::kStatic) continue;
+      const Slot s = team.followers()[i].reference;
+      r.maxStaticErrAfter = std::max(r.maxStaticErrAfter, obs.error(team, i, s.p, s.q));
+    }
+  }
+  EXPECT_EQ(team.limitViolations(), 0);
+  return r;
+}
+
+}  // namespace
+
+TEST(Acquisition, FromRandomPosesBehindAndBesideTheLeader) {
+  for (std::uint64_t seed : {1u, 2u, 3u}) {
+    for (double K : {0.0, 0.002}) {
+      std::mt19937_64 rng(seed);
+      std::uniform_real_distribution<double> x(-700.0, -100.0), y(-300.0, 300.0), th(-1.2, 1.2);
+      TeamSpec spec = ft::basicSpec(std::make_shared<control::ScriptController>(
+          std::vector<control::ScriptSegment>{{1.0, 60.0, K}}));
+      spec.leaderPose = {0, 0, 0};
+      for (auto& f : spec.followers) f.pose = geometry::Pose2{x(rng), y(rng), th(rng)};
+      std::unique_ptr<Team> team;
+      const AcquireRun r = runAcquisition(spec, 150.0, team);
+      EXPECT_EQ(r.completed, 5) << "seed " << seed << " K " << K;
+      EXPECT_LE(r.maxCompletionErr, 1e-2) << "seed " << seed;
+      EXPECT_LE(r.maxStaticErrAfter, 1e-2);
+      for (const auto& f : team->followers()) EXPECT_EQ(f.mode, FollowerMode::kStatic);
+      std::printf("acquire seed %d K %g: completion error %.3g m\n", int(seed), K, r.maxCompletionErr);
+    }
+  }
+}
+
+TEST(Acquisition, NoProjectionFirstApproachesTheLeader) {
+  // A follower far ahead of the leader, facing it: no normal of the past path passes through it.
+  TeamSpec spec = ft::basicSpec(std::make_shared<control::ScriptController>(
+      std::vector<control::ScriptSegment>{{1.0, 60.0, 0.0}}));
+  spec.leaderPose = {0, 0, 0};
+  spec.followers[0].pose = geometry::Pose2{800.0, 150.0, 3.0};
+  std::unique_ptr<Team> team;
+  const AcquireRun r = runAcquisition(spec, 200.0, team);
+  EXPECT_EQ(team->eventTotal(EventKind::kNoProjection), 1);
+  EXPECT_GE(team->eventTotal(EventKind::kAcquireStarted), 1);
+  EXPECT_EQ(r.completed, 1);
+  EXPECT_LE(r.maxCompletionErr, 1e-2);
+}
+
+TEST(Acquisition, ReplansWhenTheLeaderTurns) {
+  TeamSpec spec = ft::basicSpec(std::make_shared<control::ScriptController>(
+      std::vector<control::ScriptSegment>{{4.0, 60.0, 0.0}, {6.0, 60.0, 0.003}, {100.0, 60.0, -0.002}}));
+  spec.leaderPose = {0, 0, 0};
+  spec.followers[2].pose = geometry::Pose2{-500.0, 350.0, -0.5};
+  std::unique_ptr<Team> team;
+  const AcquireRun r = runAcquisition(spec, 120.0, team);
+  EXPECT_GE(team->eventTotal(EventKind::kAcquireReplanned), 1);
+  EXPECT_EQ(r.completed, 1);
+  EXPECT_LE(r.maxCompletionErr, 1e-2);
+  std::printf("replanned acquisition: completion error %.3g m\n", r.maxCompletionErr);
+}
+
+TEST(Acquisition, DisturbedFollowerReacquiresItsSlot) {
+  TeamSpec spec = ft::basicSpec(std::make_shared<control::ScriptController>(
+      std::vector<control::ScriptSegment>{{1.0, 70.0, 0.001}}));
+  Team team(spec);
+  ft::Observer obs(team);
+  const double dt = 1.0 / 60.0;
+  for (int k = 0; k < 600; ++k) {
+    if (k == 100) team.disturb(1, 8.0, -5.0, 0.3);
+    team.step(dt);
+    obs.afterStep(team, dt);
+  }
+  EXPECT_EQ(team.eventTotal(EventKind::kDisturbed), 1);
+  EXPECT_EQ(team.eventTotal(EventKind::kReacquire), 1);
+  EXPECT_EQ(team.eventTotal(EventKind::kAcquireCompleted), 1);
+  const Slot s = spec.formations[0].slots[1];
+  EXPECT_LE(obs.error(team, 1, s.p, s.q), 1e-2);
+  EXPECT_EQ(team.followers()[1].mode, FollowerMode::kStatic);
+  EXPECT_EQ(team.limitViolations(), 0);
+}
