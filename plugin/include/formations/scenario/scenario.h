@@ -4,6 +4,8 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
+#include <memory>
 #include <stdexcept>
 #include <string>
 
@@ -33,6 +35,14 @@ struct Scenario {
   bool virtualLeader = false;  ///< "leader.virtual" (optional): the leader has no body
   TeamSpec team;               ///< everything else, ready for Team's constructor
   std::filesystem::path file;  ///< where it was loaded from (or the name given to parseScenario)
+  /// Makes a new leader controller in its initial state. Controllers keep state (script cursor,
+  /// PID integral), so `team.controller` serves one Team; use freshTeamSpec() for any further one.
+  std::function<std::shared_ptr<control::LeaderController>()> makeController;
+
+  /// A copy of `team` with a controller of its own (from makeController), for one more Team.
+  TeamSpec freshTeamSpec() const;
+  /// Number of fixed steps the run takes: round(duration / dt), >= 1.
+  std::int64_t steps() const noexcept;
 };
 
 /// Reads and validates a scenario file; throws ScenarioError (also for I/O errors) naming the file

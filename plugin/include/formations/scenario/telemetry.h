@@ -37,10 +37,14 @@ class TelemetryWriter {
   void write(const Team& team);
   /// Flushes, closes and renames to the final name. Safe to call twice.
   void close();
-  /// Rows written so far.
+  /// Rows written so far (not counting the header).
   std::int64_t rows() const noexcept { return rows_; }
+  /// The final file name.
+  const std::filesystem::path& path() const noexcept { return path_; }
 
  private:
+  void flush();
+
   std::filesystem::path path_, tmp_;
   std::FILE* file_ = nullptr;
   std::string buffer_;
@@ -52,8 +56,14 @@ class SummaryBuilder {
  public:
   /// Records the errors of the team's current state.
   void observe(const Team& team);
-  /// Writes `path` atomically: per follower max and final err_pos, err_theta; event totals;
-  /// vehicle contacts; leader clamp steps; limit violations; steps; wall time (s).
+  /// Largest err_pos (m) observed over all followers in `mode`.
+  double maxErrPos(FollowerMode mode) const noexcept;
+  /// Largest |err_theta| (rad) observed over all followers.
+  double maxErrTheta() const noexcept;
+  /// Writes `path` atomically: per follower max and final err_pos, err_theta (rad, the final one
+  /// signed) and max err_pos by mode; event totals by toString(EventKind); vehicle contact steps
+  /// and pairs; leader clamp and lock-held steps; limit violations; steps; simulated and wall
+  /// time (s); whether the run was interrupted. Throws std::runtime_error naming the file.
   void write(const std::filesystem::path& path, const Team& team, const std::string& scenarioName,
              std::int64_t contactSteps, std::int64_t contactPairs, double wallSeconds,
              bool interrupted) const;
@@ -61,9 +71,10 @@ class SummaryBuilder {
  private:
   struct PerFollower {
     double maxErrPos = 0.0, maxErrTheta = 0.0, finalErrPos = 0.0, finalErrTheta = 0.0;
-    double maxErrPosStatic = 0.0, maxErrPosSwitching = 0.0;
+    double maxErrPosStatic = 0.0, maxErrPosSwitching = 0.0, maxErrPosAcquiring = 0.0;
   };
   std::vector<PerFollower> followers_;
+  std::int64_t observed_ = 0;
 };
 
 }  // namespace formations::scenario

@@ -1,0 +1,259 @@
+// Telemetry CSV and run summary. Both are written under a temporary name and renamed when
+// complete, so a reader never sees a half-written file under the final name.
+#include <formations/scenario/telemetry.h>
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstring>
+#include <stdexcept>
+#include <system_error>
+
+namespace formations::scenario {
+namespace {
+
+constexpr std::size_t kBufferBytes = std::size_t{1} << 20;  // flushed when this full
+constexpr std::size_t kMaxRowBytes = 512;                  // 15 fields, each well under 32 bytes
+
+std::string ioError(const std::string& what, const std::filesystem::path& path) {
+  return what + " " + path.string() + ": " + std::strerror(errno);
+}
+
+// Appends the shortest text that reads back as exactly `v` (std::to_chars round-trip form).
+void appendNumber(std::string& out, double v) {
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  out.append(buf, r.ptr);
+}
+void appendNumber(std::string& out, std::int64_t v) {
+  char buf[24];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  out.append(buf, r.ptr);
+}
+
+// Renames `from` to `to`, replacing `to`; throws naming both on failure.
+void commit(const std::filesystem::path& from, const std::filesystem::path& to) {
+  std::error_code ec;
+  std::filesystem::rename(from, to, ec);
+  if (ec) throw std::runtime_error("cannot rename " + from.string() + " to " + to.string() + ": " + ec.message());
+}
+
+}  // namespace
+
+GroundTruth groundTruth(const Team& team, std::size_t i) noexcept {
+  const FollowerState& f = team.followers()[i];
+  const double s = team.leaderDistance() + f.reference.p;
+  const Eigen::Vector2d truth = team.path().pointAt(s, f.reference.q);
+  GroundTruth g;
+  g.errPos = std::hypot(f.pose.x - truth.x(), f.pose.y - truth.y());
+  g.errTheta = geometry::wrapAngle(f.pose.theta - team.path().poseAt(s).theta);
+  return g;
+}
+
+// ----------------------------------------------------------------------------- TelemetryWriter
+
+TelemetryWriter::TelemetryWriter(std::filesystem::path path) : path_(std::move(path)) {
+  tmp_ = path_;
+  tmp_ += ".tmp";
+  file_ = std::fopen(tmp_.c_str(), "wb");
+  if (!file_) throw std::runtime_error(ioError("cannot open for writing", tmp_));
+  buffer_.reserve(kBufferBytes + kMaxRowBytes);
+  buffer_ += kTelemetryHeader;
+  buffer_ += '\n';
+}
+
+TelemetryWriter::~TelemetryWriter() {
+  try {
+    close();
+  } catch (...) {
+    // A destructor cannot report; callers that care call close() themselves.
+  }
+}
+
+void TelemetryWriter::write(const Team& team) {
+  if (!file_) throw std::logic_error("TelemetryWriter::write after close(): " + path_.string());
+  const std::int64_t step = team.stepCount();
+  const double t = team.time(), d = team.leaderDistance();
+
+  // step,t,id,role,mode,x,y,theta,u,K,d,p,q,err_pos,err_theta
+  const geometry::Pose2& lp = team.leaderPose();
+  const control::Controls& lc = team.leaderControls();
+  std::string& b = buffer_;
+  appendNumber(b, step);
+  b += ',';
+  appendNumber(b, t);
+  b += ",leader,leader,leader,";
+  appendNumber(b, lp.x);
+  b += ',';
+  appendNumber(b, lp.y);
+  b += ',';
+  appendNumber(b, lp.theta);
+  b += ',';
+  appendNumber(b, lc.u);
+  b += ',';
+  appendNumber(b, lc.K);
+  b += ',';
+  appendNumber(b, d);
+  b += ",0,0,0,0\n";
+  ++rows_;
+
+  const auto& followers = team.followers();
+  for (std::size_t i = 0; i < followers.size(); ++i) {
+    const FollowerState& f = followers[i];
+    const GroundTruth g = groundTruth(team, i);
+    appendNumber(b, step);
+    b += ',';
+    appendNumber(b, t);
+    b += ",f";
+    appendNumber(b, static_cast<std::int64_t>(i));
+    b += ",follower,";
+    b += toString(f.mode);
+    b += ',';
+    appendNumber(b, f.pose.x);
+    b += ',';
+    appendNumber(b, f.pose.y);
+    b += ',';
+    appendNumber(b, f.pose.theta);
+    b += ',';
+    appendNumber(b, f.controls.u);
+    b += ',';
+    appendNumber(b, f.controls.K);
+    b += ',';
+    appendNumber(b, d);
+    b += ',';
+    appendNumber(b, f.reference.p);
+    b += ',';
+    appendNumber(b, f.reference.q);
+    b += ',';
+    appendNumber(b, g.errPos);
+    b += ',';
+    appendNumber(b, g.errTheta);
+    b += '\n';
+    ++rows_;
+    if (b.size() >= kBufferBytes) flush();
+  }
+  if (b.size() >= kBufferBytes) flush();
+}
+
+void TelemetryWriter::flush() {
+  if (!buffer_.empty() && std::fwrite(buffer_.data(), 1, buffer_.size(), file_) != buffer_.size())
+    throw std::runtime_error(ioError("cannot write", tmp_));
+  buffer_.clear();
+}
+
+void TelemetryWriter::close() {
+  if (!file_) return;
+  std::FILE* f = file_;
+  try {
+    flush();
+  } catch (...) {
+    file_ = nullptr;
+    std::fclose(f);
+    throw;
+  }
+  file_ = nullptr;
+  if (std::fclose(f) != 0) throw std::runtime_error(ioError("cannot close", tmp_));
+  commit(tmp_, path_);
+}
+
+// ----------------------------------------------------------------------------- SummaryBuilder
+
+void SummaryBuilder::observe(const Team& team) {
+  const auto& fs = team.followers();
+  if (followers_.size() != fs.size()) followers_.resize(fs.size());
+  for (std::size_t i = 0; i < fs.size(); ++i) {
+    const GroundTruth g = groundTruth(team, i);
+    PerFollower& s = followers_[i];
+    const double ep = g.errPos, et = std::abs(g.errTheta);
+    s.maxErrPos = std::max(s.maxErrPos, ep);
+    s.maxErrTheta = std::max(s.maxErrTheta, et);
+    s.finalErrPos = ep;
+    s.finalErrTheta = g.errTheta;
+    switch (fs[i].mode) {
+      case FollowerMode::kStatic: s.maxErrPosStatic = std::max(s.maxErrPosStatic, ep); break;
+      case FollowerMode::kSwitching: s.maxErrPosSwitching = std::max(s.maxErrPosSwitching, ep); break;
+      case FollowerMode::kAcquiring: s.maxErrPosAcquiring = std::max(s.maxErrPosAcquiring, ep); break;
+    }
+  }
+  ++observed_;
+}
+
+double SummaryBuilder::maxErrPos(FollowerMode mode) const noexcept {
+  double m = 0.0;
+  for (const PerFollower& s : followers_)
+    m = std::max(m, mode == FollowerMode::kStatic      ? s.maxErrPosStatic
+                    : mode == FollowerMode::kSwitching ? s.maxErrPosSwitching
+                                                       : s.maxErrPosAcquiring);
+  return m;
+}
+
+double SummaryBuilder::maxErrTheta() const noexcept {
+  double m = 0.0;
+  for (const PerFollower& s : followers_) m = std::max(m, s.maxErrTheta);
+  return m;
+}
+
+void SummaryBuilder::write(const std::filesystem::path& path, const Team& team, const std::string& scenarioName,
+                           std::int64_t contactSteps, std::int64_t contactPairs, double wallSeconds,
+                           bool interrupted) const {
+  using Json = nlohmann::ordered_json;
+  Json j;
+  j["scenario"] = scenarioName;
+  j["interrupted"] = interrupted;
+  j["steps"] = team.stepCount();
+  j["simulated_time"] = team.time();
+  j["leader_distance"] = team.leaderDistance();
+  j["wall_time"] = wallSeconds;
+  j["observed_states"] = observed_;
+
+  double maxPos = 0.0, maxPosStatic = 0.0, maxPosSwitching = 0.0, maxTheta = 0.0;
+  Json followers = Json::array();
+  for (std::size_t i = 0; i < followers_.size(); ++i) {
+    const PerFollower& s = followers_[i];
+    Json f;
+    f["id"] = "f" + std::to_string(i);
+    f["max_err_pos"] = s.maxErrPos;
+    f["final_err_pos"] = s.finalErrPos;
+    f["max_err_theta"] = s.maxErrTheta;
+    f["final_err_theta"] = s.finalErrTheta;
+    f["max_err_pos_static"] = s.maxErrPosStatic;
+    f["max_err_pos_switching"] = s.maxErrPosSwitching;
+    f["max_err_pos_acquiring"] = s.maxErrPosAcquiring;
+    followers.push_back(std::move(f));
+    maxPos = std::max(maxPos, s.maxErrPos);
+    maxPosStatic = std::max(maxPosStatic, s.maxErrPosStatic);
+    maxPosSwitching = std::max(maxPosSwitching, s.maxErrPosSwitching);
+    maxTheta = std::max(maxTheta, s.maxErrTheta);
+  }
+  j["max_err_pos"] = maxPos;
+  j["max_err_pos_static"] = maxPosStatic;
+  j["max_err_pos_switching"] = maxPosSwitching;
+  j["max_err_theta"] = maxTheta;
+  j["followers"] = std::move(followers);
+
+  Json events = Json::object();
+  for (int k = 0; k < static_cast<int>(EventKind::kCount); ++k) {
+    const auto kind = static_cast<EventKind>(k);
+    events[toString(kind)] = team.eventTotal(kind);
+  }
+  j["events"] = std::move(events);
+  j["leader_clamped_steps"] = team.clampedSteps();
+  j["lock_held_steps"] = team.lockHeldSteps();
+  j["limit_violations"] = team.limitViolations();
+  j["vehicle_contacts"] = {{"steps", contactSteps}, {"pairs", contactPairs}};
+
+  std::filesystem::path tmp = path;
+  tmp += ".tmp";
+  std::FILE* f = std::fopen(tmp.c_str(), "wb");
+  if (!f) throw std::runtime_error(ioError("cannot open for writing", tmp));
+  // Non-finite numbers (none expected) would be written as null, which keeps the file valid JSON.
+  const std::string text = j.dump(2) + "\n";
+  const bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size();
+  if (std::fclose(f) != 0 || !ok) throw std::runtime_error(ioError("cannot write", tmp));
+  commit(tmp, path);
+}
+
+}  // namespace formations::scenario
