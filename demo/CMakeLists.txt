@@ -1,1 +1,8 @@
-
+# formation_demo: runs a scenario file in a Bullet world, writes telemetry.csv and summary.json.
+add_executable(formations_demo formation_demo.cpp)
+set_target_properties(formations_demo PROPERTIES
+  OUTPUT_NAME formation_demo
+  RUNTIME_OUTPUT_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
+target_link_libraries(formations_demo PRIVATE Formations::scenario Formations::bullet formations_warnings)
+# Where the built-in scenarios live; the FORMATIONS_ASSETS environment variable overrides it.
+target_compile_definitions(formations_demo PRIVATE FORMATIONS_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")

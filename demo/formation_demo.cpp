@@ -1,0 +1,360 @@
+// formation_demo: runs a scenario file in a real Bullet world and writes telemetry.csv and
+// summary.json. The library prints nothing; everything the user sees comes from here.
+//
+// Exit codes: 0 success, 1 runtime failure (I/O during the run, internal error), 2 bad usage or
+// bad scenario or unusable output folder, 3 a vehicle–vehicle contact happened, 4 a follower
+// control left its limits (a defect), 128 + signal when interrupted (130 SIGINT, 143 SIGTERM).
+#include <formations/bullet/formation_action.h>
+#include <formations/scenario/scenario.h>
+#include <formations/scenario/telemetry.h>
+
+#include <BulletCollision/BroadphaseCollision/btDbvtBroadphase.h>
+#include <BulletCollision/CollisionDispatch/btCollisionDispatcher.h>
+#include <BulletCollision/CollisionDispatch/btDefaultCollisionConfiguration.h>
+#include <BulletDynamics/ConstraintSolver/btSequentialImpulseConstraintSolver.h>
+#include <BulletDynamics/Dynamics/btDiscreteDynamicsWorld.h>
+
+#include <signal.h>
+
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <exception>
+#include <filesystem>
+#include <functional>
+#include <optional>
+#include <string>
+#include <system_error>
+#include <vector>
+
+#ifndef FORMATIONS_ASSETS_DIR
+#error "FORMATIONS_ASSETS_DIR must be defined (demo/CMakeLists.txt sets it)"
+#endif
+
+namespace {
+
+namespace fs = std::filesystem;
+using formations::scenario::Scenario;
+using formations::scenario::ScenarioError;
+
+constexpr int kExitOk = 0;
+constexpr int kExitFailure = 1;
+constexpr int kExitUsage = 2;
+constexpr int kExitContact = 3;
+constexpr int kExitLimitViolation = 4;
+constexpr const char* kProgram = "formation_demo";
+constexpr const char* kDefaultScenario = "scenarios/default.json";
+constexpr double kProgressDelay = 1.0;     // s of wall time before the first progress line
+constexpr double kProgressInterval = 0.2;  // s between progress lines
+constexpr std::int64_t kMaxEventLines = 40;  // events printed one per line; the rest only counted
+
+volatile std::sig_atomic_t gSignal = 0;
+extern "C" void onSignal(int signo) { gSignal = signo; }
+
+// ----------------------------------------------------------------------------- command line
+
+/// What the command line asked for.
+struct Options {
+  std::optional<fs::path> scenario;  ///< none: the built-in default
+  std::optional<fs::path> out;       ///< none: out/<scenario name>
+  bool render = false;               ///< no renderer exists yet; --no-render is the only mode
+  bool help = false;
+};
+
+/// One flag. New modes (the renderer's --frames DIR, --width N, ...) are added as rows here.
+struct Flag {
+  const char* name;
+  const char* value;  ///< name of the value in the help text, or nullptr for a switch
+  const char* help;
+  std::function<void(Options&, const std::string&)> apply;
+};
+
+const std::vector<Flag>& flags() {
+  static const std::vector<Flag> table = {
+      {"--out", "DIR", "write telemetry.csv and summary.json to DIR (default: out/<scenario name>)",
+       [](Options& o, const std::string& v) { o.out = fs::path(v); }},
+      {"--no-render", nullptr, "run headless (the only mode until the renderer arrives)",
+       [](Options& o, const std::string&) { o.render = false; }},
+      {"--help", nullptr, "print this help and exit", [](Options& o, const std::string&) { o.help = true; }},
+  };
+  return table;
+}
+
+std::string usage() {
+  std::string s = std::string("usage: ") + kProgram + " [SCENARIO.json]";
+  for (const Flag& f : flags()) s += std::string(" [") + f.name + (f.value ? std::string(" ") + f.value : "") + "]";
+  s += "\n\nRuns SCENARIO.json (default: the built-in " + std::string(kDefaultScenario) +
+       " from the assets folder;\nFORMATIONS_ASSETS overrides where that is) in a Bullet world.\n\noptions:\n";
+  for (const Flag& f : flags()) {
+    std::string left = std::string("  ") + f.name + (f.value ? std::string(" ") + f.value : "");
+    left.resize(std::max<std::size_t>(left.size() + 2, 18), ' ');
+    s += left + f.help + "\n";
+  }
+  s += "\nexit codes: 0 ok, 1 runtime failure, 2 bad usage/scenario/output folder, 3 vehicle contact,\n"
+       "            4 limit violation, 130/143 interrupted by SIGINT/SIGTERM\n";
+  return s;
+}
+
+std::string validFlags() {
+  std::string s;
+  for (const Flag& f : flags()) s += (s.empty() ? "" : ", ") + std::string(f.name);
+  return s;
+}
+
+/// Parses argv; on a usage error returns the message (the caller exits with code 2).
+std::optional<std::string> parseArgs(int argc, char** argv, Options& o) {
+  bool positionalOnly = false;
+  for (int k = 1; k < argc; ++k) {
+    const std::string arg = argv[k];
+    if (positionalOnly || arg.empty() || arg[0] != '-' || arg == "-") {
+      if (o.scenario) return "more than one scenario given ('" + o.scenario->string() + "' and '" + arg + "')";
+      o.scenario = fs::path(arg);
+      continue;
+    }
+    if (arg == "--") {
+      positionalOnly = true;
+      continue;
+    }
+    const std::size_t eq = arg.find('=');
+    const std::string name = arg.substr(0, eq);
+    const Flag* flag = nullptr;
+    for (const Flag& f : flags())
+      if (name == f.name) flag = &f;
+    if (!flag) return "unknown option '" + name + "' (valid options: " + validFlags() + ")";
+    std::string value;
+    if (flag->value) {
+      if (eq != std::string::npos) {
+        value = arg.substr(eq + 1);
+      } else if (k + 1 < argc) {
+        value = argv[++k];
+      } else {
+        return "option " + name + " needs a value " + flag->value;
+      }
+      if (value.empty()) return "option " + name + " needs a non-empty value " + flag->value;
+    } else if (eq != std::string::npos) {
+      return "option " + name + " takes no value";
+    }
+    flag->apply(o, value);
+  }
+  return std::nullopt;
+}
+
+// ----------------------------------------------------------------------------- helpers
+
+fs::path assetsDir() {
+  const char* env = std::getenv("FORMATIONS_ASSETS");
+  return fs::path(env && *env ? env : FORMATIONS_ASSETS_DIR);
+}
+
+// A scenario name as a folder name: letters, digits and ._- kept, everything else '_'.
+std::string folderName(const std::string& name) {
+  std::string s;
+  for (char c : name) {
+    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '.' || c == '_' || c == '-';
+    s += ok ? c : '_';
+  }
+  if (s.empty() || s == "." || s == "..") s = "run";
+  return s;
+}
+
+void installSignalHandlers() {
+  struct sigaction sa {};
+  sa.sa_handler = onSignal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = 0;  // no SA_RESTART: nothing here blocks, and a second signal just sets the flag again
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
+
+const char* signalName(int signo) { return signo == SIGINT ? "SIGINT" : signo == SIGTERM ? "SIGTERM" : "a signal"; }
+
+/// Progress line on stderr: silent for the first second, then at most five updates a second.
+class Progress {
+ public:
+  using Clock = std::chrono::steady_clock;
+  Progress(std::int64_t total, Clock::time_point start) : total_(total), start_(start) {}
+  void update(std::int64_t done) {
+    const Clock::time_point now = Clock::now();
+    const double elapsed = seconds(now - start_);
+    if (elapsed < kProgressDelay || seconds(now - last_) < kProgressInterval) return;
+    last_ = now;
+    shown_ = onLine_ = true;
+    std::fprintf(stderr, "\r%s: step %lld/%lld  %5.1f%%  %.0f steps/s   ", kProgram, static_cast<long long>(done),
+                 static_cast<long long>(total_), 100.0 * static_cast<double>(done) / static_cast<double>(total_),
+                 static_cast<double>(done) / elapsed);
+    std::fflush(stderr);
+  }
+  /// Ends a progress line that is showing, so that other output starts on a line of its own.
+  void interrupt() {
+    if (!onLine_) return;
+    std::fputc('\n', stderr);
+    onLine_ = false;
+  }
+  void finish(std::int64_t done) {
+    if (!shown_) return;
+    last_ = {};
+    update(done);
+    interrupt();
+  }
+  static double seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
+
+ private:
+  std::int64_t total_;
+  Clock::time_point start_, last_{};
+  bool shown_ = false, onLine_ = false;
+};
+
+/// Prints the team's new events (at most kMaxEventLines over the run) and forgets them.
+std::int64_t printEvents(formations::Team& team, std::int64_t printedSoFar, Progress& progress) {
+  std::int64_t printed = 0;
+  for (const formations::Event& e : team.events()) {
+    if (printedSoFar + printed >= kMaxEventLines) break;
+    progress.interrupt();
+    std::fprintf(stderr, "%s: event step %lld t %.6g s: %s%s (%.9g, %.9g)\n", kProgram, static_cast<long long>(e.step), e.t,
+                 formations::toString(e.kind), e.follower >= 0 ? (" f" + std::to_string(e.follower)).c_str() : "",
+                 e.value[0], e.value[1]);
+    ++printed;
+  }
+  team.clearEvents();
+  return printed;
+}
+
+// ----------------------------------------------------------------------------- the run
+
+int run(const Options& options) {
+  const fs::path scenarioFile = options.scenario ? *options.scenario : assetsDir() / kDefaultScenario;
+  Scenario sc;
+  try {
+    sc = formations::scenario::loadScenario(scenarioFile);
+  } catch (const ScenarioError& e) {
+    std::fprintf(stderr, "%s: %s\n", kProgram, e.what());
+    return kExitUsage;
+  }
+
+  const fs::path out = options.out ? *options.out : fs::path("out") / folderName(sc.name);
+  std::error_code ec;
+  fs::create_directories(out, ec);
+  if (ec || !fs::is_directory(out)) {
+    std::fprintf(stderr, "%s: cannot create output folder %s: %s\n", kProgram, out.string().c_str(),
+                 ec ? ec.message().c_str() : "exists and is not a folder");
+    return kExitUsage;
+  }
+  const fs::path csvPath = out / "telemetry.csv", summaryPath = out / "summary.json";
+  std::optional<formations::scenario::TelemetryWriter> telemetry;
+  try {
+    telemetry.emplace(csvPath);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s: output folder %s is not writable: %s\n", kProgram, out.string().c_str(), e.what());
+    return kExitUsage;
+  }
+
+  const std::int64_t steps = sc.steps();
+  formations::scenario::SummaryBuilder summary;
+  btDefaultCollisionConfiguration collisionConfig;
+  btCollisionDispatcher dispatcher(&collisionConfig);
+  btDbvtBroadphase broadphase;
+  btSequentialImpulseConstraintSolver solver;
+  btDiscreteDynamicsWorld world(&dispatcher, &broadphase, &solver, &collisionConfig);
+  world.setGravity(btVector3(0.0, 0.0, -9.81));
+
+  formations::bullet::ActionOptions actionOptions;
+  actionOptions.virtualLeader = sc.virtualLeader;
+  formations::bullet::FormationAction action(world, std::make_unique<formations::Team>(sc.team), actionOptions);
+  const formations::Team& team = action.team();
+  const formations::control::SpeedInterval speeds = team.admissible().straightSpeeds();
+  std::fprintf(stderr, "%s: %s: %zu followers, %lld steps of %.9g s; admissible leader |K| <= %.6g 1/m, u in [%.6g, %.6g] m/s\n",
+               kProgram, sc.name.c_str(), team.followers().size(), static_cast<long long>(steps), sc.dt,
+               team.admissible().curvatureBound(), speeds.lo, speeds.hi);
+
+  installSignalHandlers();
+  world.addAction(&action);
+  const auto start = Progress::Clock::now();
+  Progress progress(steps, start);
+  std::int64_t done = 0, printedEvents = 0;
+  try {
+    telemetry->write(team);
+    summary.observe(team);
+    for (; done < steps && !gSignal; ++done) {
+      // One fixed substep per call: Bullet's accumulator then holds exactly 0 after each call.
+      world.stepSimulation(sc.dt, 1, sc.dt);
+      if (team.stepCount() != done + 1) {
+        std::fprintf(stderr, "%s: internal error: Bullet ran %lld team steps after %lld calls\n", kProgram,
+                     static_cast<long long>(team.stepCount()), static_cast<long long>(done + 1));
+        return kExitFailure;
+      }
+      telemetry->write(team);
+      summary.observe(team);
+      printedEvents += printEvents(action.team(), printedEvents, progress);
+      progress.update(done + 1);
+    }
+    progress.finish(done);
+    world.removeAction(&action);
+    telemetry->close();
+    const double wall = Progress::seconds(Progress::Clock::now() - start);
+    summary.write(summaryPath, team, sc.name, action.contactSteps(), action.contactPairsTotal(), wall, gSignal != 0);
+
+    std::fprintf(stderr, "%s: %lld steps (%.6g s simulated) in %.3g s wall\n", kProgram, static_cast<long long>(done),
+                 team.time(), wall);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "\n%s: %s\n", kProgram, e.what());
+    return kExitFailure;
+  }
+
+  // A short account of the run; summary.json has the details.
+  using formations::FollowerMode;
+  std::fprintf(stderr, "%s: max err_pos %.3g m static, %.3g m switching; max |err_theta| %.3g rad\n", kProgram,
+               summary.maxErrPos(FollowerMode::kStatic), summary.maxErrPos(FollowerMode::kSwitching), summary.maxErrTheta());
+  std::string events;
+  for (int k = 0; k < static_cast<int>(formations::EventKind::kCount); ++k) {
+    const auto kind = static_cast<formations::EventKind>(k);
+    if (const auto n = team.eventTotal(kind)) events += std::string(events.empty() ? "" : ", ") + formations::toString(kind) + " " + std::to_string(n);
+  }
+  std::int64_t totalEvents = 0;
+  for (int k = 0; k < static_cast<int>(formations::EventKind::kCount); ++k)
+    totalEvents += team.eventTotal(static_cast<formations::EventKind>(k));
+  if (totalEvents > printedEvents)
+    std::fprintf(stderr, "%s: ... %lld more events not shown\n", kProgram, static_cast<long long>(totalEvents - printedEvents));
+  std::fprintf(stderr, "%s: events: %s; leader clamped in %lld steps\n", kProgram, events.empty() ? "none" : events.c_str(),
+               static_cast<long long>(team.clampedSteps()));
+
+  int code = kExitOk;
+  if (action.contactSteps() > 0) {
+    std::fprintf(stderr, "%s: *** VEHICLE CONTACT: %lld substeps had touching vehicles (%lld pairs in total) ***\n", kProgram,
+                 static_cast<long long>(action.contactSteps()), static_cast<long long>(action.contactPairsTotal()));
+    code = kExitContact;
+  }
+  if (team.limitViolations() > 0) {
+    std::fprintf(stderr, "%s: *** LIMIT VIOLATION: %lld follower control pieces left their limits (a defect) ***\n", kProgram,
+                 static_cast<long long>(team.limitViolations()));
+    code = kExitLimitViolation;
+  }
+  std::printf("%s: wrote %s (%lld rows) and %s\n", kProgram, csvPath.string().c_str(),
+              static_cast<long long>(telemetry->rows()), summaryPath.string().c_str());
+  if (gSignal) {
+    std::fprintf(stderr, "%s: interrupted by %s after %lld of %lld steps\n", kProgram, signalName(gSignal),
+                 static_cast<long long>(done), static_cast<long long>(steps));
+    return 128 + gSignal;
+  }
+  return code;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options options;
+  if (const auto error = parseArgs(argc, argv, options)) {
+    std::fprintf(stderr, "%s: %s\n%s: try '%s --help'\n", kProgram, error->c_str(), kProgram, kProgram);
+    return kExitUsage;
+  }
+  if (options.help) {
+    std::fputs(usage().c_str(), stdout);
+    return kExitOk;
+  }
+  try {
+    return run(options);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s: %s\n", kProgram, e.what());
+    return kExitFailure;
+  }
+}
