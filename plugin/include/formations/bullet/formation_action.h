@@ -4,6 +4,8 @@
 
 #include <BulletDynamics/Dynamics/btActionInterface.h>
 
+#include <array>
+#include <cstddef>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -25,6 +27,19 @@ constexpr int kVehicleGroup = 1 << 6;
 /// static world, whose contacts would only cost time).
 constexpr int kVehicleMask = kVehicleGroup | 1 /*btBroadphaseProxy::DefaultFilter*/;
 
+/// Positions kept per follower for debugDraw's trail (a ring: older ones are overwritten).
+constexpr std::size_t kTrailCapacity = 256;
+/// Leader distance between two trail samples, m (so a trail spans about 128 m of leader path).
+constexpr double kTrailSpacing = 0.5;
+/// Half the arm length of the crosses debugDraw puts at the slots, m.
+constexpr double kSlotCrossHalfSize = 0.5;
+/// debugDraw's colour of the leader's retained path, RGB in [0, 1].
+constexpr std::array<double, 3> kPathColor{1.0, 1.0, 1.0};
+/// debugDraw's colour of the slot crosses, RGB in [0, 1].
+constexpr std::array<double, 3> kSlotColor{1.0, 0.85, 0.0};
+/// debugDraw's colour of the follower trails, RGB in [0, 1].
+constexpr std::array<double, 3> kTrailColor{0.0, 0.8, 1.0};
+
 /// Index of a vehicle in a team: −1 is the leader, 0.. the followers.
 using VehicleId = int;
 
@@ -32,7 +47,10 @@ using VehicleId = int;
 struct VehicleContact {
   VehicleId a = 0;       ///< the smaller id
   VehicleId b = 0;       ///< the larger id
-  double depth = 0.0;    ///< deepest penetration, m (> 0)
+  /// Deepest penetration among the pair's Bullet contact points, m (> 0). Bullet keeps box–box
+  /// points from earlier substeps (refreshed along their old normal), so in rotating contacts
+  /// this estimate can differ from the exact depth; whether a pair overlaps is exact.
+  double depth = 0.0;
 };
 
 /// How the action builds its bodies.
@@ -50,10 +68,21 @@ struct ActionOptions {
 ///
 /// The action owns its bodies and shapes; it adds them to `world` on construction and removes
 /// them on destruction, so it must be destroyed before the world (asserted in debug builds).
+/// Destruction also removes the action from the world's actions if it is still there.
+///
+/// Each body's user index is its VehicleId + 2 (the leader's is 1, follower i's is i + 2), so
+/// that other code can tell vehicles apart; vehicleOf() also checks that a body is its own.
+///
+/// Velocities: updateAction sets each body's linear velocity (u·cos θ, u·sin θ, 0) m/s and
+/// angular velocity (0, 0, u·K) rad/s, world frame. Bullet overwrites a kinematic body's
+/// velocities once per stepSimulation call (saveKinematicState, before the first substep) with
+/// (world − interpolation transform)/dt, which is zero here, so the constraint solver of the
+/// first substep of each stepSimulation call sees the vehicles at rest; later substeps and
+/// every caller after stepSimulation returns see the velocities above.
 class FormationAction : public btActionInterface {
  public:
   /// Builds one kinematic box body per vehicle (the vehicle type's length × width × height)
-  /// and adds them to `world`.
+  /// and adds them to `world`. Throws ConfigError (path `options.bodyZ`) for a non-finite bodyZ.
   FormationAction(btDiscreteDynamicsWorld& world, std::unique_ptr<Team> team, ActionOptions options = {});
   ~FormationAction() override;
   FormationAction(const FormationAction&) = delete;
@@ -62,7 +91,9 @@ class FormationAction : public btActionInterface {
   /// Called by Bullet every fixed substep: steps the team by dt (s), moves the bodies and
   /// records the vehicle–vehicle contacts of this substep's collision detection.
   void updateAction(btCollisionWorld* world, btScalar dt) override;
-  /// Draws the leader's path, the current slots and each follower's recent path.
+  /// Draws the leader's retained path (kPathColor), a cross at each follower's current slot
+  /// (kSlotColor) and each follower's recent path (kTrailColor, at most kTrailCapacity samples),
+  /// all in the plane z = bodyZ, world frame.
   void debugDraw(btIDebugDraw* drawer) override;
 
   /// The team being driven.
@@ -95,6 +126,9 @@ class FormationAction : public btActionInterface {
   std::vector<std::unique_ptr<btCollisionShape>> shapes_;  // one per vehicle type
   std::vector<std::unique_ptr<btRigidBody>> bodies_;        // leader (if any) first, then followers
   std::vector<std::vector<Eigen::Vector2d>> trails_;        // recent follower positions for debugDraw
+  std::size_t trailHead_ = 0;   // ring slot the next sample goes to (common to all followers)
+  std::size_t trailSize_ = 0;   // samples held per follower, <= kTrailCapacity
+  double trailLastD_ = 0.0;     // leader distance of the newest sample, m
   std::vector<VehicleContact> contacts_;
   std::int64_t contactSteps_ = 0;
   std::int64_t contactPairsTotal_ = 0;

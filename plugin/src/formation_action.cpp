@@ -1,0 +1,228 @@
+#include <formations/bullet/formation_action.h>
+
+#include <BulletCollision/BroadphaseCollision/btDispatcher.h>
+#include <BulletCollision/CollisionDispatch/btCollisionWorld.h>
+#include <BulletCollision/CollisionShapes/btBoxShape.h>
+#include <BulletCollision/NarrowPhaseCollision/btPersistentManifold.h>
+#include <BulletDynamics/Dynamics/btDiscreteDynamicsWorld.h>
+#include <BulletDynamics/Dynamics/btRigidBody.h>
+#include <LinearMath/btIDebugDraw.h>
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <cstddef>
+
+namespace formations::bullet {
+namespace {
+
+// User indices start here so that Bullet's default (−1) and 0 never name a vehicle.
+constexpr int kUserIndexOffset = 2;
+// Longest line debugDraw uses for an arc of the leader's path, m.
+constexpr double kDrawChord = 0.5;
+constexpr int kMaxLinesPerSegment = 256;
+
+btTransform transformOf(const geometry::Pose2& pose, double z) noexcept {
+  // Heading about +z; wrapping first keeps the half-angle accurate for long runs.
+  const double half = 0.5 * geometry::wrapAngle(pose.theta);
+  return btTransform(btQuaternion(0.0, 0.0, std::sin(half), std::cos(half)), btVector3(pose.x, pose.y, z));
+}
+
+btVector3 colorOf(const std::array<double, 3>& c) noexcept { return btVector3(c[0], c[1], c[2]); }
+
+}  // namespace
+
+FormationAction::FormationAction(btDiscreteDynamicsWorld& world, std::unique_ptr<Team> team, ActionOptions options)
+    : world_(world), team_(std::move(team)), options_(options) {
+  assert(team_ && "FormationAction needs a team");
+  if (!std::isfinite(options_.bodyZ))
+    throw ConfigError("options.bodyZ", "must be a finite height of the body centres above z = 0, m");
+
+  const std::vector<VehicleType>& types = team_->vehicleTypes();
+  shapes_.reserve(types.size());
+  for (const VehicleType& t : types)
+    shapes_.push_back(std::make_unique<btBoxShape>(btVector3(0.5 * t.length, 0.5 * t.width, 0.5 * t.height)));
+
+  const std::size_t n = team_->followers().size();
+  const std::size_t offset = options_.virtualLeader ? 0 : 1;
+  bodies_.reserve(n + offset);
+  auto makeBody = [&](int type, VehicleId id) {
+    btRigidBody::btRigidBodyConstructionInfo info(0.0, nullptr, shapes_[static_cast<std::size_t>(type)].get(),
+                                                  btVector3(0.0, 0.0, 0.0));
+    auto body = std::make_unique<btRigidBody>(info);
+    body->setCollisionFlags(body->getCollisionFlags() | btCollisionObject::CF_KINEMATIC_OBJECT);
+    body->setActivationState(DISABLE_DEACTIVATION);
+    body->setUserIndex(id + kUserIndexOffset);
+    bodies_.push_back(std::move(body));
+  };
+  if (!options_.virtualLeader) makeBody(team_->leaderType(), -1);
+  for (std::size_t i = 0; i < n; ++i) makeBody(team_->followers()[i].type, static_cast<VehicleId>(i));
+
+  trails_.assign(n, std::vector<Eigen::Vector2d>(kTrailCapacity, Eigen::Vector2d::Zero()));
+  for (std::size_t i = 0; i < n; ++i) trails_[i][0] = team_->followers()[i].pose.position();
+  trailHead_ = kTrailCapacity > 1 ? 1 : 0;
+  trailSize_ = 1;
+  trailLastD_ = team_->leaderDistance();
+
+  // Every pair of vehicles can touch at once only in pathological scenes; this covers the
+  // usual ones, and a larger scene grows the buffer once and then allocates no more.
+  const std::size_t m = bodies_.size();
+  contacts_.reserve(m < 2 ? 1 : std::min(m * (m - 1) / 2, 8 * m));
+
+  writeBodies(0.0);
+  for (auto& body : bodies_) world_.addRigidBody(body.get(), options_.group, options_.mask);
+}
+
+FormationAction::~FormationAction() {
+#ifndef NDEBUG
+  // A world destroyed first has cleared every proxy, and world_ dangles: check before touching it.
+  for (const auto& body : bodies_)
+    assert(body->getBroadphaseHandle() && "destroy a FormationAction before its btDiscreteDynamicsWorld");
+#endif
+  world_.removeAction(this);  // harmless when the user already removed it
+  for (auto& body : bodies_) world_.removeRigidBody(body.get());
+  bodies_.clear();
+}
+
+btRigidBody* FormationAction::leaderBody() const noexcept {
+  return options_.virtualLeader ? nullptr : bodies_.front().get();
+}
+
+btRigidBody* FormationAction::followerBody(std::size_t i) const noexcept {
+  const std::size_t k = i + (options_.virtualLeader ? 0 : 1);
+  assert(k < bodies_.size());
+  return bodies_[k].get();
+}
+
+std::optional<VehicleId> FormationAction::vehicleOf(const btCollisionObject* body) const noexcept {
+  if (!body) return std::nullopt;
+  const VehicleId id = body->getUserIndex() - kUserIndexOffset;
+  const std::ptrdiff_t k = static_cast<std::ptrdiff_t>(id) + (options_.virtualLeader ? 0 : 1);
+  // The index only narrows the search: another action's bodies carry the same indices.
+  if (k < 0 || k >= static_cast<std::ptrdiff_t>(bodies_.size()) || bodies_[static_cast<std::size_t>(k)].get() != body)
+    return std::nullopt;
+  return id;
+}
+
+void FormationAction::updateAction(btCollisionWorld* world, btScalar dt) {
+  assert(world == &world_);
+  (void)world;
+  team_->step(dt);
+  writeBodies(dt);
+
+  // Trails sample by leader distance, so their length on screen does not depend on dt.
+  const double d = team_->leaderDistance();
+  if (d - trailLastD_ >= kTrailSpacing) {
+    const std::vector<FollowerState>& followers = team_->followers();
+    for (std::size_t i = 0; i < followers.size(); ++i) trails_[i][trailHead_] = followers[i].pose.position();
+    trailHead_ = (trailHead_ + 1) % kTrailCapacity;
+    trailSize_ = std::min(trailSize_ + 1, kTrailCapacity);
+    trailLastD_ = d;
+  }
+
+  collectContacts();
+  if (!contacts_.empty()) ++contactSteps_;
+  contactPairsTotal_ += static_cast<std::int64_t>(contacts_.size());
+}
+
+void FormationAction::writeBodies(double /*dt*/) noexcept {
+  auto write = [&](btRigidBody& body, const geometry::Pose2& pose, const control::Controls& c) {
+    const btTransform tr = transformOf(pose, options_.bodyZ);
+    body.setWorldTransform(tr);
+    // Equal transforms: nothing for Bullet to interpolate or sweep between substeps.
+    body.setInterpolationWorldTransform(tr);
+    const btVector3 v(c.u * std::cos(pose.theta), c.u * std::sin(pose.theta), 0.0);
+    const btVector3 w(0.0, 0.0, c.u * c.K);  // yaw rate of the simple car (Eq. 1)
+    body.setLinearVelocity(v);
+    body.setAngularVelocity(w);
+    body.setInterpolationLinearVelocity(v);
+    body.setInterpolationAngularVelocity(w);
+  };
+  std::size_t k = 0;
+  if (!options_.virtualLeader) write(*bodies_[k++], team_->leaderPose(), team_->leaderControls());
+  for (const FollowerState& f : team_->followers()) write(*bodies_[k++], f.pose, f.controls);
+}
+
+void FormationAction::collectContacts() noexcept {
+  contacts_.clear();
+  btDispatcher* dispatcher = world_.getDispatcher();
+  const int manifolds = dispatcher->getNumManifolds();
+  for (int m = 0; m < manifolds; ++m) {
+    const btPersistentManifold* manifold = dispatcher->getManifoldByIndexInternal(m);
+    const int points = manifold->getNumContacts();
+    if (points == 0) continue;
+    const std::optional<VehicleId> a = vehicleOf(manifold->getBody0());
+    if (!a) continue;
+    const std::optional<VehicleId> b = vehicleOf(manifold->getBody1());
+    if (!b) continue;
+    // Points within the contact-breaking threshold but apart are kept by Bullet; only
+    // penetrating ones mean the bodies overlap.
+    double depth = 0.0;
+    for (int j = 0; j < points; ++j) depth = std::max(depth, -static_cast<double>(manifold->getContactPoint(j).getDistance()));
+    if (!(depth > 0.0)) continue;
+    contacts_.push_back({std::min(*a, *b), std::max(*a, *b), depth});
+  }
+  std::sort(contacts_.begin(), contacts_.end(), [](const VehicleContact& x, const VehicleContact& y) noexcept {
+    return x.a != y.a ? x.a < y.a : x.b < y.b;
+  });
+  // Compound shapes could give a pair several manifolds: keep one entry with the deepest point.
+  auto out = contacts_.begin();
+  for (auto it = contacts_.begin(); it != contacts_.end(); ++it) {
+    if (out != contacts_.begin() && (out - 1)->a == it->a && (out - 1)->b == it->b) {
+      (out - 1)->depth = std::max((out - 1)->depth, it->depth);
+    } else {
+      *out++ = *it;
+    }
+  }
+  contacts_.erase(out, contacts_.end());
+}
+
+void FormationAction::detectContactsNow() {
+  world_.performDiscreteCollisionDetection();
+  collectContacts();
+}
+
+void FormationAction::debugDraw(btIDebugDraw* drawer) {
+  if (!drawer) return;
+  const double z = options_.bodyZ;
+  auto point = [z](const Eigen::Vector2d& p) { return btVector3(p.x(), p.y(), z); };
+
+  const geometry::LeaderPath& path = team_->path();
+  const btVector3 pathColor = colorOf(kPathColor);
+  for (geometry::LeaderPath::Index j = path.firstIndex(); j < path.endIndex(); ++j) {
+    const geometry::PathSegment seg = path.segment(j);
+    if (!(seg.length > 0.0)) continue;
+    const int lines = std::clamp(static_cast<int>(std::ceil(seg.length / kDrawChord)), 1, kMaxLinesPerSegment);
+    btVector3 from = point(seg.start.position());
+    for (int k = 1; k <= lines; ++k) {
+      const btVector3 to = point(seg.poseAt(seg.s0 + seg.length * k / lines).position());
+      drawer->drawLine(from, to, pathColor);
+      from = to;
+    }
+  }
+
+  const double d = team_->leaderDistance();
+  const btVector3 slotColor = colorOf(kSlotColor);
+  const btVector3 dx(kSlotCrossHalfSize, 0.0, 0.0), dy(0.0, kSlotCrossHalfSize, 0.0);
+  for (const FollowerState& f : team_->followers()) {
+    const btVector3 c = point(path.pointAt(d + f.reference.p, f.reference.q));
+    drawer->drawLine(c - dx, c + dx, slotColor);
+    drawer->drawLine(c - dy, c + dy, slotColor);
+  }
+
+  const btVector3 trailColor = colorOf(kTrailColor);
+  const std::size_t oldest = (trailHead_ + kTrailCapacity - trailSize_) % kTrailCapacity;
+  for (std::size_t i = 0; i < trails_.size(); ++i) {
+    const std::vector<Eigen::Vector2d>& trail = trails_[i];
+    btVector3 from = point(trail[oldest]);
+    for (std::size_t k = 1; k < trailSize_; ++k) {
+      const btVector3 to = point(trail[(oldest + k) % kTrailCapacity]);
+      drawer->drawLine(from, to, trailColor);
+      from = to;
+    }
+    // Close the gap between the newest sample and where the follower is now.
+    drawer->drawLine(from, point(team_->followers()[i].pose.position()), trailColor);
+  }
+}
+
+}  // namespace formations::bullet
