@@ -1,0 +1,74 @@
+#pragma once
+// CPU-side builders of the per-frame vertex streams: ground overlays (world metres) and the
+// HUD (framebuffer pixels).
+#include <formations/render/scene.h>
+
+#include "font_atlas.h"
+
+#include <string_view>
+#include <vector>
+
+namespace formations::render::detail {
+
+/// A colour with opacity, each in [0, 1].
+struct Rgba {
+  float r, g, b, a;
+};
+
+inline Rgba withAlpha(const Rgb& c, float a) { return {c.r, c.g, c.b, a}; }
+
+/// Triangles on the ground plane: x, y, z, r, g, b, a per vertex (drawn in order, blended).
+class OverlayBuilder {
+ public:
+  static constexpr int kFloatsPerVertex = 7;
+
+  void clear() { v_.clear(); }
+  const std::vector<float>& vertices() const { return v_; }
+  int vertexCount() const { return static_cast<int>(v_.size() / kFloatsPerVertex); }
+
+  /// A line of half width `halfWidth` (m) through `points` with mitred joins; opacity goes from
+  /// `alphaStart` at the first point to `alphaEnd` at the last. `closed` joins last to first.
+  void ribbon(const std::vector<Point2>& points, double halfWidth, const Rgb& colour, float alphaStart,
+              float alphaEnd, bool closed = false);
+  /// A dashed line: dashes of `dash` m separated by `gap` m.
+  void dashed(const std::vector<Point2>& points, double halfWidth, const Rgba& colour, double dash, double gap);
+  /// A filled disc of radius `radius` (m), colour `centre` fading to `edge`.
+  void disc(double cx, double cy, double radius, const Rgba& centre, const Rgba& edge);
+  /// A ring of radius `radius` and half width `halfWidth`, m.
+  void ring(double cx, double cy, double radius, double halfWidth, const Rgba& colour);
+  /// A filled convex polygon.
+  void convex(const std::vector<Point2>& points, const Rgba& colour);
+
+ private:
+  void vertex(double x, double y, const Rgba& c);
+  std::vector<float> v_;
+};
+
+/// Every point of `points` at least `minStep` m from the previous kept one (the last is kept).
+std::vector<Point2> decimate(const std::vector<Point2>& points, double minStep);
+
+/// Pixel-space quads for the HUD: x, y, u, v, r, g, b, a per vertex (y down).
+class HudBuilder {
+ public:
+  static constexpr int kFloatsPerVertex = 8;
+
+  explicit HudBuilder(const FontAtlas& font) : font_(font) {}
+  void clear() { v_.clear(); }
+  const std::vector<float>& vertices() const { return v_; }
+  int vertexCount() const { return static_cast<int>(v_.size() / kFloatsPerVertex); }
+
+  /// A solid axis-aligned rectangle.
+  void rect(float x0, float y0, float x1, float y1, const Rgba& colour);
+  /// A solid rectangle with rounded corners of radius `radius` pixels.
+  void roundedRect(float x0, float y0, float x1, float y1, float radius, const Rgba& colour);
+  /// `text` with font size index `size`, pen at (x, baseline y); returns the pen x after it.
+  float text(int size, std::string_view text, float x, float y, const Rgba& colour);
+
+ private:
+  void vertex(float x, float y, float u, float v, const Rgba& c);
+  const FontAtlas& font_;
+  std::vector<float> v_;
+  std::vector<FontAtlas::Quad> quads_;
+};
+
+}  // namespace formations::render::detail

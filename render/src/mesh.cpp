@@ -1,0 +1,101 @@
+#include "mesh.h"
+
+#include <formations/render/error.h>
+
+#define TINYOBJLOADER_IMPLEMENTATION
+#include <tiny_obj_loader.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <filesystem>
+#include <limits>
+
+namespace formations::render::detail {
+
+MeshData loadMesh(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) {
+    throw RenderError("vehicle mesh file not found: " + path +
+                      " (RendererOptions::meshDir or FORMATIONS_ASSETS_DIR must hold aircraft.obj and car.obj)");
+  }
+  tinyobj::ObjReaderConfig config;
+  config.triangulate = true;
+  config.vertex_color = false;
+  tinyobj::ObjReader reader;
+  if (!reader.ParseFromFile(path, config)) {
+    throw RenderError("cannot parse vehicle mesh " + path + ": " + reader.Error());
+  }
+  const tinyobj::attrib_t& attrib = reader.GetAttrib();
+  const auto& materials = reader.GetMaterials();
+
+  struct Corner {
+    std::array<float, 3> p;
+    std::array<float, 3> colour;
+    float tint;
+  };
+  std::vector<Corner> corners;
+  for (const tinyobj::shape_t& shape : reader.GetShapes()) {
+    const auto& mesh = shape.mesh;
+    std::size_t offset = 0;
+    for (std::size_t f = 0; f < mesh.num_face_vertices.size(); ++f) {
+      const std::size_t n = mesh.num_face_vertices[f];
+      std::array<float, 3> colour{1.0f, 1.0f, 1.0f};
+      float tint = 1.0f;
+      const int m = f < mesh.material_ids.size() ? mesh.material_ids[f] : -1;
+      if (m >= 0 && static_cast<std::size_t>(m) < materials.size()) {
+        const auto& mat = materials[static_cast<std::size_t>(m)];
+        colour = {mat.diffuse[0], mat.diffuse[1], mat.diffuse[2]};
+        tint = mat.name.rfind("tint", 0) == 0 ? 1.0f : 0.0f;
+      }
+      for (std::size_t k = 0; k < n; ++k) {
+        const int vi = mesh.indices[offset + k].vertex_index;
+        if (vi < 0 || static_cast<std::size_t>(3 * vi + 2) >= attrib.vertices.size()) {
+          throw RenderError("vehicle mesh " + path + ": face " + std::to_string(f) + " indexes a missing vertex");
+        }
+        const auto v = static_cast<std::size_t>(vi);
+        corners.push_back({{attrib.vertices[3 * v], attrib.vertices[3 * v + 1], attrib.vertices[3 * v + 2]}, colour, tint});
+      }
+      offset += n;
+    }
+  }
+  if (corners.empty() || corners.size() % 3 != 0) {
+    throw RenderError("vehicle mesh " + path + " has no triangles");
+  }
+  std::array<float, 3> lo{}, hi{};
+  lo.fill(std::numeric_limits<float>::infinity());
+  hi.fill(-std::numeric_limits<float>::infinity());
+  for (const Corner& c : corners)
+    for (int i = 0; i < 3; ++i) {
+      lo[i] = std::min(lo[i], c.p[i]);
+      hi[i] = std::max(hi[i], c.p[i]);
+    }
+  const std::array<float, 3> shift{-0.5f * (lo[0] + hi[0]), -0.5f * (lo[1] + hi[1]), -lo[2]};
+
+  MeshData data;
+  data.length = hi[0] - lo[0];
+  data.width = hi[1] - lo[1];
+  data.height = hi[2] - lo[2];
+  if (!(data.length > 0.0f) || !(data.width > 0.0f)) throw RenderError("vehicle mesh " + path + " is flat");
+  data.vertexCount = static_cast<int>(corners.size());
+  data.vertices.reserve(corners.size() * MeshData::kFloatsPerVertex);
+  for (std::size_t t = 0; t < corners.size(); t += 3) {
+    const auto& a = corners[t].p;
+    const auto& b = corners[t + 1].p;
+    const auto& c = corners[t + 2].p;
+    const std::array<float, 3> u{b[0] - a[0], b[1] - a[1], b[2] - a[2]}, w{c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+    std::array<float, 3> n{u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]};
+    const float len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    if (len > 0.0f) n = {n[0] / len, n[1] / len, n[2] / len};
+    for (std::size_t k = 0; k < 3; ++k) {
+      const Corner& corner = corners[t + k];
+      for (int i = 0; i < 3; ++i) data.vertices.push_back(corner.p[i] + shift[i]);
+      data.vertices.insert(data.vertices.end(), n.begin(), n.end());
+      data.vertices.insert(data.vertices.end(), corner.colour.begin(), corner.colour.end());
+      data.vertices.push_back(corner.tint);
+    }
+  }
+  return data;
+}
+
+}  // namespace formations::render::detail

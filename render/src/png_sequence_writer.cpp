@@ -1,0 +1,203 @@
+#include <formations/render/error.h>
+#include <formations/render/png_sequence_writer.h>
+
+#define STB_IMAGE_WRITE_IMPLEMENTATION
+#define STB_IMAGE_WRITE_STATIC
+#define STBI_WRITE_NO_STDIO
+#include <stb/stb_image_write.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <shared_mutex>
+
+namespace formations::render {
+namespace {
+
+// stb_image_write keeps its PNG settings in globals. Encoders with equal settings share the lock;
+// a change of settings waits for them to finish.
+std::shared_mutex& stbSettingsMutex() {
+  static std::shared_mutex m;
+  return m;
+}
+
+struct StbBuffer {
+  unsigned char* data = nullptr;
+  ~StbBuffer() { STBIW_FREE(data); }
+};
+
+std::vector<std::uint8_t> encodeLocked(const Image& image, const PngOptions& options) {
+  const unsigned char* pixels = image.rgba.data();
+  int channels = 4;
+  std::vector<std::uint8_t> rgb;
+  if (options.dropAlpha) {
+    const std::size_t n = static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height);
+    rgb.resize(n * 3);
+    for (std::size_t i = 0; i < n; ++i) {
+      rgb[3 * i] = image.rgba[4 * i];
+      rgb[3 * i + 1] = image.rgba[4 * i + 1];
+      rgb[3 * i + 2] = image.rgba[4 * i + 2];
+    }
+    pixels = rgb.data();
+    channels = 3;
+  }
+  int length = 0;
+  StbBuffer png;
+  png.data = stbi_write_png_to_mem(pixels, image.width * channels, image.width, image.height, channels, &length);
+  if (png.data == nullptr || length <= 0) throw RenderError("stb_image_write: PNG encoding failed (out of memory?)");
+  return std::vector<std::uint8_t>(png.data, png.data + length);
+}
+
+}  // namespace
+
+std::vector<std::uint8_t> encodePng(const Image& image, const PngOptions& options) {
+  if (image.width <= 0 || image.height <= 0 ||
+      image.rgba.size() != static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height) * 4u) {
+    throw RenderError("encodePng: the image is empty or its size does not match width×height×4");
+  }
+  if (options.filter < -1 || options.filter > 4) {
+    throw RenderError("PngOptions::filter must be -1 (best per row) or 0…4, got " + std::to_string(options.filter));
+  }
+  for (;;) {
+    {
+      std::shared_lock lock(stbSettingsMutex());
+      if (stbi_write_png_compression_level == options.compressionLevel &&
+          stbi_write_force_png_filter == options.filter) {
+        return encodeLocked(image, options);
+      }
+    }
+    std::unique_lock lock(stbSettingsMutex());
+    stbi_write_png_compression_level = options.compressionLevel;
+    stbi_write_force_png_filter = options.filter;
+  }
+}
+
+void writePng(const std::string& path, const Image& image, const PngOptions& options) {
+  const std::vector<std::uint8_t> png = encodePng(image, options);
+  std::FILE* file = std::fopen(path.c_str(), "wb");
+  if (file == nullptr) throw RenderError("cannot open PNG file for writing: " + path);
+  const bool ok = std::fwrite(png.data(), 1, png.size(), file) == png.size();
+  if (std::fclose(file) != 0 || !ok) throw RenderError("cannot write PNG file: " + path);
+}
+
+PngSequenceWriter::PngSequenceWriter(const PngSequenceWriterOptions& options) : options_(options) {
+  if (options_.dir.empty()) throw RenderError("PngSequenceWriterOptions::dir is empty");
+  framesDir_ = (std::filesystem::path(options_.dir) / "frames").string();
+  std::error_code ec;
+  std::filesystem::create_directories(framesDir_, ec);
+  if (ec || !std::filesystem::is_directory(framesDir_)) {
+    throw RenderError("cannot create the frames folder " + framesDir_ + ": " + ec.message());
+  }
+  int threads = options_.threads > 0 ? options_.threads : static_cast<int>(std::thread::hardware_concurrency());
+  threads = std::max(1, threads);
+  options_.threads = threads;
+  if (options_.queueDepth <= 0) options_.queueDepth = threads + 1;
+  workers_.reserve(static_cast<std::size_t>(threads));
+  for (int i = 0; i < threads; ++i) workers_.emplace_back([this] { work(); });
+}
+
+PngSequenceWriter::~PngSequenceWriter() {
+  try {
+    finish();
+  } catch (...) {
+    // finish() reports errors to callers who ask; a destructor must not throw.
+  }
+}
+
+std::string PngSequenceWriter::framePath(std::int64_t index) const {
+  char name[32];
+  std::snprintf(name, sizeof name, "frame_%06lld.png", static_cast<long long>(index));
+  return (std::filesystem::path(framesDir_) / name).string();
+}
+
+std::int64_t PngSequenceWriter::submit(Image image) {
+  if (image.width <= 0 || image.height <= 0) throw RenderError("PngSequenceWriter::submit: empty image");
+  const auto start = std::chrono::steady_clock::now();
+  std::unique_lock lock(mutex_);
+  if (stopping_) throw RenderError("PngSequenceWriter::submit after finish()");
+  freed_.wait(lock, [&] { return error_ || static_cast<int>(jobs_.size()) < options_.queueDepth; });
+  if (error_) std::rethrow_exception(error_);
+  stats_.blockedSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const std::int64_t index = next_++;
+  jobs_.push_back({index, std::move(image)});
+  queued_.notify_one();
+  return index;
+}
+
+Image PngSequenceWriter::recycledImage() {
+  std::lock_guard lock(mutex_);
+  if (recycled_.empty()) return {};
+  Image image = std::move(recycled_.back());
+  recycled_.pop_back();
+  return image;
+}
+
+void PngSequenceWriter::work() {
+  for (;;) {
+    Job job;
+    {
+      std::unique_lock lock(mutex_);
+      queued_.wait(lock, [&] { return stopping_ || !jobs_.empty(); });
+      if (jobs_.empty()) return;
+      job = std::move(jobs_.front());
+      jobs_.pop_front();
+      ++busy_;
+    }
+    const auto start = std::chrono::steady_clock::now();
+    std::exception_ptr failure;
+    std::size_t bytes = 0;
+    try {
+      const std::vector<std::uint8_t> png = encodePng(job.image, options_.png);
+      bytes = png.size();
+      const std::string path = framePath(job.index);
+      std::FILE* file = std::fopen(path.c_str(), "wb");
+      if (file == nullptr) throw RenderError("cannot open frame for writing: " + path);
+      const bool ok = std::fwrite(png.data(), 1, png.size(), file) == png.size();
+      if (std::fclose(file) != 0 || !ok) throw RenderError("cannot write frame (disk full?): " + path);
+    } catch (...) {
+      failure = std::current_exception();
+    }
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    {
+      std::lock_guard lock(mutex_);
+      --busy_;
+      if (failure && !error_) error_ = failure;
+      if (!failure) {
+        ++stats_.frames;
+        stats_.bytes += bytes;
+      }
+      stats_.encodeSeconds += seconds;
+      if (recycled_.size() < static_cast<std::size_t>(options_.queueDepth + options_.threads)) {
+        recycled_.push_back(std::move(job.image));
+      }
+    }
+    freed_.notify_all();
+  }
+}
+
+void PngSequenceWriter::finish() {
+  {
+    std::lock_guard lock(mutex_);
+    stopping_ = true;
+  }
+  queued_.notify_all();
+  for (std::thread& t : workers_) {
+    if (t.joinable()) t.join();
+  }
+  workers_.clear();
+  std::lock_guard lock(mutex_);
+  if (error_) {
+    std::exception_ptr e = error_;
+    error_ = nullptr;
+    std::rethrow_exception(e);
+  }
+}
+
+PngSequenceStats PngSequenceWriter::stats() const {
+  std::lock_guard lock(mutex_);
+  return stats_;
+}
+
+}  // namespace formations::render
