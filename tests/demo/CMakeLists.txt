@@ -1,1 +1,8 @@
-
+# formation_demo end to end (the real binary) and the acceptance runs on the shipped scenarios.
+find_package(nlohmann_json 3 REQUIRED)
+formations_add_test(formations_demo_tests SOURCES test_demo.cpp LIBS nlohmann_json::nlohmann_json)
+formations_add_test(formations_acceptance_tests SOURCES test_acceptance.cpp LIBS nlohmann_json::nlohmann_json)
+foreach(test formations_demo_tests formations_acceptance_tests)
+  target_compile_definitions(${test} PRIVATE FORMATIONS_DEMO_EXE="$<TARGET_FILE:formations_demo>")
+  add_dependencies(${test} formations_demo)
+endforeach()

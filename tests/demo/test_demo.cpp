@@ -1,0 +1,261 @@
+// formation_demo end to end: the real binary on small scenarios written by the tests.
+#include "demo_process.h"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <string>
+#include <thread>
+
+namespace {
+
+using namespace formations::testing;
+using Json = nlohmann::json;
+constexpr const char* kHeader = "step,t,id,role,mode,x,y,theta,u,K,d,p,q,err_pos,err_theta";
+
+// A small static scenario: 3 followers, 10 s, the curvature changing every half second.
+std::string smallScenario(double duration = 10.0, int followers = 3) {
+  Json j = Json::parse(R"({
+    "name": "small",
+    "dt": 0.016666666666666666,
+    "duration": 10,
+    "vehicle_types": {"car": {"u_min": 2, "u_max": 20, "K_max": 0.2, "length": 4, "width": 2, "radius": 2.3}},
+    "leader": {"type": "car", "pose": [10, -5, 0.3],
+               "controller": {"kind": "script", "segments": [[0.5, 10, 0], [0.5, 10, 0.03], [0.5, 11, -0.04],
+                              [0.5, 9, 0.02], [0.5, 10, 0], [0.5, 10, -0.03], [0.5, 12, 0.045], [0.5, 10, -0.01]]}},
+    "formations": {"vee": [[-8, 6], [-8, -6], [-16, 12], [-16, -12]]},
+    "followers": [],
+    "schedule": [{"at": 0, "formation": "vee"}]
+  })");
+  j["duration"] = duration;
+  for (int i = 0; i < followers; ++i) j["followers"].push_back({{"type", "car"}});
+  return j.dump(2);
+}
+
+std::size_t countLines(const std::string& s) {
+  std::size_t n = 0;
+  for (char c : s) n += c == '\n';
+  return n;
+}
+
+TEST(Demo, SmallScenarioEndToEnd) {
+  TempDir dir;
+  writeFile(dir.path() / "small.json", smallScenario());
+  const DemoResult r = runDemo({"small.json", "--out", "run", "--no-render"}, dir.path());
+  ASSERT_EQ(r.exitCode, 0) << r.err;
+  const fs::path out = dir.path() / "run";
+  ASSERT_TRUE(fs::exists(out / "telemetry.csv"));
+  ASSERT_TRUE(fs::exists(out / "summary.json"));
+  EXPECT_FALSE(fs::exists(out / "telemetry.csv.tmp"));
+  EXPECT_FALSE(fs::exists(out / "summary.json.tmp"));
+  EXPECT_NE(r.out.find((out / "telemetry.csv").string().substr(dir.path().string().size() + 1)), std::string::npos) << r.out;
+
+  std::string header;
+  const auto rows = readTelemetry(out / "telemetry.csv", &header);
+  EXPECT_EQ(header, kHeader);
+  const std::size_t steps = 600, vehicles = 4;
+  ASSERT_EQ(rows.size(), (steps + 1) * vehicles);
+  double maxErr = 0.0, maxTheta = 0.0;
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    const Row& row = rows[k];
+    EXPECT_EQ(row.step, static_cast<long long>(k / vehicles));
+    const std::size_t v = k % vehicles;
+    EXPECT_EQ(row.id, v == 0 ? std::string("leader") : "f" + std::to_string(v - 1));
+    EXPECT_EQ(row.role, v == 0 ? "leader" : "follower");
+    if (v == 0) {
+      EXPECT_EQ(row.mode, "leader");
+      continue;
+    }
+    EXPECT_EQ(row.mode, "static");
+    maxErr = std::max(maxErr, row.errPos);
+    maxTheta = std::max(maxTheta, std::abs(row.errTheta));
+  }
+  EXPECT_LT(maxErr, 1e-6);
+  EXPECT_LT(maxTheta, 1e-9);
+  // Initial state at step 0: the leader where the scenario put it.
+  EXPECT_EQ(rows[0].x, 10.0);
+  EXPECT_EQ(rows[0].y, -5.0);
+  EXPECT_EQ(rows[0].theta, 0.3);
+
+  const Json s = Json::parse(readFile(out / "summary.json"));
+  EXPECT_EQ(s["scenario"], "small");
+  EXPECT_EQ(s["steps"], 600);
+  EXPECT_EQ(s["interrupted"], false);
+  EXPECT_EQ(s["limit_violations"], 0);
+  EXPECT_EQ(s["vehicle_contacts"]["steps"], 0);
+  EXPECT_EQ(s["followers"].size(), 3u);
+  EXPECT_LT(s["max_err_pos"].get<double>(), 1e-6);
+  EXPECT_NEAR(s["simulated_time"].get<double>(), 10.0, 1e-9);
+  EXPECT_TRUE(s["events"].contains("leader_clamped"));
+}
+
+TEST(Demo, BadScenarioExitsWith2NamingFileAndPath) {
+  TempDir dir;
+  Json j = Json::parse(smallScenario());
+  j["formations"]["vee"][1][0] = 3.5;
+  writeFile(dir.path() / "broken.json", j.dump(2));
+  const DemoResult r = runDemo({"broken.json", "--out", "run"}, dir.path());
+  EXPECT_EQ(r.exitCode, 2);
+  EXPECT_NE(r.err.find("broken.json"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("formations.vee[1][0]"), std::string::npos) << r.err;
+  EXPECT_EQ(countLines(r.err), 1u) << "one line: " << r.err;
+  EXPECT_FALSE(fs::exists(dir.path() / "run" / "telemetry.csv"));
+}
+
+TEST(Demo, SyntaxErrorExitsWith2) {
+  TempDir dir;
+  writeFile(dir.path() / "syntax.json", "{\n  \"name\": \"x\",\n  \"dt\": 0.1,,\n}\n");
+  const DemoResult r = runDemo({"syntax.json"}, dir.path());
+  EXPECT_EQ(r.exitCode, 2);
+  EXPECT_NE(r.err.find("line 3"), std::string::npos) << r.err;
+}
+
+TEST(Demo, MissingScenarioFileExitsWith2) {
+  TempDir dir;
+  const DemoResult r = runDemo({"does_not_exist.json"}, dir.path());
+  EXPECT_EQ(r.exitCode, 2);
+  EXPECT_NE(r.err.find("does_not_exist.json"), std::string::npos) << r.err;
+}
+
+TEST(Demo, UnknownFlagExitsWith2NamingItAndTheValidOnes) {
+  TempDir dir;
+  const DemoResult r = runDemo({"--frobnicate"}, dir.path());
+  EXPECT_EQ(r.exitCode, 2);
+  EXPECT_NE(r.err.find("--frobnicate"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--out"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--no-render"), std::string::npos) << r.err;
+}
+
+TEST(Demo, MissingOptionValueExitsWith2) {
+  TempDir dir;
+  const DemoResult r = runDemo({"--out"}, dir.path());
+  EXPECT_EQ(r.exitCode, 2);
+  EXPECT_NE(r.err.find("--out"), std::string::npos) << r.err;
+  const DemoResult r2 = runDemo({"a.json", "b.json"}, dir.path());
+  EXPECT_EQ(r2.exitCode, 2);
+  const DemoResult r3 = runDemo({"--no-render=yes"}, dir.path());
+  EXPECT_EQ(r3.exitCode, 2);
+}
+
+TEST(Demo, HelpExitsWith0) {
+  TempDir dir;
+  const DemoResult r = runDemo({"--help"}, dir.path());
+  EXPECT_EQ(r.exitCode, 0);
+  EXPECT_NE(r.out.find("usage: formation_demo"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("--out DIR"), std::string::npos) << r.out;
+}
+
+TEST(Demo, UnusableOutputFolderExitsWith2) {
+  TempDir dir;
+  writeFile(dir.path() / "small.json", smallScenario(1.0));
+  writeFile(dir.path() / "a_file", "not a folder");
+  const DemoResult r = runDemo({"small.json", "--out", "a_file/sub"}, dir.path());
+  EXPECT_EQ(r.exitCode, 2);
+  EXPECT_NE(r.err.find("a_file/sub"), std::string::npos) << r.err;
+  const DemoResult r2 = runDemo({"small.json", "--out", "a_file"}, dir.path());
+  EXPECT_EQ(r2.exitCode, 2);
+  EXPECT_NE(r2.err.find("a_file"), std::string::npos) << r2.err;
+}
+
+TEST(Demo, BuiltInDefaultScenarioRuns) {
+  TempDir dir;
+  const DemoResult r = runDemo({}, dir.path());
+  ASSERT_EQ(r.exitCode, 0) << r.err;
+  EXPECT_TRUE(fs::exists(dir.path() / "out" / "default" / "telemetry.csv"));
+  const Json s = Json::parse(readFile(dir.path() / "out" / "default" / "summary.json"));
+  EXPECT_GE(s["events"]["switch_started"].get<int>(), 1) << "the default scenario shows a switch";
+  EXPECT_GE(s["max_err_pos_switching"].get<double>(), 0.0);
+  EXPECT_LT(s["max_err_pos"].get<double>(), 1e-3);
+}
+
+TEST(Demo, AssetsFolderFromEnvironment) {
+  TempDir dir;
+  fs::create_directories(dir.path() / "assets" / "scenarios");
+  Json j = Json::parse(smallScenario(1.0));
+  j["name"] = "from env";
+  writeFile(dir.path() / "assets" / "scenarios" / "default.json", j.dump());
+  const DemoResult r = runDemo({}, dir.path(), std::nullopt, {"FORMATIONS_ASSETS=" + (dir.path() / "assets").string()});
+  ASSERT_EQ(r.exitCode, 0) << r.err;
+  EXPECT_TRUE(fs::exists(dir.path() / "out" / "from_env" / "telemetry.csv"));
+}
+
+TEST(Demo, SameScenarioTwiceGivesIdenticalTelemetry) {
+  TempDir dir;
+  writeFile(dir.path() / "small.json", smallScenario());
+  const DemoResult a = runDemo({"small.json", "--out", "a"}, dir.path());
+  const DemoResult b = runDemo({"small.json", "--out", "b"}, dir.path());
+  ASSERT_EQ(a.exitCode, 0) << a.err;
+  ASSERT_EQ(b.exitCode, 0) << b.err;
+  const std::string ta = readFile(dir.path() / "a" / "telemetry.csv"), tb = readFile(dir.path() / "b" / "telemetry.csv");
+  EXPECT_GT(ta.size(), 1000u);
+  EXPECT_TRUE(ta == tb) << "telemetry differs between two runs of the same binary";
+}
+
+TEST(Demo, VehicleContactExitsWith3) {
+  TempDir dir;
+  Json j = Json::parse(smallScenario(2.0, 2));
+  j["formations"]["vee"][0] = Json::array({-8, 1});  // two 4 m x 2 m cars 1 m apart sideways
+  j["formations"]["vee"][1] = Json::array({-8, 0});
+  writeFile(dir.path() / "crash.json", j.dump());
+  const DemoResult r = runDemo({"crash.json", "--out", "run"}, dir.path());
+  EXPECT_EQ(r.exitCode, 3) << r.err;
+  EXPECT_NE(r.err.find("VEHICLE CONTACT"), std::string::npos) << r.err;
+  const Json s = Json::parse(readFile(dir.path() / "run" / "summary.json"));
+  EXPECT_GT(s["vehicle_contacts"]["steps"].get<int>(), 0);
+}
+
+TEST(Demo, VirtualLeaderHasNoBody) {
+  // A follower in the leader's own place touches the leader's body, unless the leader is virtual.
+  TempDir dir;
+  Json j = Json::parse(smallScenario(1.0, 1));
+  j["formations"]["vee"][0] = Json::array({0, 0});
+  writeFile(dir.path() / "real.json", j.dump());
+  j["leader"]["virtual"] = true;
+  writeFile(dir.path() / "virtual.json", j.dump());
+  const DemoResult real = runDemo({"real.json", "--out", "real"}, dir.path());
+  EXPECT_EQ(real.exitCode, 3) << real.err;
+  const DemoResult virt = runDemo({"virtual.json", "--out", "virtual"}, dir.path());
+  EXPECT_EQ(virt.exitCode, 0) << virt.err;
+}
+
+// Starts a long run, waits until it is stepping (its telemetry has reached the disk), and
+// sends `signo`; the demo must stop at the next step and leave complete files.
+void interruptLongRun(int signo, int expectedExit) {
+  TempDir dir;
+  writeFile(dir.path() / "long.json", smallScenario(3600.0, 1));  // 216000 steps: far longer than the test waits
+  DemoProcess p({"long.json", "--out", "run"}, dir.path(), dir.path());
+  const fs::path tmp = dir.path() / "run" / "telemetry.csv.tmp";
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  std::error_code ec;
+  while (!(fs::exists(tmp, ec) && fs::file_size(tmp, ec) > 0) && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  p.sendSignal(signo);
+  const DemoResult r = p.wait();
+  EXPECT_EQ(r.exitCode, expectedExit) << r.err;
+  EXPECT_NE(r.err.find("interrupted"), std::string::npos) << r.err;
+
+  const fs::path csv = dir.path() / "run" / "telemetry.csv";
+  ASSERT_TRUE(fs::exists(csv));
+  EXPECT_FALSE(fs::exists(tmp));
+  const std::string text = readFile(csv);
+  ASSERT_FALSE(text.empty());
+  EXPECT_EQ(text.back(), '\n') << "the last row is complete";
+  std::string header;
+  const auto rows = readTelemetry(csv, &header);  // fails on any line without 15 fields
+  EXPECT_EQ(header, kHeader);
+  ASSERT_GT(rows.size(), 2u);
+  EXPECT_EQ(rows.size() % 2, 0u) << "leader and follower rows of every step";
+  const long long lastStep = rows.back().step;
+  EXPECT_LT(lastStep, 216000);
+  EXPECT_EQ(rows.size(), static_cast<std::size_t>(lastStep + 1) * 2);
+
+  const Json s = Json::parse(readFile(dir.path() / "run" / "summary.json"));
+  EXPECT_EQ(s["interrupted"], true);
+  EXPECT_EQ(s["steps"].get<long long>(), lastStep);
+}
+
+TEST(Demo, SigintStopsWithCompleteFilesAndExit130) { interruptLongRun(SIGINT, 130); }
+TEST(Demo, SigtermStopsWithCompleteFilesAndExit143) { interruptLongRun(SIGTERM, 143); }
+
+}  // namespace
