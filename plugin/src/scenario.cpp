@@ -35,6 +35,31 @@ std::string join(const std::string& path, const std::string& key) { return path.
 std::string index(const std::string& path, std::size_t i) { return path + "[" + std::to_string(i) + "]"; }
 std::string shown(const std::string& path) { return path.empty() ? kRootPath : path; }
 
+// Control characters (from keys or string values in the file) escaped, so that every error is
+// one line.
+std::string oneLine(const std::string& s) {
+  std::string out;
+  for (const char c : s) {
+    const auto u = static_cast<unsigned char>(c);
+    if (u >= 0x20 && u != 0x7f) {
+      out += c;
+    } else if (c == '\n') {
+      out += "\\n";
+    } else if (c == '\t') {
+      out += "\\t";
+    } else {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\x%02x", u);
+      out += buf;
+    }
+  }
+  return out;
+}
+
+[[noreturn]] void raise(const std::string& file, const std::string& path, const std::string& message) {
+  throw ScenarioError(oneLine(file), oneLine(path), oneLine(message));
+}
+
 std::string num(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.17g", v);
@@ -115,7 +140,7 @@ class PathTracker {
         f.key = parsed.get<std::string>();
         f.pendingKey = true;
         if (!f.keys.insert(f.key).second)
-          throw ScenarioError(file_, join(f.path, f.key), "duplicate key (each key may appear once per object)");
+          raise(file_, join(f.path, f.key), "duplicate key (each key may appear once per object)");
         break;
       }
       case E::object_end:
@@ -171,7 +196,7 @@ class Reader {
   explicit Reader(std::string file) : file_(std::move(file)) {}
 
   [[noreturn]] void fail(const std::string& path, const std::string& message) const {
-    throw ScenarioError(file_, shown(path), message);
+    raise(file_, shown(path), message);
   }
 
   // Checks that `j` is an object whose keys are all in required ∪ optional and that every
@@ -453,12 +478,12 @@ Scenario parseScenario(const std::string& text, const std::string& fileName) {
     root = Json::parse(text, std::ref(tracker), /*allow_exceptions=*/true, /*ignore_comments=*/false);
   } catch (const Json::parse_error& e) {
     const auto [line, column] = lineColumn(text, e.byte);
-    throw ScenarioError(fileName, tracker.where(),
+    raise(fileName, tracker.where(),
                         "JSON syntax error at line " + std::to_string(line) + ", column " + std::to_string(column) + ": " +
                             parserDetail(e.what()));
   } catch (const Json::exception& e) {
     // e.g. out_of_range 406, a number too large for a double ("1e400")
-    throw ScenarioError(fileName, tracker.where(), std::string("invalid JSON: ") + parserDetail(e.what()));
+    raise(fileName, tracker.where(), std::string("invalid JSON: ") + parserDetail(e.what()));
   }
 
   Reader reader(fileName);
@@ -472,7 +497,7 @@ Scenario parseScenario(const std::string& text, const std::string& fileName) {
     std::string message = e.what();
     const std::string prefix = e.path() + ": ";
     if (message.compare(0, prefix.size(), prefix) == 0) message.erase(0, prefix.size());
-    throw ScenarioError(fileName, shown(e.path()), message);
+    raise(fileName, shown(e.path()), message);
   }
   return sc;
 }
@@ -480,10 +505,10 @@ Scenario parseScenario(const std::string& text, const std::string& fileName) {
 Scenario loadScenario(const std::filesystem::path& file) {
   const std::string name = file.string();
   std::ifstream in(file, std::ios::binary);
-  if (!in) throw ScenarioError(name, "(file)", std::string("cannot open for reading: ") + std::strerror(errno));
+  if (!in) raise(name, "(file)", std::string("cannot open for reading: ") + std::strerror(errno));
   std::ostringstream text;
   text << in.rdbuf();
-  if (in.bad()) throw ScenarioError(name, "(file)", "read error");
+  if (in.bad()) raise(name, "(file)", "read error");
   return parseScenario(text.str(), name);
 }
 

@@ -176,6 +176,9 @@ TEST(ScenarioErrors, UnknownKey) {
   j = validScenario();
   j["leader"]["controller"]["loop"] = true;  // a waypoint key in a script controller
   expectError(j, "leader.controller.loop", "unknown key");
+  j = validScenario();
+  j["leader"]["two\nlines"] = 1;  // the message stays on one line
+  expectError(j, "leader.two\\nlines", "unknown key");
 }
 
 TEST(ScenarioErrors, WrongType) {
