@@ -32,15 +32,40 @@ std::vector<Point2> decimate(const std::vector<Point2>& points, double minStep) 
   return out;
 }
 
-void OverlayBuilder::vertex(double x, double y, const Rgba& c) {
+std::uint32_t OverlayBuilder::vertex(double x, double y, const Rgba& c) {
+  const auto index = static_cast<std::uint32_t>(v_.size() / kFloatsPerVertex);
   v_.insert(v_.end(), {static_cast<float>(x), static_cast<float>(y), 0.0f, c.r, c.g, c.b, c.a});
+  return index;
 }
+
+namespace {
+
+// Cross-section of a feathered band of half width hw: full opacity up to `inner`, zero at
+// `outer`; a band thinner than the feather keeps its integral by lowering the peak opacity.
+struct Band {
+  double inner, outer;
+  float peak;
+};
+
+Band band(double hw, double feather) {
+  if (feather <= 0.0) return {hw, hw, 1.0f};
+  if (2.0 * hw >= feather) return {hw - 0.5 * feather, hw + 0.5 * feather, 1.0f};
+  return {0.0, hw + 0.5 * feather, static_cast<float>(2.0 * hw / feather)};
+}
+
+Rgba scaled(Rgba c, float k) {
+  c.a *= k;
+  return c;
+}
+
+}  // namespace
 
 void OverlayBuilder::ribbon(const std::vector<Point2>& p, double hw, const Rgb& colour, float a0, float a1,
                             bool closed) {
   const std::size_t n = p.size();
   if (n < 2) return;
-  std::vector<Point2> left(n), right(n);
+  const Band b = band(hw, feather_);
+  const auto first = static_cast<std::uint32_t>(v_.size() / kFloatsPerVertex);
   for (std::size_t i = 0; i < n; ++i) {
     const bool hasPrev = closed || i > 0, hasNext = closed || i + 1 < n;
     const Point2 d0 = hasPrev ? direction(p[(i + n - 1) % n], p[i]) : Point2{};
@@ -55,23 +80,19 @@ void OverlayBuilder::ribbon(const std::vector<Point2>& p, double hw, const Rgb& 
         scale = 1.0 / std::max(0.35, t.x * d1.x + t.y * d1.y);
       }
     }
-    const double nx = -t.y * hw * scale, ny = t.x * hw * scale;
-    left[i] = {p[i].x + nx, p[i].y + ny};
-    right[i] = {p[i].x - nx, p[i].y - ny};
+    const double nx = -t.y * scale, ny = t.x * scale;
+    const Rgba c = scaled(withAlpha(colour, a0 + (a1 - a0) * static_cast<float>(i) / static_cast<float>(n - 1)), b.peak);
+    const Rgba clear = scaled(c, 0.0f);
+    // Four vertices across: outer left (clear), inner left, inner right, outer right (clear).
+    vertex(p[i].x + nx * b.outer, p[i].y + ny * b.outer, clear);
+    vertex(p[i].x + nx * b.inner, p[i].y + ny * b.inner, c);
+    vertex(p[i].x - nx * b.inner, p[i].y - ny * b.inner, c);
+    vertex(p[i].x - nx * b.outer, p[i].y - ny * b.outer, clear);
   }
   const std::size_t segments = closed ? n : n - 1;
-  auto alpha = [&](std::size_t i) {
-    return withAlpha(colour, a0 + (a1 - a0) * static_cast<float>(i) / static_cast<float>(n - 1));
-  };
   for (std::size_t i = 0; i < segments; ++i) {
-    const std::size_t j = (i + 1) % n;
-    const Rgba ci = alpha(i), cj = alpha(j);
-    vertex(left[i].x, left[i].y, ci);
-    vertex(right[i].x, right[i].y, ci);
-    vertex(left[j].x, left[j].y, cj);
-    vertex(right[i].x, right[i].y, ci);
-    vertex(right[j].x, right[j].y, cj);
-    vertex(left[j].x, left[j].y, cj);
+    const auto a = first + static_cast<std::uint32_t>(4 * i), c = first + static_cast<std::uint32_t>(4 * ((i + 1) % n));
+    for (std::uint32_t k = 0; k < 3; ++k) quad(a + k, a + k + 1, c + k + 1, c + k);
   }
 }
 
@@ -105,33 +126,33 @@ void OverlayBuilder::dashed(const std::vector<Point2>& p, double hw, const Rgba&
 }
 
 void OverlayBuilder::disc(double cx, double cy, double r, const Rgba& centre, const Rgba& edge) {
+  const double ri = std::max(0.0, r - 0.5 * feather_), ro = r + 0.5 * feather_;
+  const std::uint32_t c = vertex(cx, cy, centre);
   for (int k = 0; k < kCircleSegments; ++k) {
-    const double a0 = 2.0 * kPi * k / kCircleSegments, a1 = 2.0 * kPi * (k + 1) / kCircleSegments;
-    vertex(cx, cy, centre);
-    vertex(cx + r * std::cos(a0), cy + r * std::sin(a0), edge);
-    vertex(cx + r * std::cos(a1), cy + r * std::sin(a1), edge);
+    const double a = 2.0 * kPi * k / kCircleSegments, ca = std::cos(a), sa = std::sin(a);
+    vertex(cx + ri * ca, cy + ri * sa, edge);
+    vertex(cx + ro * ca, cy + ro * sa, scaled(edge, 0.0f));
+  }
+  for (std::uint32_t k = 0; k < kCircleSegments; ++k) {
+    const std::uint32_t i = c + 1 + 2 * k, j = c + 1 + 2 * ((k + 1) % kCircleSegments);
+    triangle(c, i, j);
+    quad(i, i + 1, j + 1, j);
   }
 }
 
-void OverlayBuilder::ring(double cx, double cy, double r, double hw, const Rgba& c) {
-  const double ri = std::max(0.0, r - hw), ro = r + hw;
+void OverlayBuilder::ring(double cx, double cy, double r, double hw, const Rgba& colour) {
+  const Band b = band(hw, feather_);
+  const Rgba c = scaled(colour, b.peak), clear = scaled(colour, 0.0f);
+  const double radii[4] = {std::max(0.0, r - b.outer), std::max(0.0, r - b.inner), r + b.inner, r + b.outer};
+  const Rgba colours[4] = {clear, c, c, clear};
+  const auto first = static_cast<std::uint32_t>(v_.size() / kFloatsPerVertex);
   for (int k = 0; k < kCircleSegments; ++k) {
-    const double a0 = 2.0 * kPi * k / kCircleSegments, a1 = 2.0 * kPi * (k + 1) / kCircleSegments;
-    const double c0 = std::cos(a0), s0 = std::sin(a0), c1 = std::cos(a1), s1 = std::sin(a1);
-    vertex(cx + ri * c0, cy + ri * s0, c);
-    vertex(cx + ro * c0, cy + ro * s0, c);
-    vertex(cx + ro * c1, cy + ro * s1, c);
-    vertex(cx + ri * c0, cy + ri * s0, c);
-    vertex(cx + ro * c1, cy + ro * s1, c);
-    vertex(cx + ri * c1, cy + ri * s1, c);
+    const double a = 2.0 * kPi * k / kCircleSegments, ca = std::cos(a), sa = std::sin(a);
+    for (int j = 0; j < 4; ++j) vertex(cx + radii[j] * ca, cy + radii[j] * sa, colours[j]);
   }
-}
-
-void OverlayBuilder::convex(const std::vector<Point2>& p, const Rgba& c) {
-  for (std::size_t i = 1; i + 1 < p.size(); ++i) {
-    vertex(p[0].x, p[0].y, c);
-    vertex(p[i].x, p[i].y, c);
-    vertex(p[i + 1].x, p[i + 1].y, c);
+  for (std::uint32_t k = 0; k < kCircleSegments; ++k) {
+    const std::uint32_t i = first + 4 * k, j = first + 4 * ((k + 1) % kCircleSegments);
+    for (std::uint32_t m = 0; m < 3; ++m) quad(i + m, i + m + 1, j + m + 1, j + m);
   }
 }
 
@@ -151,25 +172,38 @@ void HudBuilder::rect(float x0, float y0, float x1, float y1, const Rgba& c) {
 
 void HudBuilder::roundedRect(float x0, float y0, float x1, float y1, float radius, const Rgba& c) {
   radius = std::min({radius, 0.5f * (x1 - x0), 0.5f * (y1 - y0)});
+  radius = std::max(radius, 1.0f);
   const float u = font_.whiteS(), v = font_.whiteT();
   const float cx = 0.5f * (x0 + x1), cy = 0.5f * (y0 + y1);
-  constexpr int kCorner = 6;
-  std::vector<std::pair<float, float>> outline;
+  constexpr int kCorner = 8;
+  // Outline at the edge minus half a pixel (opaque) and plus half a pixel (clear).
+  struct P {
+    float x, y, nx, ny;
+  };
+  std::vector<P> outline;
   const std::pair<float, float> centres[4] = {
       {x1 - radius, y0 + radius}, {x0 + radius, y0 + radius}, {x0 + radius, y1 - radius}, {x1 - radius, y1 - radius}};
   for (int corner = 0; corner < 4; ++corner) {
     for (int k = 0; k <= kCorner; ++k) {
       const double a = kPi / 2.0 * (corner + static_cast<double>(k) / kCorner);
-      outline.emplace_back(centres[corner].first + radius * static_cast<float>(std::cos(a)),
-                           centres[corner].second - radius * static_cast<float>(std::sin(a)));
+      const auto nx = static_cast<float>(std::cos(a)), ny = -static_cast<float>(std::sin(a));
+      outline.push_back({centres[corner].first + radius * nx, centres[corner].second + radius * ny, nx, ny});
     }
   }
+  const Rgba clear{c.r, c.g, c.b, 0.0f};
   for (std::size_t i = 0; i < outline.size(); ++i) {
-    const auto& a = outline[i];
-    const auto& b = outline[(i + 1) % outline.size()];
+    const P& a = outline[i];
+    const P& b = outline[(i + 1) % outline.size()];
+    const float ax = a.x - 0.5f * a.nx, ay = a.y - 0.5f * a.ny, bx = b.x - 0.5f * b.nx, by = b.y - 0.5f * b.ny;
     vertex(cx, cy, u, v, c);
-    vertex(a.first, a.second, u, v, c);
-    vertex(b.first, b.second, u, v, c);
+    vertex(ax, ay, u, v, c);
+    vertex(bx, by, u, v, c);
+    vertex(ax, ay, u, v, c);
+    vertex(a.x + 0.5f * a.nx, a.y + 0.5f * a.ny, u, v, clear);
+    vertex(b.x + 0.5f * b.nx, b.y + 0.5f * b.ny, u, v, clear);
+    vertex(ax, ay, u, v, c);
+    vertex(b.x + 0.5f * b.nx, b.y + 0.5f * b.ny, u, v, clear);
+    vertex(bx, by, u, v, c);
   }
 }
 

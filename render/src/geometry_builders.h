@@ -5,6 +5,7 @@
 
 #include "font_atlas.h"
 
+#include <cstdint>
 #include <string_view>
 #include <vector>
 
@@ -17,14 +18,22 @@ struct Rgba {
 
 inline Rgba withAlpha(const Rgb& c, float a) { return {c.r, c.g, c.b, a}; }
 
-/// Triangles on the ground plane: x, y, z, r, g, b, a per vertex (drawn in order, blended).
+/// Indexed triangles on the ground plane: x, y, z, r, g, b, a per vertex (drawn in order, blended).
+/// Edges are anti-aliased analytically: every shape fades to transparent over one pixel
+/// (setFeather()), so it needs no multisampling.
 class OverlayBuilder {
  public:
   static constexpr int kFloatsPerVertex = 7;
 
-  void clear() { v_.clear(); }
+  void clear() {
+    v_.clear();
+    i_.clear();
+  }
+  /// The width of the fade at shape edges, m (one pixel).
+  void setFeather(double metres) { feather_ = metres; }
   const std::vector<float>& vertices() const { return v_; }
-  int vertexCount() const { return static_cast<int>(v_.size() / kFloatsPerVertex); }
+  const std::vector<std::uint32_t>& indices() const { return i_; }
+  int indexCount() const { return static_cast<int>(i_.size()); }
 
   /// A line of half width `halfWidth` (m) through `points` with mitred joins; opacity goes from
   /// `alphaStart` at the first point to `alphaEnd` at the last. `closed` joins last to first.
@@ -36,12 +45,17 @@ class OverlayBuilder {
   void disc(double cx, double cy, double radius, const Rgba& centre, const Rgba& edge);
   /// A ring of radius `radius` and half width `halfWidth`, m.
   void ring(double cx, double cy, double radius, double halfWidth, const Rgba& colour);
-  /// A filled convex polygon.
-  void convex(const std::vector<Point2>& points, const Rgba& colour);
 
  private:
-  void vertex(double x, double y, const Rgba& c);
+  std::uint32_t vertex(double x, double y, const Rgba& c);
+  void triangle(std::uint32_t a, std::uint32_t b, std::uint32_t c) { i_.insert(i_.end(), {a, b, c}); }
+  void quad(std::uint32_t a, std::uint32_t b, std::uint32_t c, std::uint32_t d) {
+    triangle(a, b, c);
+    triangle(a, c, d);
+  }
   std::vector<float> v_;
+  std::vector<std::uint32_t> i_;
+  double feather_ = 0.0;
 };
 
 /// Every point of `points` at least `minStep` m from the previous kept one (the last is kept).
@@ -59,7 +73,7 @@ class HudBuilder {
 
   /// A solid axis-aligned rectangle.
   void rect(float x0, float y0, float x1, float y1, const Rgba& colour);
-  /// A solid rectangle with rounded corners of radius `radius` pixels.
+  /// A solid rectangle with rounded corners of radius `radius` pixels, edges faded over one pixel.
   void roundedRect(float x0, float y0, float x1, float y1, float radius, const Rgba& colour);
   /// `text` with font size index `size`, pen at (x, baseline y); returns the pen x after it.
   float text(int size, std::string_view text, float x, float y, const Rgba& colour);

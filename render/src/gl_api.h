@@ -12,6 +12,7 @@ namespace formations::render::detail {
   X(PFNGLGETINTEGERVPROC, GetIntegerv)                                     \
   X(PFNGLGETERRORPROC, GetError)                                           \
   X(PFNGLVIEWPORTPROC, Viewport)                                           \
+  X(PFNGLSCISSORPROC, Scissor)                                             \
   X(PFNGLCLEARCOLORPROC, ClearColor)                                       \
   X(PFNGLCLEARPROC, Clear)                                                 \
   X(PFNGLCLEARSTENCILPROC, ClearStencil)                                   \
@@ -71,6 +72,7 @@ namespace formations::render::detail {
   X(PFNGLDELETEFRAMEBUFFERSPROC, DeleteFramebuffers)                       \
   X(PFNGLBINDFRAMEBUFFERPROC, BindFramebuffer)                             \
   X(PFNGLFRAMEBUFFERRENDERBUFFERPROC, FramebufferRenderbuffer)             \
+  X(PFNGLFRAMEBUFFERTEXTURE2DPROC, FramebufferTexture2D)                   \
   X(PFNGLCHECKFRAMEBUFFERSTATUSPROC, CheckFramebufferStatus)               \
   X(PFNGLGENRENDERBUFFERSPROC, GenRenderbuffers)                           \
   X(PFNGLDELETERENDERBUFFERSPROC, DeleteRenderbuffers)                     \
@@ -78,6 +80,10 @@ namespace formations::render::detail {
   X(PFNGLRENDERBUFFERSTORAGEPROC, RenderbufferStorage)                     \
   X(PFNGLRENDERBUFFERSTORAGEMULTISAMPLEPROC, RenderbufferStorageMultisample) \
   X(PFNGLBLITFRAMEBUFFERPROC, BlitFramebuffer)                             \
+  X(PFNGLBUFFERSUBDATAPROC, BufferSubData)                                 \
+  X(PFNGLVERTEXATTRIBDIVISORPROC, VertexAttribDivisor)                     \
+  X(PFNGLDRAWELEMENTSPROC, DrawElements)                                   \
+  X(PFNGLDRAWELEMENTSINSTANCEDPROC, DrawElementsInstanced)                 \
   X(PFNGLDRAWARRAYSPROC, DrawArrays)
 
 /// The loaded GL entry points, called as gl.Clear(…).

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <filesystem>
 #include <limits>
+#include <map>
 
 namespace formations::render::detail {
 
@@ -77,24 +78,36 @@ MeshData loadMesh(const std::string& path) {
   data.width = hi[1] - lo[1];
   data.height = hi[2] - lo[2];
   if (!(data.length > 0.0f) || !(data.width > 0.0f)) throw RenderError("vehicle mesh " + path + " is flat");
-  data.vertexCount = static_cast<int>(corners.size());
-  data.vertices.reserve(corners.size() * MeshData::kFloatsPerVertex);
+  // Shared corners of a flat face (same position, normal and colour) become one indexed vertex.
+  std::map<std::array<float, 10>, std::uint32_t> shaded;
+  std::map<std::array<float, 3>, std::uint32_t> unique;
   for (std::size_t t = 0; t < corners.size(); t += 3) {
-    const auto& a = corners[t].p;
-    const auto& b = corners[t + 1].p;
-    const auto& c = corners[t + 2].p;
-    const std::array<float, 3> u{b[0] - a[0], b[1] - a[1], b[2] - a[2]}, w{c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+    std::array<std::array<float, 3>, 3> p{};
+    for (std::size_t k = 0; k < 3; ++k)
+      for (int i = 0; i < 3; ++i) p[k][i] = corners[t + k].p[i] + shift[i];
+    const std::array<float, 3> u{p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]};
+    const std::array<float, 3> w{p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]};
     std::array<float, 3> n{u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]};
     const float len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-    if (len > 0.0f) n = {n[0] / len, n[1] / len, n[2] / len};
+    if (!(len > 0.0f)) continue;  // degenerate triangle
+    n = {n[0] / len, n[1] / len, n[2] / len};
+    std::array<std::uint32_t, 3> flat{};
     for (std::size_t k = 0; k < 3; ++k) {
       const Corner& corner = corners[t + k];
-      for (int i = 0; i < 3; ++i) data.vertices.push_back(corner.p[i] + shift[i]);
-      data.vertices.insert(data.vertices.end(), n.begin(), n.end());
-      data.vertices.insert(data.vertices.end(), corner.colour.begin(), corner.colour.end());
-      data.vertices.push_back(corner.tint);
+      const std::array<float, 10> key{p[k][0], p[k][1], p[k][2], n[0], n[1], n[2],
+                                      corner.colour[0], corner.colour[1], corner.colour[2], corner.tint};
+      auto [it, added] = shaded.emplace(key, static_cast<std::uint32_t>(shaded.size()));
+      if (added) data.vertices.insert(data.vertices.end(), key.begin(), key.end());
+      data.indices.push_back(it->second);
+      auto [jt, fresh] = unique.emplace(p[k], static_cast<std::uint32_t>(unique.size()));
+      if (fresh) data.positions.insert(data.positions.end(), p[k].begin(), p[k].end());
+      flat[k] = jt->second;
     }
+    data.solid.insert(data.solid.end(), flat.begin(), flat.end());
+    // Faces are outward, so for a closed mesh the upward ones tile its top-view silhouette.
+    if (n[2] > 1e-3f) data.footprint.insert(data.footprint.end(), flat.begin(), flat.end());
   }
+  if (data.indices.empty()) throw RenderError("vehicle mesh " + path + " has only degenerate triangles");
   return data;
 }
 

@@ -1,15 +1,20 @@
 #pragma once
-// Vehicle meshes from Wavefront OBJ files (tinyobjloader), flattened to flat-shaded triangles.
+// Vehicle meshes from Wavefront OBJ files (tinyobjloader): flat-shaded indexed triangles, plus
+// position-only index lists for the flattened passes (shadows, slot ghosts).
+#include <cstdint>
 #include <string>
 #include <vector>
 
 namespace formations::render::detail {
 
-/// Interleaved triangle vertices: position (3), normal (3), colour (3), tint weight (1).
+/// A vehicle mesh ready for upload.
 struct MeshData {
   static constexpr int kFloatsPerVertex = 10;
-  std::vector<float> vertices;
-  int vertexCount = 0;
+  std::vector<float> vertices;          ///< position (3), flat normal (3), colour (3), tint weight (1)
+  std::vector<std::uint32_t> indices;   ///< triangles into `vertices`
+  std::vector<float> positions;         ///< unique positions (3 floats each)
+  std::vector<std::uint32_t> solid;     ///< every triangle, into `positions` (planar shadows)
+  std::vector<std::uint32_t> footprint; ///< upward-facing triangles only: they cover the top view
   float length = 1.0f;  ///< extent along +x after centring, mesh units
   float width = 1.0f;   ///< extent along +y after centring, mesh units
   float height = 1.0f;  ///< extent along +z (the mesh is shifted so that it starts at z = 0)

@@ -1,56 +1,15 @@
 #include <formations/render/error.h>
 #include <formations/render/png_sequence_writer.h>
 
-#define STB_IMAGE_WRITE_IMPLEMENTATION
-#define STB_IMAGE_WRITE_STATIC
-#define STBI_WRITE_NO_STDIO
-#include <stb/stb_image_write.h>
+#include "png_encoders.h"
 
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
-#include <shared_mutex>
 
 namespace formations::render {
-namespace {
-
-// stb_image_write keeps its PNG settings in globals. Encoders with equal settings share the lock;
-// a change of settings waits for them to finish.
-std::shared_mutex& stbSettingsMutex() {
-  static std::shared_mutex m;
-  return m;
-}
-
-struct StbBuffer {
-  unsigned char* data = nullptr;
-  ~StbBuffer() { STBIW_FREE(data); }
-};
-
-std::vector<std::uint8_t> encodeLocked(const Image& image, const PngOptions& options) {
-  const unsigned char* pixels = image.rgba.data();
-  int channels = 4;
-  std::vector<std::uint8_t> rgb;
-  if (options.dropAlpha) {
-    const std::size_t n = static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height);
-    rgb.resize(n * 3);
-    for (std::size_t i = 0; i < n; ++i) {
-      rgb[3 * i] = image.rgba[4 * i];
-      rgb[3 * i + 1] = image.rgba[4 * i + 1];
-      rgb[3 * i + 2] = image.rgba[4 * i + 2];
-    }
-    pixels = rgb.data();
-    channels = 3;
-  }
-  int length = 0;
-  StbBuffer png;
-  png.data = stbi_write_png_to_mem(pixels, image.width * channels, image.width, image.height, channels, &length);
-  if (png.data == nullptr || length <= 0) throw RenderError("stb_image_write: PNG encoding failed (out of memory?)");
-  return std::vector<std::uint8_t>(png.data, png.data + length);
-}
-
-}  // namespace
 
 std::vector<std::uint8_t> encodePng(const Image& image, const PngOptions& options) {
   if (image.width <= 0 || image.height <= 0 ||
@@ -60,18 +19,25 @@ std::vector<std::uint8_t> encodePng(const Image& image, const PngOptions& option
   if (options.filter < -1 || options.filter > 4) {
     throw RenderError("PngOptions::filter must be -1 (best per row) or 0…4, got " + std::to_string(options.filter));
   }
-  for (;;) {
-    {
-      std::shared_lock lock(stbSettingsMutex());
-      if (stbi_write_png_compression_level == options.compressionLevel &&
-          stbi_write_force_png_filter == options.filter) {
-        return encodeLocked(image, options);
-      }
+  const std::uint8_t* pixels = image.rgba.data();
+  int channels = 4;
+  thread_local std::vector<std::uint8_t> rgb;  // reused per encoding thread
+  if (options.dropAlpha) {
+    const std::size_t n = static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height);
+    rgb.resize(n * 3);
+    const std::uint8_t* in = image.rgba.data();
+    std::uint8_t* out = rgb.data();
+    for (std::size_t i = 0; i < n; ++i, in += 4, out += 3) {
+      out[0] = in[0];
+      out[1] = in[1];
+      out[2] = in[2];
     }
-    std::unique_lock lock(stbSettingsMutex());
-    stbi_write_png_compression_level = options.compressionLevel;
-    stbi_write_force_png_filter = options.filter;
+    pixels = rgb.data();
+    channels = 3;
   }
+  return options.deflate == PngDeflate::kZlib
+             ? detail::encodePngZlib(pixels, image.width, image.height, channels, options.compressionLevel, options.filter)
+             : detail::encodePngStb(pixels, image.width, image.height, channels, options.compressionLevel, options.filter);
 }
 
 void writePng(const std::string& path, const Image& image, const PngOptions& options) {

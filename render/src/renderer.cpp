@@ -15,6 +15,9 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 #include <string>
 #include <vector>
 
@@ -88,10 +91,17 @@ std::string formatMetres(double metres) {
 
 struct Renderer::Impl {
   struct MeshGpu {
-    GLuint vao = 0, vbo = 0;
-    int count = 0;
+    GLuint shadedVao = 0, flatVao = 0, footprintVao = 0;
+    GLuint vertices = 0, indices = 0, positions = 0, solid = 0, footprint = 0;
+    int indexCount = 0, solidCount = 0, footprintCount = 0;
     float length = 1.0f, width = 1.0f, height = 1.0f;
   };
+  // A GL buffer refilled every frame; it only grows, so steady state allocates nothing.
+  struct Stream {
+    GLuint buffer = 0;
+    std::size_t capacity = 0;
+  };
+  static constexpr int kInstanceFloats = 16;  // pose (4), scale (4), colour (4), emissive (4)
 
   RendererOptions options;
   std::unique_ptr<GlContext> context;
@@ -99,15 +109,25 @@ struct Renderer::Impl {
   std::string rendererName;
   std::unique_ptr<detail::FontAtlas> font;
   double ui = 1.0;    // HUD scale, final pixels per layout pixel
-  int ss = 1;         // supersampling factor
+  int ss = 1;         // supersampling factor of the whole frame
   int samples = 0;    // MSAA samples of the drawing framebuffer (0: single-sampled)
+  bool layered = false;  // meshes go through the 2×2 supersampled layer
   int fbWidth = 0, fbHeight = 0;
 
   GLuint drawFbo = 0, drawColour = 0, drawDepth = 0;
   GLuint resolveFbo = 0, resolveColour = 0;
-  GLuint meshProgram = 0, groundProgram = 0, overlayProgram = 0, hudProgram = 0;
+  GLuint layerFbo = 0, layerColour = 0, layerDepth = 0;
+  GLuint meshProgram = 0, groundProgram = 0, overlayProgram = 0, hudProgram = 0, compositeProgram = 0;
   MeshGpu meshes[2];
-  GLuint groundVao = 0, groundVbo = 0, overlayVao = 0, overlayVbo = 0, hudVao = 0, hudVbo = 0, atlas = 0;
+  Stream vehicleInstances[2], ghostInstances[2];
+  Stream overlayVertices, overlayIndices, hudVertices;
+  Stream compositeVertices;
+  GLuint groundVao = 0, groundVbo = 0, overlayVao = 0, hudVao = 0, compositeVao = 0, atlas = 0;
+  std::vector<float> instanceScratch[2], ghostScratch[2], compositeScratch;
+  struct PixelBox {
+    int x0, y0, x1, y1;  // GL pixel coordinates of the final image (y up), half-open
+  };
+  std::vector<PixelBox> layerBoxes;
 
   detail::OverlayBuilder overlay;
   std::unique_ptr<detail::HudBuilder> hud;
@@ -133,6 +153,14 @@ struct Renderer::Impl {
     const detail::MeshData aircraft = detail::loadMesh(options.meshDir + "/aircraft.obj");
     const detail::MeshData car = detail::loadMesh(options.meshDir + "/car.obj");
     ui = options.uiScale > 0.0 ? options.uiScale : std::max(0.75, options.height / 720.0);
+#if defined(__GLIBC__)
+    if (options.tuneAllocator) {
+      // llvmpipe allocates and frees megabytes per frame; with glibc's defaults that memory goes
+      // back to the kernel and is page-faulted in again every frame.
+      mallopt(M_MMAP_THRESHOLD, 64 << 20);
+      mallopt(M_TRIM_THRESHOLD, 256 << 20);
+    }
+#endif
 
     Scope scope(*context);
     gl.load(*context);
@@ -147,6 +175,8 @@ struct Renderer::Impl {
       }
     } else if (options.antiAliasing == AntiAliasing::kSupersample) {
       ss = 2;
+    } else if (options.antiAliasing == AntiAliasing::kMeshSupersample) {
+      layered = true;
     }
     fbWidth = options.width * ss;
     fbHeight = options.height * ss;
@@ -160,8 +190,9 @@ struct Renderer::Impl {
     groundProgram = link(detail::kGroundVertex, detail::kGroundFragment, "ground");
     overlayProgram = link(detail::kOverlayVertex, detail::kOverlayFragment, "overlay");
     hudProgram = link(detail::kHudVertex, detail::kHudFragment, "hud");
-    upload(meshes[0], aircraft);
-    upload(meshes[1], car);
+    compositeProgram = link(detail::kCompositeVertex, detail::kCompositeFragment, "composite");
+    upload(0, aircraft);
+    upload(1, car);
     createStreams();
     checkError("renderer setup");
   }
@@ -171,19 +202,25 @@ struct Renderer::Impl {
     try {
       Scope scope(*context);
       for (MeshGpu& m : meshes) {
-        gl.DeleteBuffers(1, &m.vbo);
-        gl.DeleteVertexArrays(1, &m.vao);
+        const GLuint buffers[] = {m.vertices, m.indices, m.positions, m.solid, m.footprint};
+        gl.DeleteBuffers(5, buffers);
+        const GLuint arrays[] = {m.shadedVao, m.flatVao, m.footprintVao};
+        gl.DeleteVertexArrays(3, arrays);
       }
-      const GLuint buffers[] = {groundVbo, overlayVbo, hudVbo};
-      gl.DeleteBuffers(3, buffers);
-      const GLuint arrays[] = {groundVao, overlayVao, hudVao};
-      gl.DeleteVertexArrays(3, arrays);
-      gl.DeleteTextures(1, &atlas);
-      for (GLuint p : {meshProgram, groundProgram, overlayProgram, hudProgram}) gl.DeleteProgram(p);
-      const GLuint fbos[] = {drawFbo, resolveFbo};
-      gl.DeleteFramebuffers(2, fbos);
-      const GLuint rbs[] = {drawColour, drawDepth, resolveColour};
-      gl.DeleteRenderbuffers(3, rbs);
+      for (Stream* st : {&vehicleInstances[0], &vehicleInstances[1], &ghostInstances[0], &ghostInstances[1],
+                         &overlayVertices, &overlayIndices, &hudVertices, &compositeVertices}) {
+        gl.DeleteBuffers(1, &st->buffer);
+      }
+      gl.DeleteBuffers(1, &groundVbo);
+      const GLuint arrays[] = {groundVao, overlayVao, hudVao, compositeVao};
+      gl.DeleteVertexArrays(4, arrays);
+      const GLuint textures[] = {atlas, layerColour};
+      gl.DeleteTextures(2, textures);
+      for (GLuint p : {meshProgram, groundProgram, overlayProgram, hudProgram, compositeProgram}) gl.DeleteProgram(p);
+      const GLuint fbos[] = {drawFbo, resolveFbo, layerFbo};
+      gl.DeleteFramebuffers(3, fbos);
+      const GLuint rbs[] = {drawColour, drawDepth, resolveColour, layerDepth};
+      gl.DeleteRenderbuffers(4, rbs);
     } catch (...) {
       // The context could not be made current; its destruction frees everything anyway.
     }
@@ -267,16 +304,59 @@ struct Renderer::Impl {
         throw RenderError("OpenGL: the resolve framebuffer is incomplete");
       }
     }
+    if (layered) {
+      // The mesh layer: premultiplied RGBA at twice the size, sampled when composited.
+      gl.GenFramebuffers(1, &layerFbo);
+      gl.GenTextures(1, &layerColour);
+      gl.GenRenderbuffers(1, &layerDepth);
+      gl.BindTexture(GL_TEXTURE_2D, layerColour);
+      gl.TexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, 2 * options.width, 2 * options.height, 0, GL_RGBA, GL_UNSIGNED_BYTE,
+                    nullptr);
+      gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+      gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+      gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+      gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+      gl.BindFramebuffer(GL_FRAMEBUFFER, layerFbo);
+      gl.FramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, layerColour, 0);
+      gl.BindRenderbuffer(GL_RENDERBUFFER, layerDepth);
+      gl.RenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH24_STENCIL8, 2 * options.width, 2 * options.height);
+      gl.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER, layerDepth);
+      if (gl.CheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
+        throw RenderError("OpenGL: the supersampled mesh layer framebuffer is incomplete");
+      }
+      // Nothing is composited where nothing was drawn, but start from a clear layer anyway.
+      gl.ClearColor(0.0f, 0.0f, 0.0f, 0.0f);
+      gl.Clear(GL_COLOR_BUFFER_BIT);
+    }
     gl.BindFramebuffer(GL_FRAMEBUFFER, 0);
   }
 
-  void upload(MeshGpu& gpu, const detail::MeshData& mesh) {
-    gl.GenVertexArrays(1, &gpu.vao);
-    gl.GenBuffers(1, &gpu.vbo);
-    gl.BindVertexArray(gpu.vao);
-    gl.BindBuffer(GL_ARRAY_BUFFER, gpu.vbo);
-    gl.BufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(mesh.vertices.size() * sizeof(float)),
-                  mesh.vertices.data(), GL_STATIC_DRAW);
+  GLuint staticBuffer(GLenum target, const void* data, std::size_t bytes) {
+    GLuint buffer = 0;
+    gl.GenBuffers(1, &buffer);
+    gl.BindBuffer(target, buffer);
+    gl.BufferData(target, static_cast<GLsizeiptr>(bytes), data, GL_STATIC_DRAW);
+    return buffer;
+  }
+
+  // Per-instance attributes 4…7 from `instances` (bound to the current vertex array).
+  void instanceAttributes(GLuint instances) {
+    gl.BindBuffer(GL_ARRAY_BUFFER, instances);
+    for (GLuint i = 0; i < 4; ++i) {
+      gl.EnableVertexAttribArray(4 + i);
+      gl.VertexAttribPointer(4 + i, 4, GL_FLOAT, GL_FALSE, kInstanceFloats * sizeof(float),
+                             reinterpret_cast<const void*>(4 * i * sizeof(float)));
+      gl.VertexAttribDivisor(4 + i, 1);
+    }
+  }
+
+  void upload(int kind, const detail::MeshData& mesh) {
+    MeshGpu& gpu = meshes[kind];
+    for (Stream* st : {&vehicleInstances[kind], &ghostInstances[kind]}) gl.GenBuffers(1, &st->buffer);
+    // Lit mesh: interleaved position, normal, colour, tint.
+    gl.GenVertexArrays(1, &gpu.shadedVao);
+    gl.BindVertexArray(gpu.shadedVao);
+    gpu.vertices = staticBuffer(GL_ARRAY_BUFFER, mesh.vertices.data(), mesh.vertices.size() * sizeof(float));
     const GLsizei stride = detail::MeshData::kFloatsPerVertex * sizeof(float);
     const int sizes[] = {3, 3, 3, 1};
     std::size_t offset = 0;
@@ -285,10 +365,42 @@ struct Renderer::Impl {
       gl.VertexAttribPointer(i, sizes[i], GL_FLOAT, GL_FALSE, stride, reinterpret_cast<const void*>(offset));
       offset += static_cast<std::size_t>(sizes[i]) * sizeof(float);
     }
-    gpu.count = mesh.vertexCount;
+    gpu.indices = staticBuffer(GL_ELEMENT_ARRAY_BUFFER, mesh.indices.data(), mesh.indices.size() * sizeof(std::uint32_t));
+    instanceAttributes(vehicleInstances[kind].buffer);
+    // Flattened passes need positions only: far fewer vertices to shade.
+    gpu.positions = staticBuffer(GL_ARRAY_BUFFER, mesh.positions.data(), mesh.positions.size() * sizeof(float));
+    gl.GenVertexArrays(1, &gpu.flatVao);
+    gl.BindVertexArray(gpu.flatVao);
+    gl.BindBuffer(GL_ARRAY_BUFFER, gpu.positions);
+    gl.EnableVertexAttribArray(0);
+    gl.VertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 3 * sizeof(float), nullptr);
+    gpu.solid = staticBuffer(GL_ELEMENT_ARRAY_BUFFER, mesh.solid.data(), mesh.solid.size() * sizeof(std::uint32_t));
+    instanceAttributes(vehicleInstances[kind].buffer);
+    gl.GenVertexArrays(1, &gpu.footprintVao);
+    gl.BindVertexArray(gpu.footprintVao);
+    gl.BindBuffer(GL_ARRAY_BUFFER, gpu.positions);
+    gl.EnableVertexAttribArray(0);
+    gl.VertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 3 * sizeof(float), nullptr);
+    gpu.footprint =
+        staticBuffer(GL_ELEMENT_ARRAY_BUFFER, mesh.footprint.data(), mesh.footprint.size() * sizeof(std::uint32_t));
+    instanceAttributes(ghostInstances[kind].buffer);
+    gl.BindVertexArray(0);
+    gpu.indexCount = static_cast<int>(mesh.indices.size());
+    gpu.solidCount = static_cast<int>(mesh.solid.size());
+    gpu.footprintCount = static_cast<int>(mesh.footprint.size());
     gpu.length = mesh.length;
     gpu.width = mesh.width;
     gpu.height = mesh.height;
+  }
+
+  // Refills `stream` (bound to `target`) with `bytes` of `data`, growing it only when needed.
+  void refill(GLenum target, Stream& stream, const void* data, std::size_t bytes) {
+    gl.BindBuffer(target, stream.buffer);
+    if (bytes > stream.capacity) {
+      stream.capacity = std::max<std::size_t>(bytes + bytes / 2, 4096);
+      gl.BufferData(target, static_cast<GLsizeiptr>(stream.capacity), nullptr, GL_DYNAMIC_DRAW);
+    }
+    if (bytes > 0) gl.BufferSubData(target, 0, static_cast<GLsizeiptr>(bytes), data);
   }
 
   void createStreams() {
@@ -303,9 +415,11 @@ struct Renderer::Impl {
     gl.VertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, 2 * sizeof(float), nullptr);
 
     gl.GenVertexArrays(1, &overlayVao);
-    gl.GenBuffers(1, &overlayVbo);
+    gl.GenBuffers(1, &overlayVertices.buffer);
+    gl.GenBuffers(1, &overlayIndices.buffer);
     gl.BindVertexArray(overlayVao);
-    gl.BindBuffer(GL_ARRAY_BUFFER, overlayVbo);
+    gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, overlayIndices.buffer);
+    gl.BindBuffer(GL_ARRAY_BUFFER, overlayVertices.buffer);
     const GLsizei os = detail::OverlayBuilder::kFloatsPerVertex * sizeof(float);
     gl.EnableVertexAttribArray(0);
     gl.VertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, os, nullptr);
@@ -313,9 +427,9 @@ struct Renderer::Impl {
     gl.VertexAttribPointer(1, 4, GL_FLOAT, GL_FALSE, os, reinterpret_cast<const void*>(3 * sizeof(float)));
 
     gl.GenVertexArrays(1, &hudVao);
-    gl.GenBuffers(1, &hudVbo);
+    gl.GenBuffers(1, &hudVertices.buffer);
     gl.BindVertexArray(hudVao);
-    gl.BindBuffer(GL_ARRAY_BUFFER, hudVbo);
+    gl.BindBuffer(GL_ARRAY_BUFFER, hudVertices.buffer);
     const GLsizei hs = detail::HudBuilder::kFloatsPerVertex * sizeof(float);
     gl.EnableVertexAttribArray(0);
     gl.VertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, hs, nullptr);
@@ -323,6 +437,12 @@ struct Renderer::Impl {
     gl.VertexAttribPointer(1, 2, GL_FLOAT, GL_FALSE, hs, reinterpret_cast<const void*>(2 * sizeof(float)));
     gl.EnableVertexAttribArray(2);
     gl.VertexAttribPointer(2, 4, GL_FLOAT, GL_FALSE, hs, reinterpret_cast<const void*>(4 * sizeof(float)));
+    gl.GenVertexArrays(1, &compositeVao);
+    gl.GenBuffers(1, &compositeVertices.buffer);
+    gl.BindVertexArray(compositeVao);
+    gl.BindBuffer(GL_ARRAY_BUFFER, compositeVertices.buffer);
+    gl.EnableVertexAttribArray(0);
+    gl.VertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, 2 * sizeof(float), nullptr);
     gl.BindVertexArray(0);
 
     gl.GenTextures(1, &atlas);
@@ -350,11 +470,17 @@ struct Renderer::Impl {
     return std::max(1.0, options.minVehiclePixels * ui * metresPerPixel / v.length);
   }
 
-  detail::Mat4 vehicleModel(const VehicleDraw& v, double scale) const {
-    const MeshGpu& m = meshes[v.kind == VehicleKind::kAircraft ? 0 : 1];
-    const double sx = v.length * scale / m.length, sy = v.width * scale / m.width;
-    const double z = v.kind == VehicleKind::kAircraft ? options.aircraftAltitude * v.length * scale : 0.0;
-    return detail::poseScale(v.x, v.y, z, v.theta, sx, sy, sx);
+  // Instance attributes of a vehicle mesh at (x, y, θ) with drawn size length × width.
+  void appendInstance(std::vector<float>& out, VehicleKind kind, double x, double y, double theta, double length,
+                      double width, double scale, const Rgb& colour, float alpha, bool contact) const {
+    const MeshGpu& m = meshes[kind == VehicleKind::kAircraft ? 0 : 1];
+    const double sx = length * scale / m.length, sy = width * scale / m.width;
+    const double z = kind == VehicleKind::kAircraft ? options.aircraftAltitude * length * scale : 0.0;
+    const float emissive = contact ? 0.30f : 0.0f;
+    out.insert(out.end(), {static_cast<float>(x), static_cast<float>(y), static_cast<float>(z),
+                           static_cast<float>(theta), static_cast<float>(sx), static_cast<float>(sy),
+                           static_cast<float>(sx), 1.0f, colour.r, colour.g, colour.b, alpha, emissive, 0.0f, 0.0f,
+                           0.0f});
   }
 
   void drawGround(const CameraView& view, const std::array<float, 16>& vp) {
@@ -392,8 +518,38 @@ struct Renderer::Impl {
     gl.DrawArrays(GL_TRIANGLE_STRIP, 0, 4);
   }
 
-  void buildOverlays(const SceneSnapshot& scene, double mpp) {
+  // Top-down grid as thin rectangles: only line pixels are shaded (a full-screen grid shader
+  // costs more than the whole scene under llvmpipe).
+  void buildGrid(const CameraView& view, double mpp) {
+    const double spacing = gridSpacingFor(view);
+    const double hh = view.halfHeight + 2.0 * mpp;
+    const double hw = view.halfHeight * options.width / options.height + 2.0 * mpp;
+    const auto k0x = static_cast<long long>(std::floor((view.centerX - hw) / spacing));
+    const auto k1x = static_cast<long long>(std::ceil((view.centerX + hw) / spacing));
+    const auto k0y = static_cast<long long>(std::floor((view.centerY - hh) / spacing));
+    const auto k1y = static_cast<long long>(std::ceil((view.centerY + hh) / spacing));
+    if (k1x - k0x > 4000 || k1y - k0y > 4000) return;  // a spacing this fine is invisible anyway
+    for (int major = 0; major < 2; ++major) {
+      // At least a pixel wide: thinner anti-aliased lines fade out on small images.
+      const double hwLine = 0.5 * std::max(1.0, (major ? 1.6 : 1.0) * ui) * mpp;
+      const Rgb& colour = major ? options.gridMajor : options.gridMinor;
+      for (long long k = k0x; k <= k1x; ++k) {
+        if ((k % 5 == 0) != (major == 1)) continue;
+        const double x = static_cast<double>(k) * spacing;
+        overlay.ribbon({{x, view.centerY - hh}, {x, view.centerY + hh}}, hwLine, colour, 1.0f, 1.0f);
+      }
+      for (long long k = k0y; k <= k1y; ++k) {
+        if ((k % 5 == 0) != (major == 1)) continue;
+        const double y = static_cast<double>(k) * spacing;
+        overlay.ribbon({{view.centerX - hw, y}, {view.centerX + hw, y}}, hwLine, colour, 1.0f, 1.0f);
+      }
+    }
+  }
+
+  void buildOverlays(const SceneSnapshot& scene, const CameraView& view, double mpp) {
     overlay.clear();
+    overlay.setFeather(mpp / ss);  // one framebuffer pixel
+    if (view.style == ViewStyle::kTopDown) buildGrid(view, mpp);
     const double px = mpp * ui;  // one layout pixel on the ground, m
     const double minStep = 0.75 * mpp;
     if (scene.leaderPath.points.size() > 1) {
@@ -424,105 +580,196 @@ struct Renderer::Impl {
   }
 
   void drawOverlays(const std::array<float, 16>& vp) {
-    if (overlay.vertexCount() == 0) return;
+    if (overlay.indexCount() == 0) return;
     gl.UseProgram(overlayProgram);
     gl.UniformMatrix4fv(loc(overlayProgram, "uViewProj"), 1, GL_FALSE, vp.data());
     gl.BindVertexArray(overlayVao);
-    gl.BindBuffer(GL_ARRAY_BUFFER, overlayVbo);
-    gl.BufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(overlay.vertices().size() * sizeof(float)),
-                  overlay.vertices().data(), GL_STREAM_DRAW);
-    gl.DrawArrays(GL_TRIANGLES, 0, overlay.vertexCount());
+    refill(GL_ARRAY_BUFFER, overlayVertices, overlay.vertices().data(), overlay.vertices().size() * sizeof(float));
+    refill(GL_ELEMENT_ARRAY_BUFFER, overlayIndices, overlay.indices().data(),
+           overlay.indices().size() * sizeof(std::uint32_t));
+    gl.DrawElements(GL_TRIANGLES, overlay.indexCount(), GL_UNSIGNED_INT, nullptr);
   }
 
   void drawVehicles(const SceneSnapshot& scene, const CameraView& view, const std::array<float, 16>& vp,
                     double mpp) {
     if (scene.vehicles.empty() && scene.slots.empty()) return;
+    for (int k = 0; k < 2; ++k) {
+      instanceScratch[k].clear();
+      ghostScratch[k].clear();
+    }
+    for (const VehicleDraw& v : scene.vehicles) {
+      const int k = v.kind == VehicleKind::kAircraft ? 0 : 1;
+      appendInstance(instanceScratch[k], v.kind, v.x, v.y, v.theta, v.length, v.width, vehicleScale(v, mpp), v.colour,
+                     1.0f, v.inContact);
+    }
+    for (const SlotGhost& g : scene.slots) {
+      const int k = g.kind == VehicleKind::kAircraft ? 0 : 1;
+      VehicleDraw sized;
+      sized.length = g.length;
+      appendInstance(ghostScratch[k], g.kind, g.x, g.y, g.theta, g.length, g.width, vehicleScale(sized, mpp), g.colour,
+                     0.30f, false);
+    }
+    for (int k = 0; k < 2; ++k) {
+      refill(GL_ARRAY_BUFFER, vehicleInstances[k], instanceScratch[k].data(), instanceScratch[k].size() * sizeof(float));
+      refill(GL_ARRAY_BUFFER, ghostInstances[k], ghostScratch[k].data(), ghostScratch[k].size() * sizeof(float));
+    }
+    auto count = [](const std::vector<float>& v) { return static_cast<GLsizei>(v.size() / kInstanceFloats); };
+
+    auto vpLayer = vp;
+    if (layered) {
+      layerBoxesFor(scene, vp, mpp);
+      if (layerBoxes.empty()) return;
+      gl.BindFramebuffer(GL_FRAMEBUFFER, layerFbo);
+      gl.Viewport(0, 0, 2 * options.width, 2 * options.height);
+      // Clear only the boxes that will be composited.
+      gl.Enable(GL_SCISSOR_TEST);
+      gl.ClearColor(0.0f, 0.0f, 0.0f, 0.0f);
+      gl.ClearStencil(0);
+      gl.DepthMask(GL_TRUE);
+      for (const PixelBox& b : layerBoxes) {
+        gl.Scissor(2 * b.x0, 2 * b.y0, 2 * (b.x1 - b.x0), 2 * (b.y1 - b.y0));
+        gl.Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT);
+      }
+      gl.Disable(GL_SCISSOR_TEST);
+      gl.DepthMask(GL_FALSE);
+    }
+
     gl.UseProgram(meshProgram);
-    gl.UniformMatrix4fv(loc(meshProgram, "uViewProj"), 1, GL_FALSE, vp.data());
+    gl.UniformMatrix4fv(loc(meshProgram, "uViewProj"), 1, GL_FALSE, vpLayer.data());
     gl.Uniform3f(loc(meshProgram, "uLightDir"), static_cast<float>(kLightDir[0]), static_cast<float>(kLightDir[1]),
                  static_cast<float>(kLightDir[2]));
     const auto eye = view.eye();
     gl.Uniform3f(loc(meshProgram, "uEye"), static_cast<float>(eye[0]), static_cast<float>(eye[1]),
                  static_cast<float>(eye[2]));
-    const GLint uModel = loc(meshProgram, "uModel"), uNormal = loc(meshProgram, "uNormalMatrix");
-    const GLint uTint = loc(meshProgram, "uTint"), uEmissive = loc(meshProgram, "uEmissive");
-    const GLint uShadow = loc(meshProgram, "uShadowPass");
+    const GLint uPass = loc(meshProgram, "uPass");
 
-    auto drawFlat = [&](const VehicleDraw& v, const detail::Mat4& flatten) {
-      const MeshGpu& m = meshes[v.kind == VehicleKind::kAircraft ? 0 : 1];
-      const auto model = detail::toFloat(detail::multiply(flatten, vehicleModel(v, vehicleScale(v, mpp))));
-      gl.UniformMatrix4fv(uModel, 1, GL_FALSE, model.data());
-      gl.BindVertexArray(m.vao);
-      gl.DrawArrays(GL_TRIANGLES, 0, m.count);
-    };
-    gl.Uniform1i(uShadow, 1);
+    // Flattened passes on the ground. A stencil bit per pass lets each pixel be blended once,
+    // however many faces of a silhouette overlap there. (Blending straight-alpha colours onto
+    // the cleared layer leaves premultiplied colour in it, as the composite expects.)
     gl.Enable(GL_STENCIL_TEST);
     gl.StencilOp(GL_KEEP, GL_KEEP, GL_REPLACE);
-    // Slot ghosts: each follower's silhouette flattened onto the ground, translucent. The low
-    // stencil bits hold a ghost number so that each ghost covers a pixel once.
-    const GLint uFlatColour = loc(meshProgram, "uShadowColour");
-    const detail::Mat4 down{1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1};
-    gl.StencilMask(0x7F);
-    for (std::size_t i = 0; i < scene.slots.size(); ++i) {
-      const SlotGhost& slot = scene.slots[i];
-      VehicleDraw ghost;
-      ghost.x = slot.x;
-      ghost.y = slot.y;
-      ghost.theta = slot.theta;
-      ghost.kind = slot.kind;
-      ghost.length = slot.length;
-      ghost.width = slot.width;
-      gl.StencilFunc(GL_NOTEQUAL, static_cast<GLint>(i % 127 + 1), 0x7F);
-      gl.Uniform4f(uFlatColour, slot.colour.r, slot.colour.g, slot.colour.b, 0.30f);
-      drawFlat(ghost, down);
+    gl.Uniform1i(uPass, 1);  // slot ghosts: each follower's silhouette, translucent
+    gl.StencilMask(0x01);
+    gl.StencilFunc(GL_NOTEQUAL, 0x01, 0x01);
+    for (int k = 0; k < 2; ++k) {
+      if (count(ghostScratch[k]) == 0) continue;
+      gl.BindVertexArray(meshes[k].footprintVao);
+      gl.DrawElementsInstanced(GL_TRIANGLES, meshes[k].footprintCount, GL_UNSIGNED_INT, nullptr, count(ghostScratch[k]));
     }
     if (options.drawShadows) {
-      // Planar shadows along the key light; the top stencil bit darkens each pixel once.
-      gl.StencilMask(0x80);
-      gl.StencilFunc(GL_NOTEQUAL, 0x80, 0x80);
-      gl.Uniform4f(uFlatColour, 0.10f, 0.11f, 0.12f, 0.26f);
-      const detail::Mat4 flatten{1, 0, 0, 0, 0, 1, 0, 0, -kLightDir[0] / kLightDir[2], -kLightDir[1] / kLightDir[2],
-                                 0, 0, 0, 0, 0, 1};
-      for (const VehicleDraw& v : scene.vehicles) drawFlat(v, flatten);
+      gl.Uniform1i(uPass, 2);  // planar shadows along the key light
+      gl.Uniform4f(loc(meshProgram, "uShadowColour"), 0.10f, 0.11f, 0.12f, 0.26f);
+      gl.StencilMask(0x02);
+      gl.StencilFunc(GL_NOTEQUAL, 0x02, 0x02);
+      for (int k = 0; k < 2; ++k) {
+        if (count(instanceScratch[k]) == 0) continue;
+        gl.BindVertexArray(meshes[k].flatVao);
+        gl.DrawElementsInstanced(GL_TRIANGLES, meshes[k].solidCount, GL_UNSIGNED_INT, nullptr, count(instanceScratch[k]));
+      }
     }
     gl.StencilMask(0xFF);  // glClear honours the mask: the next frame must clear every bit
     gl.Disable(GL_STENCIL_TEST);
-    gl.Uniform1i(uShadow, 0);
 
+    gl.Uniform1i(uPass, 0);
     gl.Enable(GL_DEPTH_TEST);
     gl.DepthFunc(GL_LESS);
     gl.DepthMask(GL_TRUE);
     gl.Disable(GL_BLEND);
-    for (const VehicleDraw& v : scene.vehicles) {
-      const MeshGpu& m = meshes[v.kind == VehicleKind::kAircraft ? 0 : 1];
-      const double scale = vehicleScale(v, mpp);
-      const auto model = detail::toFloat(vehicleModel(v, scale));
-      // Normal matrix of rotation·diag(sx, sy, sz): rotation·diag(1/sx, 1/sy, 1/sz).
-      const double sx = v.length * scale / m.length, sy = v.width * scale / m.width, sz = sx;
-      const double c = std::cos(v.theta), s = std::sin(v.theta);
-      const float normal[9] = {static_cast<float>(c / sx), static_cast<float>(s / sx), 0.0f,
-                               static_cast<float>(-s / sy), static_cast<float>(c / sy), 0.0f,
-                               0.0f, 0.0f, static_cast<float>(1.0 / sz)};
-      gl.UniformMatrix4fv(uModel, 1, GL_FALSE, model.data());
-      gl.UniformMatrix3fv(uNormal, 1, GL_FALSE, normal);
-      gl.Uniform3f(uTint, v.colour.r, v.colour.g, v.colour.b);
-      if (v.inContact) {
-        gl.Uniform3f(uEmissive, 0.30f, 0.0f, 0.0f);
-      } else {
-        gl.Uniform3f(uEmissive, 0.0f, 0.0f, 0.0f);
-      }
-      gl.BindVertexArray(m.vao);
-      gl.DrawArrays(GL_TRIANGLES, 0, m.count);
+    for (int k = 0; k < 2; ++k) {
+      if (count(instanceScratch[k]) == 0) continue;
+      gl.BindVertexArray(meshes[k].shadedVao);
+      gl.DrawElementsInstanced(GL_TRIANGLES, meshes[k].indexCount, GL_UNSIGNED_INT, nullptr, count(instanceScratch[k]));
     }
     gl.Disable(GL_DEPTH_TEST);
     gl.DepthMask(GL_FALSE);
     gl.Enable(GL_BLEND);
+    if (layered) composite();
+  }
+
+  // Screen boxes (final pixels, GL orientation) of everything the mesh layer will hold:
+  // vehicles with their shadows, and slot ghosts.
+  void layerBoxesFor(const SceneSnapshot& scene, const std::array<float, 16>& vp, double mpp) {
+    layerBoxes.clear();
+    const int W = options.width, H = options.height;
+    auto boxOf = [&](const std::vector<std::array<double, 3>>& points) {
+      double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
+      for (const auto& p : points) {
+        double clip[4];
+        for (int r = 0; r < 4; ++r) clip[r] = vp[r] * p[0] + vp[4 + r] * p[1] + vp[8 + r] * p[2] + vp[12 + r];
+        if (!(clip[3] > 1e-9)) {  // behind an oblique camera: take the whole image
+          layerBoxes.push_back({0, 0, W, H});
+          return;
+        }
+        const double px = (clip[0] / clip[3] * 0.5 + 0.5) * W, py = (clip[1] / clip[3] * 0.5 + 0.5) * H;
+        x0 = std::min(x0, px);
+        y0 = std::min(y0, py);
+        x1 = std::max(x1, px);
+        y1 = std::max(y1, py);
+      }
+      const PixelBox b{std::max(0, static_cast<int>(std::floor(x0)) - 2), std::max(0, static_cast<int>(std::floor(y0)) - 2),
+                       std::min(W, static_cast<int>(std::ceil(x1)) + 2), std::min(H, static_cast<int>(std::ceil(y1)) + 2)};
+      if (b.x1 > b.x0 && b.y1 > b.y0) layerBoxes.push_back(b);
+    };
+    std::vector<std::array<double, 3>> corners;
+    auto addBox = [&](VehicleKind kind, double x, double y, double theta, double length, double width, double scale,
+                      bool flat, bool shadow) {
+      const MeshGpu& m = meshes[kind == VehicleKind::kAircraft ? 0 : 1];
+      const double hl = 0.5 * length * scale, hw = 0.5 * width * scale;
+      const double z0 = flat ? 0.0 : (kind == VehicleKind::kAircraft ? options.aircraftAltitude * length * scale : 0.0);
+      const double z1 = flat ? 0.0 : z0 + m.height * length * scale / m.length;
+      const double c = std::cos(theta), s = std::sin(theta);
+      corners.clear();
+      for (double u : {-hl, hl})
+        for (double v : {-hw, hw})
+          for (double z : {z0, z1}) {
+            const double wx = x + c * u - s * v, wy = y + s * u + c * v;
+            corners.push_back({wx, wy, z});
+            if (shadow) corners.push_back({wx - kLightDir[0] / kLightDir[2] * z, wy - kLightDir[1] / kLightDir[2] * z, 0.0});
+          }
+      boxOf(corners);
+    };
+    for (const VehicleDraw& v : scene.vehicles) {
+      addBox(v.kind, v.x, v.y, v.theta, v.length, v.width, vehicleScale(v, mpp), false, options.drawShadows);
+    }
+    for (const SlotGhost& g : scene.slots) {
+      VehicleDraw sized;
+      sized.length = g.length;
+      addBox(g.kind, g.x, g.y, g.theta, g.length, g.width, vehicleScale(sized, mpp), true, false);
+    }
+  }
+
+  // Blends the layer's boxes over the frame, each pixel once (stencil bit 4 of the frame).
+  void composite() {
+    gl.BindFramebuffer(GL_FRAMEBUFFER, drawFbo);
+    gl.Viewport(0, 0, fbWidth, fbHeight);
+    compositeScratch.clear();
+    for (const PixelBox& b : layerBoxes) {
+      const auto x0 = static_cast<float>(b.x0), y0 = static_cast<float>(b.y0);
+      const auto x1 = static_cast<float>(b.x1), y1 = static_cast<float>(b.y1);
+      compositeScratch.insert(compositeScratch.end(), {x0, y0, x1, y0, x1, y1, x0, y0, x1, y1, x0, y1});
+    }
+    gl.UseProgram(compositeProgram);
+    gl.Uniform2f(loc(compositeProgram, "uSize"), static_cast<float>(options.width), static_cast<float>(options.height));
+    gl.Uniform1i(loc(compositeProgram, "uLayer"), 0);
+    gl.ActiveTexture(GL_TEXTURE0);
+    gl.BindTexture(GL_TEXTURE_2D, layerColour);
+    gl.BindVertexArray(compositeVao);
+    refill(GL_ARRAY_BUFFER, compositeVertices, compositeScratch.data(), compositeScratch.size() * sizeof(float));
+    gl.Enable(GL_STENCIL_TEST);
+    gl.StencilMask(0x04);
+    gl.StencilFunc(GL_NOTEQUAL, 0x04, 0x04);
+    gl.StencilOp(GL_KEEP, GL_KEEP, GL_REPLACE);
+    gl.BlendFuncSeparate(GL_ONE, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
+    gl.DrawArrays(GL_TRIANGLES, 0, static_cast<GLsizei>(compositeScratch.size() / 2));
+    gl.BlendFuncSeparate(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
+    gl.StencilMask(0xFF);
+    gl.Disable(GL_STENCIL_TEST);
   }
 
   void buildHud(const SceneSnapshot& scene, const CameraView& view, double mpp) {
     hud->clear();
     const auto L = static_cast<float>(ui * ss);  // one layout pixel in framebuffer pixels
-    const Rgba panel{0.09f, 0.10f, 0.12f, 0.74f}, textColour{0.96f, 0.96f, 0.95f, 1.0f};
+    const Rgba panel{0.09f, 0.10f, 0.12f, 0.80f}, textColour{0.96f, 0.96f, 0.95f, 1.0f};
     const Rgba dim{0.72f, 0.75f, 0.78f, 1.0f};
 
     // Vehicle labels, beside each vehicle (only for small teams, else they clutter).
@@ -614,9 +861,7 @@ struct Renderer::Impl {
     gl.ActiveTexture(GL_TEXTURE0);
     gl.BindTexture(GL_TEXTURE_2D, atlas);
     gl.BindVertexArray(hudVao);
-    gl.BindBuffer(GL_ARRAY_BUFFER, hudVbo);
-    gl.BufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(hud->vertices().size() * sizeof(float)),
-                  hud->vertices().data(), GL_STREAM_DRAW);
+    refill(GL_ARRAY_BUFFER, hudVertices, hud->vertices().data(), hud->vertices().size() * sizeof(float));
     gl.DrawArrays(GL_TRIANGLES, 0, hud->vertexCount());
   }
 
@@ -643,8 +888,8 @@ struct Renderer::Impl {
     // Destination alpha stays 1 (opaque output) whatever is blended over it.
     gl.BlendFuncSeparate(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
 
-    drawGround(view, vp);
-    buildOverlays(scene, mpp);
+    if (view.style == ViewStyle::kOblique) drawGround(view, vp);
+    buildOverlays(scene, view, mpp);
     drawOverlays(vp);
     drawVehicles(scene, view, vp, mpp);
     buildHud(scene, view, mpp);

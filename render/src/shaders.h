@@ -3,25 +3,44 @@
 
 namespace formations::render::detail {
 
-// Vehicles: flat-shaded meshes, tinted per vehicle; also their planar shadows (uShadowPass).
+// Vehicles, instanced: per instance pose (x, y, z, θ), scale, colour (tint, alpha) and emissive.
+// uPass 0 draws the lit mesh, 1 its silhouette flattened straight down (slot ghosts, in the
+// instance colour), 2 its planar shadow along the light (in uShadowColour).
 inline constexpr const char* kMeshVertex = R"(#version 330 core
 layout(location = 0) in vec3 aPos;
 layout(location = 1) in vec3 aNormal;
 layout(location = 2) in vec3 aColour;
 layout(location = 3) in float aTint;
+layout(location = 4) in vec4 iPose;
+layout(location = 5) in vec4 iScale;
+layout(location = 6) in vec4 iColour;
+layout(location = 7) in vec4 iEmissive;
 uniform mat4 uViewProj;
-uniform mat4 uModel;
-uniform mat3 uNormalMatrix;
-uniform vec3 uTint;
+uniform int uPass;
+uniform vec3 uLightDir;
 out vec3 vNormal;
 out vec3 vColour;
 out vec3 vWorld;
+out vec4 vFlat;
+out vec3 vEmissive;
 void main() {
-  vec4 world = uModel * vec4(aPos, 1.0);
-  vWorld = world.xyz;
-  vNormal = uNormalMatrix * aNormal;
-  vColour = mix(aColour, aColour * uTint, aTint);
-  gl_Position = uViewProj * world;
+  float c = cos(iPose.w), s = sin(iPose.w);
+  vec3 p = aPos * iScale.xyz;
+  vec3 world = vec3(iPose.x + c * p.x - s * p.y, iPose.y + s * p.x + c * p.y, iPose.z + p.z);
+  if (uPass == 1) {
+    world.z = 0.0;
+  } else if (uPass == 2) {
+    world.xy -= uLightDir.xy / uLightDir.z * world.z;
+    world.z = 0.0;
+  }
+  // Normals of a scaled mesh transform by the inverse scale, then the yaw.
+  vec3 n = aNormal / iScale.xyz;
+  vNormal = vec3(c * n.x - s * n.y, s * n.x + c * n.y, n.z);
+  vColour = mix(aColour, aColour * iColour.rgb, aTint);
+  vWorld = world;
+  vFlat = iColour;
+  vEmissive = iEmissive.rgb;
+  gl_Position = uViewProj * vec4(world, 1.0);
 }
 )";
 
@@ -29,14 +48,19 @@ inline constexpr const char* kMeshFragment = R"(#version 330 core
 in vec3 vNormal;
 in vec3 vColour;
 in vec3 vWorld;
+in vec4 vFlat;
+in vec3 vEmissive;
+uniform int uPass;
 uniform vec3 uLightDir;
 uniform vec3 uEye;
-uniform vec3 uEmissive;
-uniform int uShadowPass;
 uniform vec4 uShadowColour;
 out vec4 fragColour;
 void main() {
-  if (uShadowPass != 0) {
+  if (uPass == 1) {
+    fragColour = vFlat;
+    return;
+  }
+  if (uPass == 2) {
     fragColour = uShadowColour;
     return;
   }
@@ -47,7 +71,7 @@ void main() {
   vec3 ambient = mix(vec3(0.26, 0.25, 0.24), vec3(0.47, 0.49, 0.53), 0.5 + 0.5 * n.z);
   vec3 h = normalize(uLightDir + normalize(uEye - vWorld));
   float specular = 0.18 * pow(max(dot(n, h), 0.0), 40.0);
-  vec3 c = vColour * (ambient + 0.60 * diffuse) + vec3(specular) + uEmissive;
+  vec3 c = vColour * (ambient + 0.60 * diffuse) + vec3(specular) + vEmissive;
   fragColour = vec4(min(c, vec3(1.0)), 1.0);
 }
 )";
@@ -133,6 +157,21 @@ in vec4 vColour;
 uniform sampler2D uAtlas;
 out vec4 fragColour;
 void main() { fragColour = vec4(vColour.rgb, vColour.a * texture(uAtlas, vUv).r); }
+)";
+
+// Composite of the supersampled vehicle layer: bilinear sampling at the centre of each 2×2 block
+// of the double-size layer is exactly their average (a box filter); the layer is premultiplied.
+inline constexpr const char* kCompositeVertex = R"(#version 330 core
+layout(location = 0) in vec2 aPos;
+uniform vec2 uSize;
+void main() { gl_Position = vec4(aPos / uSize * 2.0 - 1.0, 0.0, 1.0); }
+)";
+
+inline constexpr const char* kCompositeFragment = R"(#version 330 core
+uniform sampler2D uLayer;
+uniform vec2 uSize;
+out vec4 fragColour;
+void main() { fragColour = texture(uLayer, gl_FragCoord.xy / uSize); }
 )";
 
 }  // namespace formations::render::detail

@@ -154,18 +154,18 @@ def car():
     pts = [(x, y, z0) for x, y in b] + [(x, y, z1) for x, y in t]
     m.part(pts, [[0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6], [3, 0, 4, 7], [0, 3, 2, 1]], "glass")
     m.part(pts, [[4, 5, 6, 7]], "tint")
-    # Wheels: octagonal cylinders, axis along y.
+    # Wheels: hexagonal cylinders, axis along y (barely seen from above: keep them cheap).
     for xw in (0.31, -0.31):
         for s in (1, -1):
             r = 0.075
             inner, outer = 0.150 * s, 0.212 * s
             pts = []
             for y in (inner, outer):
-                for i in range(8):
-                    a = math.pi / 8 + 2 * math.pi * i / 8
+                for i in range(6):
+                    a = 2 * math.pi * i / 6
                     pts.append((xw + r * math.cos(a), y, r + r * math.sin(a)))
-            faces = [list(range(8)), list(range(8, 16))]
-            faces += [[i, (i + 1) % 8, 8 + (i + 1) % 8, 8 + i] for i in range(8)]
+            faces = [list(range(6)), list(range(6, 12))]
+            faces += [[i, (i + 1) % 6, 6 + (i + 1) % 6, 6 + i] for i in range(6)]
             m.part(pts, faces, "tyre")
     # Head and tail lights on the front and rear faces.
     for s in (1, -1):

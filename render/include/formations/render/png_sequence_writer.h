@@ -13,17 +13,25 @@
 
 namespace formations::render {
 
-/// stb_image_write PNG settings. The defaults were measured on 1280×720 frames of this
-/// renderer (see the render notes): level 5 with the "up" filter encodes about 3× faster than
-/// stb's defaults (level 8, best filter per row) for files about 10 % larger.
+/// Which deflate implementation stb_image_write uses.
+enum class PngDeflate {
+  kZlib,  ///< zlib's, through stb's STBIW_ZLIB_COMPRESS hook (fast, smaller files)
+  kStb,   ///< stb's own (slow: a simple hash-chain matcher with fixed Huffman codes)
+};
+
+/// stb_image_write PNG settings. The defaults were measured on 1280×720 frames of this renderer
+/// (tests/render/render_bench.cpp, BM_EncodePng): zlib level 1 with no filter encodes in about a
+/// third of the time of stb's defaults (own deflate, level 8, best filter per row) and gives
+/// files of about the same size, because the flat ground compresses to long matches anyway.
 struct PngOptions {
-  int compressionLevel = 5;  ///< stbi_write_png_compression_level; stb clamps below 5
-  int filter = 2;            ///< stbi_write_force_png_filter: -1 best per row, 0 none … 4 Paeth
+  PngDeflate deflate = PngDeflate::kZlib;  ///< deflate implementation
+  int compressionLevel = 1;  ///< zlib: 0–9; stb: stbi_write_png_compression_level (clamped to ≥ 5)
+  int filter = 0;            ///< stbi_write_force_png_filter: -1 best per row, 0 none, 1 sub, 2 up, 3 avg, 4 Paeth
   bool dropAlpha = true;     ///< write RGB (the renderer's alpha is always opaque)
 };
 
-/// Encodes `image` as PNG bytes. stb's settings are process-wide; calls with different settings
-/// are serialised, calls with equal settings run in parallel.
+/// Encodes `image` as PNG bytes; thread-safe. stb's settings are process-wide, so calls with
+/// different settings are serialised; calls with equal settings run in parallel.
 std::vector<std::uint8_t> encodePng(const Image& image, const PngOptions& options = {});
 /// Encodes `image` and writes it to `path`; throws RenderError naming the path on failure.
 void writePng(const std::string& path, const Image& image, const PngOptions& options = {});

@@ -10,11 +10,14 @@
 
 namespace formations::render {
 
-/// How edges are anti-aliased.
+/// How edges are anti-aliased. Ground overlays (grid, trails, paths, rings) and HUD shapes
+/// always fade over one pixel analytically; the modes differ in how vehicle meshes are smoothed.
 enum class AntiAliasing {
-  kNone,         ///< one sample per pixel
-  kMsaa,         ///< multisampled framebuffer (RendererOptions::samples), resolved by a blit
-  kSupersample,  ///< drawn at twice the width and height, then box-filtered down
+  kNone,          ///< meshes with one sample per pixel
+  kMeshSupersample,  ///< meshes, shadows and ghosts drawn at 2×2 resolution in the screen boxes
+                     ///< they cover, box-filtered and composited (cost grows with their area only)
+  kMsaa,          ///< the whole frame multisampled (RendererOptions::samples); slow under llvmpipe
+  kSupersample,   ///< the whole frame drawn at twice the width and height, then box-filtered down
 };
 
 /// Settings of a Renderer, fixed for its lifetime.
@@ -22,12 +25,12 @@ struct RendererOptions {
   int width = 1280;                              ///< image width, pixels
   int height = 720;                              ///< image height, pixels
   GlBackend gl = GlBackend::kOsMesa;             ///< context backend (Renderer(options) only)
-  AntiAliasing antiAliasing = AntiAliasing::kMsaa;  ///< edge smoothing
+  AntiAliasing antiAliasing = AntiAliasing::kMeshSupersample;  ///< edge smoothing
   int samples = 4;  ///< MSAA samples; falls back to supersampling if the driver has fewer
   std::string meshDir;   ///< folder with aircraft.obj and car.obj; empty: defaultMeshDir()
   std::string fontPath;  ///< TrueType font for the HUD; empty: findDefaultFont()
   Rgb ground{0.918f, 0.925f, 0.906f};    ///< ground (and top-down background) colour
-  Rgb gridMinor{0.80f, 0.815f, 0.79f};   ///< minor grid line colour
+  Rgb gridMinor{0.78f, 0.795f, 0.77f};   ///< minor grid line colour
   Rgb gridMajor{0.70f, 0.715f, 0.69f};    ///< major grid line colour (every 5th line)
   Rgb sky{0.80f, 0.86f, 0.92f};          ///< oblique views: colour towards the horizon
   double gridSpacing = 0.0;  ///< minor grid spacing, m; 0 picks 1, 2 or 5·10^k per view
@@ -38,6 +41,10 @@ struct RendererOptions {
   bool drawScaleBar = true;  ///< the metric scale bar
   bool drawShadows = true;   ///< planar shadows under vehicles
   int maxLabels = 16;        ///< vehicle labels are drawn only when there are at most this many
+  /// glibc only: raise M_MMAP_THRESHOLD (64 MiB) and M_TRIM_THRESHOLD (256 MiB) for the whole
+  /// process, so that the megabytes llvmpipe allocates and frees per frame are reused instead of
+  /// being returned to the kernel and page-faulted in again (about a third of the frame time).
+  bool tuneAllocator = true;
 };
 
 /// The meshes folder: $FORMATIONS_ASSETS_DIR/meshes if set, else the source tree's
