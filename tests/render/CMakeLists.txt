@@ -1,0 +1,18 @@
+# Render tests: OSMesa frames read back with stb_image; EGL compared where it initialises.
+formations_add_test(formations_render_test
+  SOURCES render_test.cpp camera_test.cpp png_writer_test.cpp tools_test.cpp
+  LIBS Formations::render)
+find_path(FORMATIONS_STB_IMAGE_DIR stb_image.h PATH_SUFFIXES stb REQUIRED DOC "libstb-dev (stb_image.h)")
+target_include_directories(formations_render_test SYSTEM PRIVATE ${FORMATIONS_STB_IMAGE_DIR})
+
+# Frames per second at 1280×720 with 50 vehicles: render only, encode only, whole pipeline.
+# Not run by ctest: build and run build/tests/render/formations_render_bench.
+find_package(benchmark QUIET)
+if(benchmark_FOUND)
+  add_executable(formations_render_bench render_bench.cpp)
+  target_link_libraries(formations_render_bench PRIVATE Formations::render benchmark::benchmark formations_warnings)
+endif()
+
+# Visual check: formations_render_check OUT.png [width height camera kind followers t gl]
+add_executable(formations_render_check render_check.cpp)
+target_link_libraries(formations_render_check PRIVATE Formations::render formations_warnings)

@@ -1,0 +1,160 @@
+// Frames per second at 1280×720 with 50 vehicles: render only, PNG encode only, and the whole
+// pipeline (render on this thread, encode on the writer's threads). Not run by ctest:
+//   build/tests/render/formations_render_bench [--benchmark_format=json]
+// Every benchmark reports frames/s as the "fps" counter (wall-clock time).
+#include <formations/render/camera.h>
+#include <formations/render/png_sequence_writer.h>
+#include <formations/render/renderer.h>
+
+#include "test_scene.h"
+
+#include <benchmark/benchmark.h>
+
+#include <chrono>
+#include <filesystem>
+#include <memory>
+#include <string>
+
+namespace {
+
+using namespace formations::render;
+
+constexpr int kWidth = 1280, kHeight = 720, kVehicles = 50;
+constexpr double kFrameDt = 1.0 / 30.0;
+
+std::string scratchDir(const char* name) {
+  const auto dir = std::filesystem::temp_directory_path() / (std::string("formations_render_bench_") + name);
+  std::filesystem::remove_all(dir);
+  return dir.string();
+}
+
+Renderer& renderer() {
+  static Renderer r([] {
+    RendererOptions o;
+    o.width = kWidth;
+    o.height = kHeight;
+    return o;
+  }());
+  return r;
+}
+
+// One frame of the moving scene: the camera follows, the team drives on.
+struct Movie {
+  Camera camera{CameraOptions{}};
+  int frame = 0;
+  SceneSnapshot next() {
+    SceneSnapshot scene = test::makeScene(kVehicles - 1, 12.0 + frame * kFrameDt);
+    camera.update(scene, frame == 0 ? 0.0 : kFrameDt, static_cast<double>(kWidth) / kHeight);
+    ++frame;
+    return scene;
+  }
+};
+
+const Image& sampleFrame() {
+  static const Image image = [] {
+    Movie movie;
+    const SceneSnapshot scene = movie.next();
+    return renderer().render(scene, movie.camera.view());
+  }();
+  return image;
+}
+
+// Frames per second over wall time measured by the caller (loop plus the final flush).
+void setFps(benchmark::State& state, std::chrono::steady_clock::time_point start) {
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  state.counters["fps"] = static_cast<double>(state.iterations()) / seconds;
+}
+
+void setFps(benchmark::State& state) {
+  state.counters["fps"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+}
+
+// Rendering and read-back only (scene building included, as a demo would do it).
+void BM_RenderOnly(benchmark::State& state) {
+  Movie movie;
+  Image image;
+  for (auto _ : state) {
+    const SceneSnapshot scene = movie.next();
+    renderer().render(scene, movie.camera.view(), image);
+    benchmark::DoNotOptimize(image.rgba.data());
+  }
+  setFps(state);
+}
+BENCHMARK(BM_RenderOnly)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// One PNG encode on one thread, for settings (deflate 0 zlib / 1 stb, compression level, filter;
+// filter -1 is stb's per-row choice).
+void BM_EncodePng(benchmark::State& state) {
+  const Image& image = sampleFrame();
+  PngOptions png;
+  png.deflate = state.range(0) == 0 ? PngDeflate::kZlib : PngDeflate::kStb;
+  png.compressionLevel = static_cast<int>(state.range(1));
+  png.filter = static_cast<int>(state.range(2));
+  std::size_t bytes = 0;
+  for (auto _ : state) {
+    const auto data = encodePng(image, png);
+    bytes = data.size();
+    benchmark::DoNotOptimize(data.data());
+  }
+  state.counters["KiB"] = static_cast<double>(bytes) / 1024.0;
+  setFps(state);
+}
+BENCHMARK(BM_EncodePng)
+    ->ArgNames({"stb", "level", "filter"})
+    ->Args({1, 8, -1})  // stb's defaults
+    ->Args({1, 5, 0})   // stb's fastest
+    ->Args({1, 5, 2})
+    ->Args({0, 1, 0})   // the default: zlib level 1, no filter
+    ->Args({0, 1, 2})
+    ->Args({0, 1, 4})
+    ->Args({0, 5, 0})
+    ->Args({0, 6, -1})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+// Encoding and writing only: the same frame through the writer's threads (default settings).
+void BM_EncodeOnly(benchmark::State& state) {
+  const Image& image = sampleFrame();
+  PngSequenceWriterOptions options;
+  options.dir = scratchDir("encode");
+  options.threads = static_cast<int>(state.range(0));
+  auto writer = std::make_unique<PngSequenceWriter>(options);
+  const auto start = std::chrono::steady_clock::now();
+  for (auto _ : state) {
+    Image copy = writer->recycledImage();
+    copy.resize(image.width, image.height);
+    std::copy(image.rgba.begin(), image.rgba.end(), copy.rgba.begin());
+    writer->submit(std::move(copy));
+  }
+  writer->finish();  // counted in fps: every frame must be on disk
+  setFps(state, start);
+  state.counters["MiB/frame"] =
+      static_cast<double>(writer->stats().bytes) / static_cast<double>(writer->stats().frames) / (1024.0 * 1024.0);
+  std::filesystem::remove_all(options.dir);
+}
+BENCHMARK(BM_EncodeOnly)->ArgName("threads")->Arg(1)->Arg(2)->Iterations(90)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The whole pipeline: render each frame and hand it to the writer (encoding overlaps rendering).
+void BM_Pipeline(benchmark::State& state) {
+  PngSequenceWriterOptions options;
+  options.dir = scratchDir("pipeline");
+  options.threads = static_cast<int>(state.range(0));
+  auto writer = std::make_unique<PngSequenceWriter>(options);
+  Movie movie;
+  const auto start = std::chrono::steady_clock::now();
+  for (auto _ : state) {
+    const SceneSnapshot scene = movie.next();
+    Image image = writer->recycledImage();
+    renderer().render(scene, movie.camera.view(), image);
+    writer->submit(std::move(image));
+  }
+  writer->finish();
+  setFps(state, start);
+  state.counters["blocked_ms/frame"] = 1000.0 * writer->stats().blockedSeconds / static_cast<double>(state.iterations());
+  std::filesystem::remove_all(options.dir);
+}
+BENCHMARK(BM_Pipeline)->ArgName("threads")->Arg(1)->Arg(2)->Iterations(90)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace
+
+BENCHMARK_MAIN();
