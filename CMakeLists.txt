@@ -18,13 +18,24 @@ option(FORMATIONS_WERROR "Treat warnings as errors" ON)
 list(APPEND CMAKE_MODULE_PATH "${PROJECT_SOURCE_DIR}/cmake")
 include(GNUInstallDirs)
 include(FormationsBullet)
+if(NOT TARGET Formations::BulletDouble)
+  message(FATAL_ERROR "Double-precision Bullet (pkg-config module bullet-float64) not found: "
+                      "apt-get install libbullet-dev pkg-config")
+endif()
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 
-# Warnings for our own targets only.
+# Installed shared libraries find each other (and an installed program finds them) relative to
+# where they are, whatever prefix `cmake --install --prefix` puts them under.
+if(BUILD_SHARED_LIBS AND NOT DEFINED CMAKE_INSTALL_RPATH)
+  file(RELATIVE_PATH _formations_bin_to_lib "${CMAKE_INSTALL_FULL_BINDIR}" "${CMAKE_INSTALL_FULL_LIBDIR}")
+  set(CMAKE_INSTALL_RPATH "$ORIGIN" "$ORIGIN/${_formations_bin_to_lib}")
+endif()
+
+# Warnings for our own targets only. Never installed: libraries link it as
+# $<BUILD_INTERFACE:formations_warnings>, so it does not reach the exported package.
 add_library(formations_warnings INTERFACE)
 target_compile_options(formations_warnings INTERFACE -Wall -Wextra -Wpedantic
                        $<$<BOOL:${FORMATIONS_WERROR}>:-Werror>)
-install(TARGETS formations_warnings EXPORT FormationsTargets)
 
 add_subdirectory(vehicles)
 add_subdirectory(plugin)
@@ -40,7 +51,11 @@ if(PROJECT_IS_TOP_LEVEL)
   endif()
 endif()
 
-# Installed package: find_package(Formations) gives Formations::core, ::bullet, ...
+# Installed package: find_package(Formations) gives Formations::core, ::bullet, ::scenario
+# (and ::render when it is built). Build-only link dependencies must not reach it: a library
+# that links formations_warnings without $<BUILD_INTERFACE:...> is patched here.
+include(FormationsInstall)
+formations_strip_build_only_links(formations_core formations_bullet formations_scenario formations_render)
 include(CMakePackageConfigHelpers)
 install(EXPORT FormationsTargets NAMESPACE Formations::
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/Formations)

@@ -17,3 +17,15 @@ add_subdirectory(demo)
 if(TARGET formations_render AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/render/CMakeLists.txt")
   add_subdirectory(render)
 endif()
+
+# The installed package: installs this build into a prefix under the build tree, then
+# configures, builds and runs the consumer project tests/cmake_export against it.
+string(REPLACE ";" " " _formations_export_flags "${FORMATIONS_SANITIZE_FLAGS}")
+add_test(NAME formations_cmake_export
+  COMMAND "${CMAKE_COMMAND}"
+    "-DBUILD_DIR=${PROJECT_BINARY_DIR}" "-DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/cmake_export"
+    "-DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/cmake_export" "-DCONFIG=$<CONFIG>"
+    "-DCXX_COMPILER=${CMAKE_CXX_COMPILER}" "-DGENERATOR=${CMAKE_GENERATOR}"
+    "-DSANITIZE_FLAGS=${_formations_export_flags}"
+    -P "${CMAKE_CURRENT_SOURCE_DIR}/cmake_export/run.cmake")
+set_tests_properties(formations_cmake_export PROPERTIES TIMEOUT 300 LABELS package)

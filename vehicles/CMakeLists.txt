@@ -6,7 +6,7 @@ add_library(Formations::core ALIAS formations_core)
 set_target_properties(formations_core PROPERTIES EXPORT_NAME core OUTPUT_NAME formations_core)
 target_include_directories(formations_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(formations_core PUBLIC Eigen3::Eigen PRIVATE formations_warnings)
+target_link_libraries(formations_core PUBLIC Eigen3::Eigen PRIVATE $<BUILD_INTERFACE:formations_warnings>)
 target_compile_features(formations_core PUBLIC cxx_std_17)
 install(TARGETS formations_core EXPORT FormationsTargets)
 install(DIRECTORY include/formations DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -1,0 +1,15 @@
+# A project that uses the installed package the way a user does (as OMPL's tests/cmake_export):
+# find_package(Formations), link the namespaced targets, run a tiny simulation.
+# Built and run by the ctest test formations_cmake_export (see run.cmake); by hand:
+#   cmake --install build --prefix /tmp/formations
+#   cmake -S tests/cmake_export -B /tmp/consumer -DCMAKE_PREFIX_PATH=/tmp/formations
+#   cmake --build /tmp/consumer && /tmp/consumer/formations_consumer
+cmake_minimum_required(VERSION 3.25)
+project(FormationsConsumer LANGUAGES CXX)
+
+find_package(Formations 0.1 REQUIRED COMPONENTS core bullet scenario)
+message(STATUS "Formations ${Formations_VERSION} from ${Formations_DIR} (shared libraries: ${Formations_SHARED_LIBS})")
+
+add_executable(formations_consumer main.cpp)
+# C++17 and double-precision Bullet come with the targets.
+target_link_libraries(formations_consumer PRIVATE Formations::bullet Formations::scenario)

@@ -1,0 +1,51 @@
+# cmake -DBUILD_DIR=... -DWORK_DIR=... -DSOURCE_DIR=... [-DCONFIG=...] [-DCXX_COMPILER=...]
+#       [-DGENERATOR=...] [-DSANITIZE_FLAGS="-fsanitize=..."] -P run.cmake
+# Installs the build in BUILD_DIR into WORK_DIR/prefix, then configures, builds and runs the
+# consumer project SOURCE_DIR against that prefix only. Any failing step fails the script.
+foreach(var BUILD_DIR WORK_DIR SOURCE_DIR)
+  if(NOT ${var})
+    message(FATAL_ERROR "run.cmake: -D${var}=... is required")
+  endif()
+endforeach()
+if(NOT CONFIG)
+  set(CONFIG RelWithDebInfo)
+endif()
+set(prefix "${WORK_DIR}/prefix")
+set(build "${WORK_DIR}/build")
+file(REMOVE_RECURSE "${prefix}" "${build}")
+
+function(run what)
+  execute_process(COMMAND ${ARGN} RESULT_VARIABLE rc)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "cmake_export: ${what} failed (${rc}): ${ARGN}")
+  endif()
+endfunction()
+
+run("install" "${CMAKE_COMMAND}" --install "${BUILD_DIR}" --prefix "${prefix}" --config "${CONFIG}")
+
+set(args -S "${SOURCE_DIR}" -B "${build}" "-DCMAKE_BUILD_TYPE=${CONFIG}"
+    "-DCMAKE_PREFIX_PATH=${prefix}"
+    # Only the fresh prefix may provide the package.
+    -DCMAKE_FIND_USE_PACKAGE_REGISTRY=OFF -DCMAKE_FIND_USE_SYSTEM_PACKAGE_REGISTRY=OFF
+    "-DCMAKE_IGNORE_PREFIX_PATH=/usr/local")
+if(GENERATOR)
+  list(APPEND args -G "${GENERATOR}")
+endif()
+if(CXX_COMPILER)
+  list(APPEND args "-DCMAKE_CXX_COMPILER=${CXX_COMPILER}")
+endif()
+if(SANITIZE_FLAGS)
+  # The installed libraries are instrumented: the consumer links the sanitizer runtimes too.
+  list(APPEND args "-DCMAKE_CXX_FLAGS=${SANITIZE_FLAGS}" "-DCMAKE_EXE_LINKER_FLAGS=${SANITIZE_FLAGS}")
+endif()
+run("configure" "${CMAKE_COMMAND}" ${args})
+
+file(STRINGS "${build}/CMakeCache.txt" found REGEX "^Formations_DIR:")
+string(FIND "${found}" "${prefix}/" at)
+if(NOT at GREATER -1)
+  message(FATAL_ERROR "cmake_export: the consumer found the package elsewhere: ${found}")
+endif()
+
+run("build" "${CMAKE_COMMAND}" --build "${build}" --config "${CONFIG}")
+find_program(consumer formations_consumer PATHS "${build}" "${build}/${CONFIG}" NO_DEFAULT_PATH REQUIRED)
+run("run" "${consumer}")
