@@ -49,6 +49,7 @@ if(PROJECT_IS_TOP_LEVEL)
   if(BUILD_TESTING)
     add_subdirectory(tests)
   endif()
+  include(FormationsDocs)
 endif()
 
 # Installed package: find_package(Formations) gives Formations::core, ::bullet, ::scenario
