@@ -267,7 +267,6 @@ int run(const Options& options) {
                kProgram, sc.name.c_str(), team.followers().size(), static_cast<long long>(steps), sc.dt,
                team.admissible().curvatureBound(), speeds.lo, speeds.hi);
 
-  installSignalHandlers();
   world.addAction(&action);
   const auto start = Progress::Clock::now();
   Progress progress(steps, start);
@@ -303,16 +302,17 @@ int run(const Options& options) {
 
   // A short account of the run; summary.json has the details.
   using formations::FollowerMode;
-  std::fprintf(stderr, "%s: max err_pos %.3g m static, %.3g m switching; max |err_theta| %.3g rad\n", kProgram,
-               summary.maxErrPos(FollowerMode::kStatic), summary.maxErrPos(FollowerMode::kSwitching), summary.maxErrTheta());
+  std::fprintf(stderr, "%s: max err_pos %.3g m static, %.3g m switching, %.3g m acquiring; max |err_theta| %.3g rad static\n",
+               kProgram, summary.maxErrPos(FollowerMode::kStatic), summary.maxErrPos(FollowerMode::kSwitching),
+               summary.maxErrPos(FollowerMode::kAcquiring), summary.maxErrThetaStatic());
   std::string events;
+  std::int64_t totalEvents = 0;
   for (int k = 0; k < static_cast<int>(formations::EventKind::kCount); ++k) {
     const auto kind = static_cast<formations::EventKind>(k);
-    if (const auto n = team.eventTotal(kind)) events += std::string(events.empty() ? "" : ", ") + formations::toString(kind) + " " + std::to_string(n);
+    const std::int64_t n = team.eventTotal(kind);
+    if (n > 0) events += std::string(events.empty() ? "" : ", ") + formations::toString(kind) + " " + std::to_string(n);
+    totalEvents += n;
   }
-  std::int64_t totalEvents = 0;
-  for (int k = 0; k < static_cast<int>(formations::EventKind::kCount); ++k)
-    totalEvents += team.eventTotal(static_cast<formations::EventKind>(k));
   if (totalEvents > printedEvents)
     std::fprintf(stderr, "%s: ... %lld more events not shown\n", kProgram, static_cast<long long>(totalEvents - printedEvents));
   std::fprintf(stderr, "%s: events: %s; leader clamped in %lld steps\n", kProgram, events.empty() ? "none" : events.c_str(),
@@ -342,6 +342,8 @@ int run(const Options& options) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // From the start, so that a Ctrl-C while loading still ends in complete files.
+  installSignalHandlers();
   Options options;
   if (const auto error = parseArgs(argc, argv, options)) {
     std::fprintf(stderr, "%s: %s\n%s: try '%s --help'\n", kProgram, error->c_str(), kProgram, kProgram);

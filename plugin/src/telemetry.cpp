@@ -173,7 +173,10 @@ void SummaryBuilder::observe(const Team& team) {
     s.finalErrPos = ep;
     s.finalErrTheta = g.errTheta;
     switch (fs[i].mode) {
-      case FollowerMode::kStatic: s.maxErrPosStatic = std::max(s.maxErrPosStatic, ep); break;
+      case FollowerMode::kStatic:
+        s.maxErrPosStatic = std::max(s.maxErrPosStatic, ep);
+        s.maxErrThetaStatic = std::max(s.maxErrThetaStatic, et);
+        break;
       case FollowerMode::kSwitching: s.maxErrPosSwitching = std::max(s.maxErrPosSwitching, ep); break;
       case FollowerMode::kAcquiring: s.maxErrPosAcquiring = std::max(s.maxErrPosAcquiring, ep); break;
     }
@@ -193,6 +196,12 @@ double SummaryBuilder::maxErrPos(FollowerMode mode) const noexcept {
 double SummaryBuilder::maxErrTheta() const noexcept {
   double m = 0.0;
   for (const PerFollower& s : followers_) m = std::max(m, s.maxErrTheta);
+  return m;
+}
+
+double SummaryBuilder::maxErrThetaStatic() const noexcept {
+  double m = 0.0;
+  for (const PerFollower& s : followers_) m = std::max(m, s.maxErrThetaStatic);
   return m;
 }
 
@@ -222,6 +231,7 @@ void SummaryBuilder::write(const std::filesystem::path& path, const Team& team, 
     f["max_err_pos_static"] = s.maxErrPosStatic;
     f["max_err_pos_switching"] = s.maxErrPosSwitching;
     f["max_err_pos_acquiring"] = s.maxErrPosAcquiring;
+    f["max_err_theta_static"] = s.maxErrThetaStatic;
     followers.push_back(std::move(f));
     maxPos = std::max(maxPos, s.maxErrPos);
     maxPosStatic = std::max(maxPosStatic, s.maxErrPosStatic);
@@ -232,6 +242,7 @@ void SummaryBuilder::write(const std::filesystem::path& path, const Team& team, 
   j["max_err_pos_static"] = maxPosStatic;
   j["max_err_pos_switching"] = maxPosSwitching;
   j["max_err_theta"] = maxTheta;
+  j["max_err_theta_static"] = maxErrThetaStatic();
   j["followers"] = std::move(followers);
 
   Json events = Json::object();

@@ -523,6 +523,9 @@ TEST(Summary, WritesEveryFieldAtomically) {
     EXPECT_GT(f["max_err_pos_switching"].get<double>(), 0.0);  // a switch ran
   }
   EXPECT_EQ(j["max_err_pos_static"].get<double>(), summary.maxErrPos(formations::FollowerMode::kStatic));
+  EXPECT_EQ(j["max_err_theta_static"].get<double>(), summary.maxErrThetaStatic());
+  EXPECT_LT(summary.maxErrThetaStatic(), 1e-9);
+  EXPECT_GT(summary.maxErrTheta(), 0.01) << "followers turn away from the path heading while switching";
   fs::remove_all(dir);
 }
 

@@ -1,5 +1,30 @@
 #pragma once
 /// @file Scenario files: the JSON user interface, validated and turned into a TeamSpec.
+///
+/// Format (plain JSON; SI units: m, s, rad, 1/m; every key not listed is an error, and so is a
+/// key given twice; "?" marks optional keys):
+///
+///     name             string
+///     dt               number > 0, fixed step, s (Bullet's fixedTimeStep); duration/dt <= 1e9
+///     duration         number > 0, simulated time, s; the run takes round(duration/dt) >= 1 steps
+///     seed?            integer >= 0
+///     pieces_per_step? integer in [1, 1024], sub-pieces per step where controls vary (switching)
+///     history_margin?  number > 0, leader history kept beyond the farthest follower, m
+///     vehicle_types    {"NAME": {u_min > 0, u_max > u_min, K_max > 0, length, width, radius > 0,
+///                                height? > 0, mesh? (string, relative to the assets folder)}}
+///     leader           {type: NAME, pose: [x, y, heading], virtual?: bool (no body),
+///                       controller: {kind: "script", segments: [[duration > 0, u > 0, K], ...]}
+///                                or {kind: "waypoints", targets: [[x, y], ...], loop?: bool,
+///                                    gains?: [kp, ki, kd] (>= 0), arrive_radius?, slow_radius? (>= 0)}}
+///     formations       {"NAME": [[p <= 0, q], ...]}, slot i belongs to follower i
+///     followers        [{type: NAME, pose?: [x, y, heading]}, ...]; no pose: starts in its slot
+///     schedule         [{at: 0, formation: NAME},                         the initial formation
+///                       {at: d0, formation: NAME, over: Δd > 0, p_profile?: "linear" | "cubic"}, ...]
+///                      at, over: leader arc length, m; a switch starts after the previous one ends;
+///                      p_profile defaults to "cubic" (speed continuous at both ends)
+///
+/// Team's constructor checks the rest (references between sections, schedule order, a team whose
+/// admissible leader set is empty); its ConfigError comes out as a ScenarioError with the same path.
 #include <formations/team.h>
 
 #include <cstdint>

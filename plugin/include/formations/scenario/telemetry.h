@@ -58,8 +58,11 @@ class SummaryBuilder {
   void observe(const Team& team);
   /// Largest err_pos (m) observed over all followers in `mode`.
   double maxErrPos(FollowerMode mode) const noexcept;
-  /// Largest |err_theta| (rad) observed over all followers.
+  /// Largest |err_theta| (rad) observed over all followers (while switching or acquiring a
+  /// follower's heading differs from the path's by design).
   double maxErrTheta() const noexcept;
+  /// Largest |err_theta| (rad) observed over all followers in static mode.
+  double maxErrThetaStatic() const noexcept;
   /// Writes `path` atomically: per follower max and final err_pos, err_theta (rad, the final one
   /// signed) and max err_pos by mode; event totals by toString(EventKind); vehicle contact steps
   /// and pairs; leader clamp and lock-held steps; limit violations; steps; simulated and wall
@@ -72,6 +75,7 @@ class SummaryBuilder {
   struct PerFollower {
     double maxErrPos = 0.0, maxErrTheta = 0.0, finalErrPos = 0.0, finalErrTheta = 0.0;
     double maxErrPosStatic = 0.0, maxErrPosSwitching = 0.0, maxErrPosAcquiring = 0.0;
+    double maxErrThetaStatic = 0.0;
   };
   std::vector<PerFollower> followers_;
   std::int64_t observed_ = 0;
