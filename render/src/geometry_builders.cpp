@@ -17,18 +17,42 @@ Point2 direction(const Point2& a, const Point2& b) {
 
 }  // namespace
 
-std::vector<Point2> decimate(const std::vector<Point2>& points, double minStep) {
-  std::vector<Point2> out;
-  out.reserve(points.size());
-  for (std::size_t i = 0; i < points.size(); ++i) {
-    const Point2& p = points[i];
+std::vector<Point2> decimate(const std::vector<Point2>& points, double tolerance) {
+  std::vector<Point2> in;
+  in.reserve(points.size());
+  for (const Point2& p : points) {
     if (!std::isfinite(p.x) || !std::isfinite(p.y)) continue;
-    if (!out.empty() && std::hypot(p.x - out.back().x, p.y - out.back().y) < minStep) {
-      if (i + 1 == points.size() && out.size() > 1) out.back() = p;  // keep the newest point exact
-      continue;
-    }
-    out.push_back(p);
+    if (!in.empty() && std::hypot(p.x - in.back().x, p.y - in.back().y) < 0.25 * tolerance) continue;
+    in.push_back(p);
   }
+  if (in.size() < 3) return in;
+  // Douglas–Peucker: keep the points farther than `tolerance` from the chord of their span.
+  std::vector<char> keep(in.size(), 0);
+  keep.front() = keep.back() = 1;
+  std::vector<std::pair<std::size_t, std::size_t>> spans{{0, in.size() - 1}};
+  while (!spans.empty()) {
+    const auto [a, b] = spans.back();
+    spans.pop_back();
+    const double dx = in[b].x - in[a].x, dy = in[b].y - in[a].y, len = std::hypot(dx, dy);
+    double worst = -1.0;
+    std::size_t at = a;
+    for (std::size_t i = a + 1; i < b; ++i) {
+      const double ex = in[i].x - in[a].x, ey = in[i].y - in[a].y;
+      const double d = len > 0.0 ? std::abs(ex * dy - ey * dx) / len : std::hypot(ex, ey);
+      if (d > worst) {
+        worst = d;
+        at = i;
+      }
+    }
+    if (worst > tolerance) {
+      keep[at] = 1;
+      if (at - a > 1) spans.emplace_back(a, at);
+      if (b - at > 1) spans.emplace_back(at, b);
+    }
+  }
+  std::vector<Point2> out;
+  for (std::size_t i = 0; i < in.size(); ++i)
+    if (keep[i]) out.push_back(in[i]);
   return out;
 }
 
@@ -66,7 +90,13 @@ void OverlayBuilder::ribbon(const std::vector<Point2>& p, double hw, const Rgb& 
   if (n < 2) return;
   const Band b = band(hw, feather_);
   const auto first = static_cast<std::uint32_t>(v_.size() / kFloatsPerVertex);
+  // Opacity runs with arc length, so it does not depend on how densely the line is sampled.
+  double total = 0.0;
+  for (std::size_t i = 1; i < n; ++i) total += std::hypot(p[i].x - p[i - 1].x, p[i].y - p[i - 1].y);
+  double along = 0.0;
   for (std::size_t i = 0; i < n; ++i) {
+    if (i > 0) along += std::hypot(p[i].x - p[i - 1].x, p[i].y - p[i - 1].y);
+    const float fraction = total > 0.0 ? static_cast<float>(along / total) : 0.0f;
     const bool hasPrev = closed || i > 0, hasNext = closed || i + 1 < n;
     const Point2 d0 = hasPrev ? direction(p[(i + n - 1) % n], p[i]) : Point2{};
     const Point2 d1 = hasNext ? direction(p[i], p[(i + 1) % n]) : Point2{};
@@ -81,7 +111,7 @@ void OverlayBuilder::ribbon(const std::vector<Point2>& p, double hw, const Rgb& 
       }
     }
     const double nx = -t.y * scale, ny = t.x * scale;
-    const Rgba c = scaled(withAlpha(colour, a0 + (a1 - a0) * static_cast<float>(i) / static_cast<float>(n - 1)), b.peak);
+    const Rgba c = scaled(withAlpha(colour, a0 + (a1 - a0) * fraction), b.peak);
     const Rgba clear = scaled(c, 0.0f);
     // Four vertices across: outer left (clear), inner left, inner right, outer right (clear).
     vertex(p[i].x + nx * b.outer, p[i].y + ny * b.outer, clear);

@@ -58,8 +58,9 @@ class OverlayBuilder {
   double feather_ = 0.0;
 };
 
-/// Every point of `points` at least `minStep` m from the previous kept one (the last is kept).
-std::vector<Point2> decimate(const std::vector<Point2>& points, double minStep);
+/// `points` without non-finite ones, simplified (Douglas–Peucker) so that the polyline moves
+/// by at most `tolerance` m; the first and last points are kept.
+std::vector<Point2> decimate(const std::vector<Point2>& points, double tolerance);
 
 /// Pixel-space quads for the HUD: x, y, u, v, r, g, b, a per vertex (y down).
 class HudBuilder {

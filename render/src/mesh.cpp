@@ -34,6 +34,7 @@ MeshData loadMesh(const std::string& path) {
     std::array<float, 3> p;
     std::array<float, 3> colour;
     float tint;
+    bool detail;  // left out of the flattened passes
   };
   std::vector<Corner> corners;
   for (const tinyobj::shape_t& shape : reader.GetShapes()) {
@@ -43,11 +44,13 @@ MeshData loadMesh(const std::string& path) {
       const std::size_t n = mesh.num_face_vertices[f];
       std::array<float, 3> colour{1.0f, 1.0f, 1.0f};
       float tint = 1.0f;
+      bool detail = false;
       const int m = f < mesh.material_ids.size() ? mesh.material_ids[f] : -1;
       if (m >= 0 && static_cast<std::size_t>(m) < materials.size()) {
         const auto& mat = materials[static_cast<std::size_t>(m)];
         colour = {mat.diffuse[0], mat.diffuse[1], mat.diffuse[2]};
         tint = mat.name.rfind("tint", 0) == 0 ? 1.0f : 0.0f;
+        detail = mat.name.rfind("detail", 0) == 0;
       }
       for (std::size_t k = 0; k < n; ++k) {
         const int vi = mesh.indices[offset + k].vertex_index;
@@ -55,7 +58,8 @@ MeshData loadMesh(const std::string& path) {
           throw RenderError("vehicle mesh " + path + ": face " + std::to_string(f) + " indexes a missing vertex");
         }
         const auto v = static_cast<std::size_t>(vi);
-        corners.push_back({{attrib.vertices[3 * v], attrib.vertices[3 * v + 1], attrib.vertices[3 * v + 2]}, colour, tint});
+        corners.push_back(
+            {{attrib.vertices[3 * v], attrib.vertices[3 * v + 1], attrib.vertices[3 * v + 2]}, colour, tint, detail});
       }
       offset += n;
     }
@@ -103,6 +107,7 @@ MeshData loadMesh(const std::string& path) {
       if (fresh) data.positions.insert(data.positions.end(), p[k].begin(), p[k].end());
       flat[k] = jt->second;
     }
+    if (corners[t].detail) continue;  // wheels and lights: too small to matter in a shadow
     data.solid.insert(data.solid.end(), flat.begin(), flat.end());
     // Faces are outward, so for a closed mesh the upward ones tile its top-view silhouette.
     if (n[2] > 1e-3f) data.footprint.insert(data.footprint.end(), flat.begin(), flat.end());

@@ -22,7 +22,9 @@ struct MeshData {
 
 /// Loads `path`: centres the footprint on the origin, puts the lowest point at z = 0 and
 /// computes flat normals. Materials named "tint…" take the vehicle colour times Kd, the others
-/// keep Kd; faces without a material are tinted. Throws RenderError naming the file.
+/// keep Kd; faces without a material are tinted; faces of "detail…" materials are left out of
+/// the flattened passes. Faces must wind counter-clockwise seen from outside. Throws RenderError
+/// naming the file.
 MeshData loadMesh(const std::string& path);
 
 }  // namespace formations::render::detail

@@ -551,7 +551,7 @@ struct Renderer::Impl {
     overlay.setFeather(mpp / ss);  // one framebuffer pixel
     if (view.style == ViewStyle::kTopDown) buildGrid(view, mpp);
     const double px = mpp * ui;  // one layout pixel on the ground, m
-    const double minStep = 0.75 * mpp;
+    const double minStep = 0.25 * mpp;  // simplification tolerance: a quarter pixel
     if (scene.leaderPath.points.size() > 1) {
       overlay.ribbon(detail::decimate(scene.leaderPath.points, minStep), 3.5 * px, scene.leaderPath.colour, 0.13f,
                      0.13f);

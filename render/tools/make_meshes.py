@@ -4,7 +4,8 @@
 Frame: +x forward, +y left, +z up, metres; the footprint is centred on the origin and the
 nominal length is 1 m, so the renderer scales x by the vehicle length and y by its width.
 Every part is convex and emitted with outward (counter-clockwise) faces. Materials whose name
-starts with "tint" are multiplied by the vehicle colour; the others keep their own Kd.
+starts with "tint" are multiplied by the vehicle colour; the others keep their own Kd. Parts
+with "detail" materials (wheels, lights) are left out of shadows and slot ghosts.
 
 Usage: render/tools/make_meshes.py [OUT_DIR]   (default: <repo>/assets/meshes)
 """
@@ -119,7 +120,7 @@ def aircraft():
         if s < 0:
             tip.reverse()
         p, f = slab(tip, zc - 0.014, zc + 0.014)
-        m.part(p, f, "light_green" if s > 0 else "light_red")
+        m.part(p, f, "detail_light_green" if s > 0 else "detail_light_red")
     # Horizontal stabilisers.
     for s in (1, -1):
         stab = [(-0.36, 0.0), (-0.48, 0.0), (-0.52, 0.19 * s), (-0.44, 0.19 * s)]
@@ -133,8 +134,8 @@ def aircraft():
     m.part(fin, [[0, 1, 2, 3], [4, 7, 6, 5], [0, 3, 7, 4], [1, 5, 6, 2], [3, 2, 6, 7], [0, 4, 5, 1]],
            "tint_dark")
     m.write(OUT, {"tint": (1.0, 1.0, 1.0), "tint_dark": (0.62, 0.62, 0.62),
-                  "glass": (0.16, 0.22, 0.30), "light_green": (0.2, 0.9, 0.3),
-                  "light_red": (0.95, 0.2, 0.2)})
+                  "glass": (0.16, 0.22, 0.30), "detail_light_green": (0.2, 0.9, 0.3),
+                  "detail_light_red": (0.95, 0.2, 0.2)})
 
 
 def car():
@@ -154,29 +155,22 @@ def car():
     pts = [(x, y, z0) for x, y in b] + [(x, y, z1) for x, y in t]
     m.part(pts, [[0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6], [3, 0, 4, 7], [0, 3, 2, 1]], "glass")
     m.part(pts, [[4, 5, 6, 7]], "tint")
-    # Wheels: hexagonal cylinders, axis along y (barely seen from above: keep them cheap).
+    # Wheels: plain boxes (seen from above only their outer edge shows; keep them cheap).
     for xw in (0.31, -0.31):
         for s in (1, -1):
-            r = 0.075
-            inner, outer = 0.150 * s, 0.212 * s
-            pts = []
-            for y in (inner, outer):
-                for i in range(6):
-                    a = 2 * math.pi * i / 6
-                    pts.append((xw + r * math.cos(a), y, r + r * math.sin(a)))
-            faces = [list(range(6)), list(range(6, 12))]
-            faces += [[i, (i + 1) % 6, 6 + (i + 1) % 6, 6 + i] for i in range(6)]
-            m.part(pts, faces, "tyre")
+            p, f = slab([(xw + 0.075, 0.150 * s), (xw - 0.075, 0.150 * s), (xw - 0.075, 0.212 * s),
+                         (xw + 0.075, 0.212 * s)], 0.0, 0.15)
+            m.part(p, f, "detail_tyre")
     # Head and tail lights on the front and rear faces.
     for s in (1, -1):
         p, f = slab([(0.505, 0.15 * s), (0.49, 0.15 * s), (0.49, 0.09 * s), (0.505, 0.09 * s)][::s],
                     0.115, 0.145)
-        m.part(p, f, "headlight")
+        m.part(p, f, "detail_headlight")
         p, f = slab([(-0.49, 0.16 * s), (-0.505, 0.16 * s), (-0.505, 0.10 * s), (-0.49, 0.10 * s)][::s],
                     0.125, 0.160)
-        m.part(p, f, "taillight")
-    m.write(OUT, {"tint": (1.0, 1.0, 1.0), "glass": (0.14, 0.19, 0.26), "tyre": (0.09, 0.09, 0.10),
-                  "headlight": (1.0, 0.96, 0.78), "taillight": (0.85, 0.08, 0.08)})
+        m.part(p, f, "detail_taillight")
+    m.write(OUT, {"tint": (1.0, 1.0, 1.0), "glass": (0.14, 0.19, 0.26), "detail_tyre": (0.09, 0.09, 0.10),
+                  "detail_headlight": (1.0, 0.96, 0.78), "detail_taillight": (0.85, 0.08, 0.08)})
 
 
 if __name__ == "__main__":
