@@ -81,8 +81,16 @@ class DemoProcess {
     for (auto& a : argvStore) argv.push_back(a.data());
     argv.push_back(nullptr);
 
+    // The inherited environment minus FORMATIONS_ASSETS (a test sets it only on purpose) and
+    // minus anything `env` sets.
+    auto keyOf = [](const std::string& kv) { return kv.substr(0, kv.find('=')); };
     std::vector<std::string> envStore;
-    for (char** e = environ; *e; ++e) envStore.emplace_back(*e);
+    for (char** e = environ; *e; ++e) {
+      const std::string kv = *e, key = keyOf(kv);
+      bool overridden = key == "FORMATIONS_ASSETS";
+      for (const std::string& x : env) overridden |= keyOf(x) == key;
+      if (!overridden) envStore.push_back(kv);
+    }
     envStore.insert(envStore.end(), env.begin(), env.end());
     std::vector<char*> envp;
     for (auto& e : envStore) envp.push_back(e.data());

@@ -103,6 +103,56 @@ TEST(Demo, BadScenarioExitsWith2NamingFileAndPath) {
   EXPECT_FALSE(fs::exists(dir.path() / "run" / "telemetry.csv"));
 }
 
+// One bad input of each class: the demo exits with 2 and names the JSON path.
+struct BadInput {
+  const char* name;
+  const char* path;  // expected JSON path in the message
+  void (*edit)(Json&);
+};
+
+class DemoBadScenario : public ::testing::TestWithParam<BadInput> {};
+
+TEST_P(DemoBadScenario, ExitsWith2NamingThePath) {
+  TempDir dir;
+  Json j = Json::parse(smallScenario(1.0));
+  GetParam().edit(j);
+  writeFile(dir.path() / "bad.json", j.dump(2));
+  const DemoResult r = runDemo({"bad.json", "--out", "run"}, dir.path());
+  EXPECT_EQ(r.exitCode, 2) << r.err;
+  EXPECT_NE(r.err.find("bad.json: " + std::string(GetParam().path) + ": "), std::string::npos) << r.err;
+  EXPECT_EQ(countLines(r.err), 1u) << r.err;
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Classes, DemoBadScenario,
+    ::testing::Values(
+        BadInput{"MissingKey", "duration", [](Json& j) { j.erase("duration"); }},
+        BadInput{"UnknownKey", "leader.colour", [](Json& j) { j["leader"]["colour"] = "red"; }},
+        BadInput{"WrongType", "schedule", [](Json& j) { j["schedule"] = 1; }},
+        BadInput{"StringForNumber", "vehicle_types.car.u_max", [](Json& j) { j["vehicle_types"]["car"]["u_max"] = "20"; }},
+        BadInput{"DtNotPositive", "dt", [](Json& j) { j["dt"] = 0; }},
+        BadInput{"HugeDuration", "duration", [](Json& j) { j["duration"] = 1e300; }},
+        BadInput{"UMinNotPositive", "vehicle_types.car.u_min", [](Json& j) { j["vehicle_types"]["car"]["u_min"] = -1; }},
+        BadInput{"UMinNotBelowUMax", "vehicle_types.car.u_max", [](Json& j) { j["vehicle_types"]["car"]["u_max"] = 2; }},
+        BadInput{"KMaxNotPositive", "vehicle_types.car.K_max", [](Json& j) { j["vehicle_types"]["car"]["K_max"] = 0; }},
+        BadInput{"PositiveP", "formations.vee[3][0]", [](Json& j) { j["formations"]["vee"][3][0] = 1; }},
+        BadInput{"FewerSlots", "formations.vee", [](Json& j) { j["formations"]["vee"] = Json::parse("[[-8, 6], [-8, -6]]"); }},
+        BadInput{"UnknownVehicleType", "followers[1].type", [](Json& j) { j["followers"][1]["type"] = "tank"; }},
+        BadInput{"UnknownFormation", "schedule[1].formation",
+                 [](Json& j) { j["schedule"].push_back({{"at", 5}, {"formation", "wedge"}, {"over", 20}}); }},
+        BadInput{"ScheduleOutOfOrder", "schedule[2].at",
+                 [](Json& j) {
+                   j["formations"]["line"] = Json::parse("[[-8, 0], [-16, 0], [-24, 0]]");
+                   j["schedule"].push_back({{"at", 50}, {"formation", "line"}, {"over", 40}});
+                   j["schedule"].push_back({{"at", 60}, {"formation", "vee"}, {"over", 40}});
+                 }},
+        BadInput{"NoCommonSpeed", "followers",
+                 [](Json& j) {
+                   j["vehicle_types"]["slow"] = {{"u_min", 0.1}, {"u_max", 1}, {"K_max", 0.5}, {"length", 1}, {"width", 1}, {"radius", 1}};
+                   j["followers"][0]["type"] = "slow";
+                 }}),
+    [](const ::testing::TestParamInfo<BadInput>& info) { return std::string(info.param.name); });
+
 TEST(Demo, SyntaxErrorExitsWith2) {
   TempDir dir;
   writeFile(dir.path() / "syntax.json", "{\n  \"name\": \"x\",\n  \"dt\": 0.1,,\n}\n");
