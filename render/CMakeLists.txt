@@ -28,7 +28,7 @@ target_compile_features(formations_render PUBLIC cxx_std_17)
 target_compile_definitions(formations_render PRIVATE
   FORMATIONS_SOURCE_MESH_DIR="${FORMATIONS_MESH_SOURCE_DIR}"
   FORMATIONS_INSTALL_MESH_DIR="${CMAKE_INSTALL_FULL_DATADIR}/formations/meshes")
-target_link_libraries(formations_render PRIVATE z ${CMAKE_DL_LIBS} formations_warnings)
+target_link_libraries(formations_render PRIVATE z ${CMAKE_DL_LIBS} $<BUILD_INTERFACE:formations_warnings>)
 install(TARGETS formations_render EXPORT FormationsTargets)
 install(DIRECTORY include/formations DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(DIRECTORY ${FORMATIONS_MESH_SOURCE_DIR}/ DESTINATION ${CMAKE_INSTALL_DATADIR}/formations/meshes

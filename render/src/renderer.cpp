@@ -776,7 +776,12 @@ struct Renderer::Impl {
     if (static_cast<int>(scene.vehicles.size()) <= options.maxLabels) {
       for (const VehicleDraw& v : scene.vehicles) {
         if (v.label.empty()) continue;
-        const Point2 p = view.worldToPixel(v.x, v.y, 0.0, options.width, options.height);
+        // Label beside the top of the vehicle as drawn (aircraft fly above their ground point).
+        const MeshGpu& m = meshes[v.kind == VehicleKind::kAircraft ? 0 : 1];
+        const double scale = vehicleScale(v, mpp);
+        const double top = (v.kind == VehicleKind::kAircraft ? options.aircraftAltitude * v.length * scale : 0.0) +
+                           m.height * v.length * scale / m.length;
+        const Point2 p = view.worldToPixel(v.x, v.y, top, options.width, options.height);
         const double r = 0.5 * std::max(v.length, v.width) * vehicleScale(v, mpp) / mpp;
         const float x = static_cast<float>((p.x + 0.55 * r) * ss) + 4.0f * L;
         const float base = static_cast<float>((p.y - 0.55 * r) * ss) - 4.0f * L;

@@ -1,5 +1,6 @@
 #pragma once
-/// @file Cameras: where the renderer looks from, fixed or following the team.
+/// @file
+/// Cameras: where the renderer looks from, fixed or following the team.
 #include <formations/render/scene.h>
 
 #include <array>

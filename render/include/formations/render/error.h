@@ -1,5 +1,6 @@
 #pragma once
-/// @file The one error type of the render library.
+/// @file
+/// The one error type of the render library.
 #include <stdexcept>
 #include <string>
 

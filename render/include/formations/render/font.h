@@ -1,5 +1,6 @@
 #pragma once
-/// @file Locating the HUD font at run time.
+/// @file
+/// Locating the HUD font at run time.
 #include <string>
 
 namespace formations::render {

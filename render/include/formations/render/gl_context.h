@@ -1,5 +1,6 @@
 #pragma once
-/// @file Off-screen OpenGL contexts behind one small interface (OSMesa or EGL on Mesa).
+/// @file
+/// Off-screen OpenGL contexts behind one small interface (OSMesa or EGL on Mesa).
 #include <memory>
 #include <string>
 #include <string_view>

@@ -1,5 +1,6 @@
 #pragma once
-/// @file An 8-bit RGBA image in memory.
+/// @file
+/// An 8-bit RGBA image in memory.
 #include <cstddef>
 #include <cstdint>
 #include <vector>

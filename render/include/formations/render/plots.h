@@ -1,5 +1,6 @@
 #pragma once
-/// @file Error and path plots (as in the paper's Figs. 4–6) from telemetry, drawn by gnuplot.
+/// @file
+/// Error and path plots (as in the paper's Figs. 4–6) from telemetry, drawn by gnuplot.
 #include <formations/render/tool_result.h>
 
 #include <string>

@@ -1,5 +1,6 @@
 #pragma once
-/// @file PNG encoding (stb_image_write) and numbered PNG sequences written on worker threads.
+/// @file
+/// PNG encoding (stb_image_write) and numbered PNG sequences written on worker threads.
 #include <formations/render/image.h>
 
 #include <condition_variable>

@@ -1,5 +1,6 @@
 #pragma once
-/// @file A progress line for long renders (the caller prints it).
+/// @file
+/// A progress line for long renders (the caller prints it).
 #include <cstdint>
 #include <string>
 

@@ -1,5 +1,6 @@
 #pragma once
-/// @file Umbrella header of the render library (Formations::render).
+/// @file
+/// Umbrella header of the render library (Formations::render).
 #include <formations/render/camera.h>
 #include <formations/render/error.h>
 #include <formations/render/font.h>

@@ -1,5 +1,6 @@
 #pragma once
-/// @file Draws a SceneSnapshot into an RGBA image with OpenGL (off-screen).
+/// @file
+/// Draws a SceneSnapshot into an RGBA image with OpenGL (off-screen).
 #include <formations/render/camera.h>
 #include <formations/render/gl_context.h>
 #include <formations/render/image.h>
@@ -63,8 +64,10 @@ class Renderer {
   /// Draws with `context` (which it then owns); throws RenderError as above.
   Renderer(std::unique_ptr<GlContext> context, const RendererOptions& options);
   ~Renderer();
-  Renderer(Renderer&&) noexcept;
-  Renderer& operator=(Renderer&&) noexcept;
+  /// Takes over `other`'s context and GL objects; `other` must not be used afterwards.
+  Renderer(Renderer&& other) noexcept;
+  /// Takes over `other`'s context and GL objects; `other` must not be used afterwards.
+  Renderer& operator=(Renderer&& other) noexcept;
   Renderer(const Renderer&) = delete;
   Renderer& operator=(const Renderer&) = delete;
 

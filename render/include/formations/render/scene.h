@@ -1,5 +1,6 @@
 #pragma once
-/// @file The plain scene description the renderer draws: vehicles, paths, markers and HUD text.
+/// @file
+/// The plain scene description the renderer draws: vehicles, paths, markers and HUD text.
 /// Knows nothing of Bullet or of the core; a demo fills it from the team's state each frame.
 #include <cstddef>
 #include <limits>

@@ -1,5 +1,6 @@
 #pragma once
-/// @file The outcome of running an external tool (ffmpeg, gnuplot).
+/// @file
+/// The outcome of running an external tool (ffmpeg, gnuplot).
 #include <string>
 #include <vector>
 

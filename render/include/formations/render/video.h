@@ -1,5 +1,6 @@
 #pragma once
-/// @file Assembling a PNG sequence into an H.264 video with ffmpeg.
+/// @file
+/// Assembling a PNG sequence into an H.264 video with ffmpeg.
 #include <formations/render/tool_result.h>
 
 #include <string>
