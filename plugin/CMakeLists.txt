@@ -1,5 +1,5 @@
 # Formations::bullet: the Bullet adapter (FormationAction). Links the core and double-precision Bullet.
-add_library(formations_bullet src/formation_action.cpp)
+add_library(formations_bullet src/formation_action.cpp src/plan_checker.cpp)
 add_library(Formations::bullet ALIAS formations_bullet)
 set_target_properties(formations_bullet PROPERTIES EXPORT_NAME bullet OUTPUT_NAME formations_bullet)
 target_include_directories(formations_bullet PUBLIC

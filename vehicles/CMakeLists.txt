@@ -1,7 +1,7 @@
 # Formations::core: the pure math (simple-car arcs, LeaderPath, control laws, Team). Links Eigen only.
 add_library(formations_core
   src/arc.cpp src/leader_path.cpp src/admissible.cpp src/leader_controller.cpp
-  src/switching.cpp src/hermite.cpp src/team.cpp)
+  src/switching.cpp src/hermite.cpp src/assignment.cpp src/team.cpp)
 add_library(Formations::core ALIAS formations_core)
 set_target_properties(formations_core PROPERTIES EXPORT_NAME core OUTPUT_NAME formations_core)
 target_include_directories(formations_core PUBLIC

@@ -1,3 +1,4 @@
+#include <formations/control/assignment.h>
 #include <formations/control/static_formation.h>
 #include <formations/control/switching.h>
 #include <formations/geometry/arc.h>
@@ -18,7 +19,7 @@ using geometry::Pose2;
 constexpr std::size_t kEventCapacity = 4096;
 constexpr double kLimitSlack = 1e-9;  // relative, for rounding in limit checks
 constexpr double kPlanMargin = 1e-6;  // relative, switch plans keep this far inside the limits
-constexpr int kRetrySteps = 10;       // steps between acquisition planning attempts after a failure
+constexpr int kRetrySteps = 30;       // steps between acquisition planning attempts after a failure
 
 bool finite(double v) { return std::isfinite(v); }
 
@@ -66,6 +67,7 @@ const char* toString(EventKind kind) noexcept {
     case EventKind::kConflictUnresolved: return "conflict_unresolved";
     case EventKind::kDisturbed: return "disturbed";
     case EventKind::kReacquire: return "reacquire";
+    case EventKind::kInvalidStep: return "invalid_step";
     case EventKind::kCount: break;
   }
   return "unknown";
@@ -201,8 +203,27 @@ Team::Team(TeamSpec spec) : spec_(std::move(spec)) {
   // --- initial state: the leader drove straight before t = 0, every follower sits in its slot
   path_ = geometry::LeaderPath(lp, 0.0);
   const Formation& f0 = spec_.formations[formation_];
+  for (std::size_t i = 0; i < n; ++i) followers_[i].slot = static_cast<int>(i);
+  if (spec_.assignSlots) {
+    // Followers that start away from their slots trade slots within their vehicle type so that
+    // the total distance to the slots is least: their curves then cross as little as possible.
+    for (std::size_t t = 0; t < spec_.vehicleTypes.size(); ++t) {
+      std::vector<std::size_t> group;
+      for (std::size_t i = 0; i < n; ++i)
+        if (spec_.followers[i].pose && followers_[i].type == static_cast<int>(t)) group.push_back(i);
+      if (group.size() < 2) continue;
+      std::vector<std::vector<double>> cost(group.size(), std::vector<double>(group.size()));
+      for (std::size_t r = 0; r < group.size(); ++r)
+        for (std::size_t c = 0; c < group.size(); ++c) {
+          const Slot& s = f0.slots[group[c]];
+          cost[r][c] = (path_.pointAt(s.p, s.q) - spec_.followers[group[r]].pose->position()).norm();
+        }
+      const std::vector<int> assigned = control::minimumCostAssignment(cost);
+      for (std::size_t r = 0; r < group.size(); ++r) followers_[group[r]].slot = static_cast<int>(group[assigned[r]]);
+    }
+  }
   for (std::size_t i = 0; i < n; ++i) {
-    const Slot s = f0.slots[i];
+    const Slot s = f0.slots[followers_[i].slot];
     internal_[i].slot = s;
     const Eigen::Vector2d x = path_.pointAt(s.p, s.q);
     followers_[i].pose = {x.x(), x.y(), path_.poseAt(s.p).theta};
@@ -212,6 +233,8 @@ Team::Team(TeamSpec spec) : spec_(std::move(spec)) {
   }
   leaderControls_ = {admissible_.straightSpeeds().lo, 0.0};
   for (std::size_t i = 0; i < n; ++i) {
+    // In its slot on the straight prehistory: Eq. 9 with K = 0.
+    followers_[i].controls = {leaderControls_.u, 0.0};
     if (!spec_.followers[i].pose) continue;
     // Starts elsewhere: acquires its slot (Hermite curve) from its first step on.
     const control::VehicleLimits& lim = spec_.vehicleTypes[followers_[i].type].limits;
@@ -255,7 +278,7 @@ void Team::requestSwitch(const ScheduleEntry& entry) {
 double Team::minSlotP(int formation) const noexcept {
   double m = 0.0;
   const Formation& f = spec_.formations[formation];
-  for (std::size_t i = 0; i < followers_.size(); ++i) m = std::min(m, f.slots[i].p);
+  for (const FollowerState& fs : followers_) m = std::min(m, f.slots[fs.slot].p);
   return m;
 }
 
@@ -330,7 +353,7 @@ void Team::beginSwitch(PendingSwitch& pending) noexcept {
     for (std::size_t i = 0; i < n; ++i) {
       if (internal_[i].acquiring) continue;  // it retargets instead
       const control::VehicleLimits& lim = spec_.vehicleTypes[followers_[i].type].limits;
-      const control::SwitchProfile prof = profileOf(d0, d0 + length, internal_[i].slot, to.slots[i], pending.entry.profile);
+      const control::SwitchProfile prof = profileOf(d0, d0 + length, internal_[i].slot, to.slots[followers_[i].slot], pending.entry.profile);
       // Both static ends are part of the motion (the step that holds d0 or d1 has them too).
       double qLo = 1.0 - prof.q0 * KL, qHi = qLo;
       const double n1 = 1.0 - prof.q1 * KL;
@@ -368,13 +391,13 @@ void Team::beginSwitch(PendingSwitch& pending) noexcept {
   for (std::size_t i = 0; i < n; ++i) {
     Internal& in = internal_[i];
     if (in.acquiring) {
-      in.slot = to.slots[i];
+      in.slot = to.slots[followers_[i].slot];
       in.planned = false;  // plans again, for the new slot, next step
       continue;
     }
-    in.sw = {true, d0, d0 + length, in.slot, to.slots[i], pending.entry.profile};
+    in.sw = {true, d0, d0 + length, in.slot, to.slots[followers_[i].slot], pending.entry.profile};
     followers_[i].mode = FollowerMode::kSwitching;
-    maxP1 = std::max(maxP1, to.slots[i].p);
+    maxP1 = std::max(maxP1, to.slots[followers_[i].slot].p);
   }
   if (n == 0) maxP1 = 0.0;
   lock_.end = d0 + length + maxP1;
@@ -570,29 +593,10 @@ void Team::advanceAcquiring(std::size_t i, double dBegin, double L, double uL, d
   if (!in.planned) {
     // Approaching the leader (no projection point yet) or waiting for a feasible/conflict-free
     // curve: drive by time with controls inside the limits.
-    Controls c;
-    auto pursue = [&](const Eigen::Vector2d& target) {
-      const Eigen::Vector2d to = target - f.pose.position();
-      const double alpha = geometry::wrapAngle(std::atan2(to.y(), to.x()) - f.pose.theta);
-      return 2.0 * std::sin(alpha) / std::max(to.norm(), 1e-9);  // pure-pursuit curvature
-    };
-    if (!path_.project(f.pose.position(), -std::numeric_limits<double>::infinity(), path_.endS())) {
-      // No projection point: pure pursuit of the leader's position at the slowest speed, so
-      // that the leader comes closer and passes it (paper III.B, "moves towards the leader").
-      c = {lim.u_min, pursue(path_.endPose().position())};
-    } else {
-      // No curve yet (limits or conflicts): home on a point one turning radius ahead of the
-      // slot, at the slot's speed plus a catch-up term, so the next plan starts closer.
-      const geometry::Pose2 slot = slotPose(path_.endS() + in.slot.p, in.slot.q);
-      const Eigen::Vector2d aim = slot.position() + slot.tangent() / lim.K_max;
-      const double along = (slot.position() - f.pose.position()).dot(slot.tangent());
-      const double N = 1.0 - in.slot.q * leaderControls_.K;
-      c = {uL * std::max(N, 0.0) + 0.05 * along, pursue(aim)};
-    }
-    c.u = std::clamp(c.u, lim.u_min, lim.u_max);
-    c.K = std::clamp(c.K, -lim.K_max, lim.K_max);
+    const Controls c = in.holdFallback ? in.fallback : waitingControls(i);
     f.pose = geometry::advanceArc(f.pose, c.K, c.u * dt);
     f.controls = c;
+    if (!lim.admits(c, kLimitSlack)) report(EventKind::kLimitViolation, static_cast<int>(i), c.u, c.K);
     return;
   }
   const control::AcquisitionPlan& plan = in.plan;
@@ -611,6 +615,63 @@ void Team::advanceAcquiring(std::size_t i, double dBegin, double L, double uL, d
     if (dEnd > d1) advanceStaticRange(i, in.slot, d1, dEnd, uL);
     report(EventKind::kAcquireCompleted, static_cast<int>(i), slotError(i).first, plan.length);
   }
+}
+
+Controls Team::waitingControls(std::size_t i) const noexcept {
+  const Internal& in = internal_[i];
+  const FollowerState& f = followers_[i];
+  const control::VehicleLimits& lim = spec_.vehicleTypes[f.type].limits;
+  auto pursue = [&](const Eigen::Vector2d& target) {
+    const Eigen::Vector2d to = target - f.pose.position();
+    const double alpha = geometry::wrapAngle(std::atan2(to.y(), to.x()) - f.pose.theta);
+    return 2.0 * std::sin(alpha) / std::max(to.norm(), 1e-9);  // pure-pursuit curvature
+  };
+  Controls c;
+  if (!path_.project(f.pose.position(), -std::numeric_limits<double>::infinity(), path_.endS())) {
+    // No projection point: pure pursuit of the leader's position at the slowest speed, so
+    // that the leader comes closer and passes it (paper III.B, "moves towards the leader").
+    c = {lim.u_min, pursue(path_.endPose().position())};
+  } else {
+    // No curve yet (limits or conflicts): home on a point one turning radius ahead of the
+    // slot, at the slot's speed plus a catch-up term, so the next plan starts closer.
+    const geometry::Pose2 slot = slotPose(path_.endS() + in.slot.p, in.slot.q);
+    const Eigen::Vector2d aim = slot.position() + slot.tangent() / lim.K_max;
+    const double along = (slot.position() - f.pose.position()).dot(slot.tangent());
+    const double N = 1.0 - in.slot.q * leaderControls_.K;
+    c = {leaderControls_.u * std::max(N, 0.0) + 0.05 * along, pursue(aim)};
+  }
+  return {std::clamp(c.u, lim.u_min, lim.u_max), std::clamp(c.K, -lim.K_max, lim.K_max)};
+}
+
+void Team::chooseFallback(std::size_t i) noexcept {
+  // While it waits, a follower drives a constant motion that the checker found free of the
+  // others' predicted motion over the next few seconds: the waiting motion itself, else the
+  // first of a few simple manoeuvres, else the one whose first conflict comes latest.
+  Internal& in = internal_[i];
+  in.holdFallback = false;
+  if (!checker_) return;
+  const control::VehicleLimits& lim = spec_.vehicleTypes[followers_[i].type].limits;
+  const Controls hold{std::clamp(followers_[i].controls.u, lim.u_min, lim.u_max),
+                      std::clamp(followers_[i].controls.K, -lim.K_max, lim.K_max)};
+  const Controls options[] = {waitingControls(i),        hold,
+                              {lim.u_min, lim.K_max},    {lim.u_min, -lim.K_max},
+                              {lim.u_min, 0.0},          {lim.u_max, 0.0},
+                              {lim.u_max, lim.K_max},    {lim.u_max, -lim.K_max}};
+  const double horizon = (4.0 * kRetrySteps * lastDt_ + 2.0) * leaderControls_.u;  // m of leader distance
+  double latest = -1.0;
+  for (const Controls& c : options) {
+    const auto conflict = checker_->firstConflictMotion(*this, i, c, horizon);
+    if (!conflict) {
+      in.fallback = c;
+      in.holdFallback = true;
+      return;
+    }
+    if (conflict->second > latest) {
+      latest = conflict->second;
+      in.fallback = c;
+    }
+  }
+  in.holdFallback = true;
 }
 
 geometry::Pose2 Team::slotPose(double s, double q) const noexcept {
@@ -723,20 +784,23 @@ bool Team::tryPlan(std::size_t i, bool replan) noexcept {
     if (!checker_) break;
     ++variant;
   }
-  if (firstConflict && !in.episodeReported)
-    report(EventKind::kAcquireConflict, static_cast<int>(i), firstConflict->first, firstConflict->second);
   if (!chosen) {
-    // Stagger: keep the current motion (or the curve already committed) and try again next step.
-    if (!in.episodeReported)
+    // Stagger: keep the current motion (or the curve already committed) and try again later.
+    if (!in.conflictReported) {
+      report(EventKind::kAcquireConflict, static_cast<int>(i), firstConflict ? firstConflict->first : 0,
+             firstConflict ? firstConflict->second : d);
       report(EventKind::kConflictUnresolved, static_cast<int>(i), firstConflict ? firstConflict->first : 0,
              firstConflict ? firstConflict->second : d);
-    in.episodeReported = true;
+    }
+    in.conflictReported = true;
     return false;
   }
+  if (firstConflict) report(EventKind::kAcquireConflict, static_cast<int>(i), firstConflict->first, firstConflict->second);
   if (firstConflict) report(EventKind::kConflictResolved, static_cast<int>(i), variant, chosen->length);
   in.plan = *chosen;
   in.planned = true;
   in.episodeReported = false;
+  in.conflictReported = false;
   report(replan ? EventKind::kAcquireReplanned : EventKind::kAcquireStarted, static_cast<int>(i), chosen->d0,
          chosen->length);
   return true;
@@ -764,8 +828,14 @@ void Team::updateAcquisitions() noexcept {
       continue;
     }
     if (!in.planned) {
-      // After a failure, planning is retried every kRetrySteps steps, not every step.
-      if (!tryPlan(i, false)) in.retryIn = kRetrySteps;
+      // After a failure, planning is retried every kRetrySteps steps, not every step, and
+      // meanwhile the follower drives a checked constant motion.
+      if (!tryPlan(i, false)) {
+        in.retryIn = kRetrySteps;
+        chooseFallback(i);
+      } else {
+        in.holdFallback = false;
+      }
     } else if (in.plan.KL != leaderControls_.K && in.plan.d0 + in.plan.length + in.slot.p > d) {
       // The leader's predicted path moved under the target: replan from the current pose (III.B).
       tryPlan(i, true);
@@ -774,8 +844,12 @@ void Team::updateAcquisitions() noexcept {
 }
 
 void Team::step(double dt) noexcept {
-  if (!(dt > 0.0) || !finite(dt)) return;  // nothing sensible to do; callers validate dt
+  if (!(dt > 0.0) || !finite(dt)) {
+    report(EventKind::kInvalidStep, -1, dt, 0.0);  // nothing sensible to do: nothing moves
+    return;
+  }
   ++step_;
+  lastDt_ = dt;
   const double t0 = t_;
   t_ += dt;
   updateSchedule(dt);

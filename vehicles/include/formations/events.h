@@ -28,6 +28,7 @@ enum class EventKind : std::uint8_t {
   kConflictUnresolved,    ///< no conflict-free curve this step: the start is staggered; value = {other vehicle, d}
   kDisturbed,             ///< a follower's pose was moved from outside; value = {dx or dθ, dy}
   kReacquire,             ///< a static follower left its slot by more than the tolerance; value = {err_pos, err_theta}
+  kInvalidStep,           ///< step() was called with dt <= 0 or not finite; nothing moved; value = {dt, 0}
   kCount
 };
 

@@ -71,6 +71,7 @@ struct TeamSpec {
   std::vector<ScheduleEntry> schedule;  ///< first entry (at = 0) picks the initial formation
   double historyMargin = 50.0;          ///< leader history kept beyond the farthest follower, m
   int piecesPerStep = 16;               ///< sub-pieces per step for varying controls (switching, acquiring)
+  bool assignSlots = true;              ///< followers that start away from their slots swap slots (same type only) for the least total distance
   double reacquireDistance = 1.0;       ///< a static follower farther than this from its slot re-acquires it, m (<= 0: never)
   double reacquireHeading = 0.1;        ///< ... or whose heading differs by more than this, rad (<= 0: never)
 };
@@ -105,6 +106,10 @@ class PlanChecker {
   /// at which the overlap happens; std::nullopt if none.
   virtual std::optional<std::pair<int, double>> firstConflict(const Team& team, std::size_t follower,
                                                               const control::AcquisitionPlan& plan) = 0;
+  /// As firstConflict, for `follower` driving constant controls `c` by time (the leader keeping
+  /// its current speed) while the leader covers the next `horizon` metres.
+  virtual std::optional<std::pair<int, double>> firstConflictMotion(const Team& team, std::size_t follower,
+                                                                    const control::Controls& c, double horizon) = 0;
 };
 
 /// A follower's state after a step.
@@ -114,6 +119,7 @@ struct FollowerState {
   FollowerMode mode = FollowerMode::kStatic;
   Slot reference;             ///< reference (p, q) at the current leader distance, m
   int type = 0;               ///< index into the team's vehicle types
+  int slot = 0;               ///< index of the slot it holds in every formation (its own index unless slots were assigned)
 };
 
 /// A leader and its followers, stepped at a fixed dt. Pure math: no Bullet.
@@ -140,6 +146,10 @@ class Team {
   /// assuming the leader keeps its current controls: static followers hold their slots, switching
   /// ones follow their profile, acquiring ones their committed curve, others keep their controls.
   geometry::Pose2 predictPose(int v, double d) const noexcept;
+  /// Pose of the point at leader arc length s (m) and offset q (m), heading along the path:
+  /// on the recorded path where s <= leaderDistance(), on the arc of the leader's current
+  /// controls beyond it.
+  geometry::Pose2 slotPose(double s, double q) const noexcept;
   /// The committed acquisition of follower i, or nullptr when it is not on one.
   const control::AcquisitionPlan* acquisition(std::size_t i) const noexcept;
   /// Distance (m) and heading difference (rad) of follower i from its reference now.
@@ -201,8 +211,11 @@ class Team {
     double qMin = 1.0, qMax = 1.0;  // range of Q (Eq. 6) over the switch
     bool acquiring = false;         // on a Hermite curve, approaching, or waiting for one
     bool planned = false;           // `plan` is committed
-    bool episodeReported = false;   // no-projection / infeasible / conflict already reported
+    bool episodeReported = false;   // no-projection / infeasible already reported
+    bool conflictReported = false;  // an unresolved conflict already reported
     int retryIn = 0;                // steps until the next planning attempt after a failure
+    bool holdFallback = false;      // drive `fallback` (a checked constant motion) until the retry
+    control::Controls fallback;
     control::AcquisitionPlan plan;
   };
   struct Lock {
@@ -227,10 +240,11 @@ class Team {
   void delayPending(std::size_t k, double newAt) noexcept;
   void updateAcquisitions() noexcept;
   bool tryPlan(std::size_t i, bool replan) noexcept;
+  control::Controls waitingControls(std::size_t i) const noexcept;
+  void chooseFallback(std::size_t i) noexcept;
   void advanceAcquiring(std::size_t i, double dBegin, double L, double uL, double dt) noexcept;
   template <class Fn>
   void advancePieces(std::size_t i, double a, double b, double uL, Fn&& unitControls) noexcept;
-  geometry::Pose2 slotPose(double s, double q) const noexcept;
   double minSlotP(int formation) const noexcept;
   bool curvatureConstant(double sa, double sb, double K) const noexcept;
 
@@ -256,6 +270,7 @@ class Team {
   std::int64_t step_ = 0;
   double t_ = 0.0;
   double minP_ = 0.0;
+  double lastDt_ = 1.0 / 60.0;
   std::vector<Event> events_;
   std::int64_t dropped_ = 0;
   std::array<std::int64_t, static_cast<int>(EventKind::kCount)> totals_{};

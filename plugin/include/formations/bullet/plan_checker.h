@@ -1,0 +1,86 @@
+#pragma once
+/// @file Collision checking of acquisition curves with Bullet's collision world.
+#include <formations/team.h>
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <utility>
+#include <vector>
+
+class btBoxShape;
+class btCollisionObject;
+class btCollisionWorld;
+class btCollisionConfiguration;
+class btCollisionDispatcher;
+class btBroadphaseInterface;
+
+namespace formations::bullet {
+
+/// Checks a candidate acquisition curve against every other vehicle's predicted motion
+/// (Team::predictPose: committed curves, slots, the leader's arc, current controls) over the
+/// whole window of the curve, with Bullet's own collision world (dbvt broadphase, then the
+/// box–box narrowphase), one collision object per vehicle.
+///
+/// Sampling: poses are sampled along the shared clock d (leader distance) every `step` metres.
+/// A point of vehicle i moves at most g·c·step/2 between a sample and any d within half a step
+/// of it, where g bounds every vehicle's |dX/dd| over the window (hMax of committed curves,
+/// N = 1 + |q|·K_c for slots, 1 for the leader, u/u_L for vehicles driven by time) and
+/// c = max(1 + r·K_max) covers the sweep of a body's corners as it turns. Every box is inflated
+/// by a fixed amount δ (a fraction of the smallest half-width), and the step is chosen per check
+/// as 2δ/(g·c); so two bodies that overlap anywhere between samples overlap, inflated, at the
+/// nearest sample: no overlap slips through. The price is a conservative δ-wide clearance.
+///
+/// Culling over the window: each vehicle's swept box over the whole window (its poses every
+/// `kCoarse` metres, padded by the distance it can cover between them) is compared with the
+/// candidate's; vehicles whose boxes do not meet are parked far away and not moved per sample,
+/// so the per-sample work (Bullet's broadphase and narrowphase) is only for the near ones.
+class BulletPlanChecker final : public PlanChecker {
+ public:
+  /// Builds the checker's collision world for `team`'s vehicles. `clearance` (m) is added to
+  /// every box as a safety distance (0: bodies may touch but not overlap).
+  explicit BulletPlanChecker(const Team& team, double clearance = 0.0, double inflationFraction = 0.25);
+  ~BulletPlanChecker() override;
+  BulletPlanChecker(const BulletPlanChecker&) = delete;
+  BulletPlanChecker& operator=(const BulletPlanChecker&) = delete;
+
+  std::optional<std::pair<int, double>> firstConflict(const Team& team, std::size_t follower,
+                                                      const control::AcquisitionPlan& plan) override;
+  std::optional<std::pair<int, double>> firstConflictMotion(const Team& team, std::size_t follower,
+                                                            const control::Controls& c, double horizon) override;
+
+  /// Candidate curves checked so far.
+  std::int64_t checks() const noexcept { return checks_; }
+  /// Pose samples (each a broadphase update plus a contact query) so far.
+  std::int64_t samples() const noexcept { return samples_; }
+  /// Vehicles left out of per-sample queries by the swept-box cull, summed over checks.
+  std::int64_t culled() const noexcept { return culled_; }
+  /// Sample spacing (m of leader distance) of the last check.
+  double lastStep() const noexcept { return lastStep_; }
+  /// The inflation δ of every box, m.
+  double inflation() const noexcept { return inflation_; }
+  /// Turns checking off (every candidate passes): for demonstrating what checking prevents.
+  void setEnabled(bool enabled) noexcept { enabled_ = enabled; }
+
+ private:
+  template <class PoseFn>
+  std::optional<std::pair<int, double>> check(const Team& team, std::size_t follower, double d0, double end,
+                                              bool extendWindow, double selfRate, PoseFn&& candidate);
+
+  std::unique_ptr<btCollisionConfiguration> config_;
+  std::unique_ptr<btCollisionDispatcher> dispatcher_;
+  std::unique_ptr<btBroadphaseInterface> broadphase_;
+  std::unique_ptr<btCollisionWorld> world_;
+  std::vector<std::unique_ptr<btBoxShape>> shapes_;          // per vehicle (inflated)
+  std::vector<std::unique_ptr<btCollisionObject>> objects_;  // leader first, then followers
+  double inflation_ = 1.0;  // δ, m
+  double corner_ = 1.0;     // c = max(1 + r·K_max)
+  double lastStep_ = 0.0;
+  std::vector<int> near_;
+  std::int64_t culled_ = 0;
+  bool enabled_ = true;
+  std::int64_t checks_ = 0;
+  std::int64_t samples_ = 0;
+};
+
+}  // namespace formations::bullet
