@@ -1,7 +1,9 @@
 // Frames per second at 1280×720 with 50 vehicles: render only, PNG encode only, and the whole
 // pipeline (render on this thread, encode on the writer's threads). Not run by ctest:
 //   build/tests/render/formations_render_bench [--benchmark_format=json]
-// Every benchmark reports frames/s as the "fps" counter (wall-clock time).
+// Every benchmark reports frames/s as the "fps" counter (wall-clock time) and the CPU time of
+// the whole process per frame (all threads: llvmpipe's and the encoders') as "cpu_ms/frame",
+// which does not depend on what else the machine is running.
 #include <formations/render/camera.h>
 #include <formations/render/png_sequence_writer.h>
 #include <formations/render/renderer.h>
@@ -11,6 +13,7 @@
 #include <benchmark/benchmark.h>
 
 #include <chrono>
+#include <ctime>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -59,26 +62,36 @@ const Image& sampleFrame() {
   return image;
 }
 
-// Frames per second over wall time measured by the caller (loop plus the final flush).
-void setFps(benchmark::State& state, std::chrono::steady_clock::time_point start) {
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  state.counters["fps"] = static_cast<double>(state.iterations()) / seconds;
+double processCpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
 }
 
-void setFps(benchmark::State& state) {
-  state.counters["fps"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
-}
+// Wall and process CPU time from construction to report().
+struct Meter {
+  std::chrono::steady_clock::time_point wall = std::chrono::steady_clock::now();
+  double cpu = processCpuSeconds();
+  void report(benchmark::State& state) const {
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall).count();
+    const auto frames = static_cast<double>(state.iterations());
+    state.counters["fps"] = frames / seconds;
+    state.counters["cpu_ms/frame"] = 1000.0 * (processCpuSeconds() - cpu) / frames;
+  }
+};
 
 // Rendering and read-back only (scene building included, as a demo would do it).
 void BM_RenderOnly(benchmark::State& state) {
   Movie movie;
   Image image;
+  renderer().render(movie.next(), movie.camera.view(), image);  // warm-up: shader variants compile
+  const Meter meter;
   for (auto _ : state) {
     const SceneSnapshot scene = movie.next();
     renderer().render(scene, movie.camera.view(), image);
     benchmark::DoNotOptimize(image.rgba.data());
   }
-  setFps(state);
+  meter.report(state);
 }
 BENCHMARK(BM_RenderOnly)->Unit(benchmark::kMillisecond)->UseRealTime();
 
@@ -91,13 +104,14 @@ void BM_EncodePng(benchmark::State& state) {
   png.compressionLevel = static_cast<int>(state.range(1));
   png.filter = static_cast<int>(state.range(2));
   std::size_t bytes = 0;
+  const Meter meter;
   for (auto _ : state) {
     const auto data = encodePng(image, png);
     bytes = data.size();
     benchmark::DoNotOptimize(data.data());
   }
   state.counters["KiB"] = static_cast<double>(bytes) / 1024.0;
-  setFps(state);
+  meter.report(state);
 }
 BENCHMARK(BM_EncodePng)
     ->ArgNames({"stb", "level", "filter"})
@@ -119,15 +133,15 @@ void BM_EncodeOnly(benchmark::State& state) {
   options.dir = scratchDir("encode");
   options.threads = static_cast<int>(state.range(0));
   auto writer = std::make_unique<PngSequenceWriter>(options);
-  const auto start = std::chrono::steady_clock::now();
+  const Meter meter;
   for (auto _ : state) {
     Image copy = writer->recycledImage();
     copy.resize(image.width, image.height);
     std::copy(image.rgba.begin(), image.rgba.end(), copy.rgba.begin());
     writer->submit(std::move(copy));
   }
-  writer->finish();  // counted in fps: every frame must be on disk
-  setFps(state, start);
+  writer->finish();  // counted: every frame must be on disk
+  meter.report(state);
   state.counters["MiB/frame"] =
       static_cast<double>(writer->stats().bytes) / static_cast<double>(writer->stats().frames) / (1024.0 * 1024.0);
   std::filesystem::remove_all(options.dir);
@@ -141,7 +155,8 @@ void BM_Pipeline(benchmark::State& state) {
   options.threads = static_cast<int>(state.range(0));
   auto writer = std::make_unique<PngSequenceWriter>(options);
   Movie movie;
-  const auto start = std::chrono::steady_clock::now();
+  renderer().render(movie.next(), movie.camera.view());  // warm-up
+  const Meter meter;
   for (auto _ : state) {
     const SceneSnapshot scene = movie.next();
     Image image = writer->recycledImage();
@@ -149,7 +164,7 @@ void BM_Pipeline(benchmark::State& state) {
     writer->submit(std::move(image));
   }
   writer->finish();
-  setFps(state, start);
+  meter.report(state);
   state.counters["blocked_ms/frame"] = 1000.0 * writer->stats().blockedSeconds / static_cast<double>(state.iterations());
   std::filesystem::remove_all(options.dir);
 }
