@@ -86,9 +86,13 @@ void Camera::fit(const SceneSnapshot& scene, double aspect, double& cx, double& 
     minV = std::min(minV, v - r);
     maxV = std::max(maxV, v + r);
   };
-  for (const VehicleDraw& v : scene.vehicles) add(v.x, v.y, 0.5 * std::max(v.length, v.width));
+  for (const VehicleDraw& v : scene.vehicles) {
+    if (std::isfinite(v.x) && std::isfinite(v.y)) add(v.x, v.y, 0.5 * std::max(v.length, v.width));
+  }
   if (options_.mode == CameraMode::kOverview) {
-    for (const Point2& p : scene.leaderPath.points) add(p.x, p.y, 0.0);
+    for (const Point2& p : scene.leaderPath.points) {
+      if (std::isfinite(p.x) && std::isfinite(p.y)) add(p.x, p.y, 0.0);
+    }
     if (seenAny_) {
       add(seenMinX_, seenMinY_, 0.0);
       add(seenMaxX_, seenMaxY_, 0.0);
@@ -117,6 +121,7 @@ void Camera::enforceVisible(const SceneSnapshot& scene, double aspect) {
   for (int iteration = 0; iteration < 60; ++iteration) {
     double worst = 0.0;
     for (const VehicleDraw& v : scene.vehicles) {
+      if (!std::isfinite(v.x) || !std::isfinite(v.y)) continue;
       const double r = 0.5 * std::max(v.length, v.width);
       for (const auto& [dx, dy] : {std::pair{r, r}, std::pair{-r, r}, std::pair{r, -r}, std::pair{-r, -r}}) {
         const Point2 p = view_.worldToPixel(v.x + dx, v.y + dy, 0.0, w, h);
@@ -136,6 +141,7 @@ const CameraView& Camera::update(const SceneSnapshot& scene, double dt, double a
   if (options_.mode == CameraMode::kFixed) return view_;
   if (options_.mode == CameraMode::kOverview) {
     for (const VehicleDraw& v : scene.vehicles) {
+      if (!std::isfinite(v.x) || !std::isfinite(v.y)) continue;
       if (!seenAny_) {
         seenMinX_ = seenMaxX_ = v.x;
         seenMinY_ = seenMaxY_ = v.y;
@@ -149,7 +155,7 @@ const CameraView& Camera::update(const SceneSnapshot& scene, double dt, double a
   }
   if (options_.chase && options_.style == ViewStyle::kOblique) {
     for (const VehicleDraw& v : scene.vehicles) {
-      if (!v.leader) continue;
+      if (!v.leader || !std::isfinite(v.theta)) continue;
       if (!initialised_) {
         heading_ = Spring{v.theta, 0.0};
       } else {

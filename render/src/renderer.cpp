@@ -75,6 +75,11 @@ double niceAbove(double x) {
   return 10.0 * p;
 }
 
+// Non-finite poses (a diverged simulation) are skipped rather than drawn as garbage.
+bool finitePose(double x, double y, double theta) {
+  return std::isfinite(x) && std::isfinite(y) && std::isfinite(theta);
+}
+
 std::string formatMetres(double metres) {
   char buffer[32];
   if (metres >= 1000.0) {
@@ -564,6 +569,7 @@ struct Renderer::Impl {
                      5.0 * px);
     }
     for (const VehicleDraw& v : scene.vehicles) {
+      if (!finitePose(v.x, v.y, v.theta)) continue;
       const double r = 0.62 * std::max(v.length, v.width) * vehicleScale(v, mpp) + 3.0 * px;
       if (v.leader) {
         const Rgb gold{0.98f, 0.74f, 0.10f};
@@ -598,11 +604,13 @@ struct Renderer::Impl {
       ghostScratch[k].clear();
     }
     for (const VehicleDraw& v : scene.vehicles) {
+      if (!finitePose(v.x, v.y, v.theta)) continue;
       const int k = v.kind == VehicleKind::kAircraft ? 0 : 1;
       appendInstance(instanceScratch[k], v.kind, v.x, v.y, v.theta, v.length, v.width, vehicleScale(v, mpp), v.colour,
                      1.0f, v.inContact);
     }
     for (const SlotGhost& g : scene.slots) {
+      if (!finitePose(g.x, g.y, g.theta)) continue;
       const int k = g.kind == VehicleKind::kAircraft ? 0 : 1;
       VehicleDraw sized;
       sized.length = g.length;
@@ -706,8 +714,12 @@ struct Renderer::Impl {
         x1 = std::max(x1, px);
         y1 = std::max(y1, py);
       }
-      const PixelBox b{std::max(0, static_cast<int>(std::floor(x0)) - 2), std::max(0, static_cast<int>(std::floor(y0)) - 2),
-                       std::min(W, static_cast<int>(std::ceil(x1)) + 2), std::min(H, static_cast<int>(std::ceil(y1)) + 2)};
+      // Clamp before converting: far-off or non-finite points must not overflow an int.
+      auto px = [](double v, int hi) { return std::isfinite(v) ? std::clamp(v, -4.0, hi + 4.0) : -4.0; };
+      const PixelBox b{std::max(0, static_cast<int>(std::floor(px(x0, W))) - 2),
+                       std::max(0, static_cast<int>(std::floor(px(y0, H))) - 2),
+                       std::min(W, static_cast<int>(std::ceil(px(x1, W))) + 2),
+                       std::min(H, static_cast<int>(std::ceil(px(y1, H))) + 2)};
       if (b.x1 > b.x0 && b.y1 > b.y0) layerBoxes.push_back(b);
     };
     std::vector<std::array<double, 3>> corners;
@@ -729,9 +741,11 @@ struct Renderer::Impl {
       boxOf(corners);
     };
     for (const VehicleDraw& v : scene.vehicles) {
+      if (!finitePose(v.x, v.y, v.theta)) continue;
       addBox(v.kind, v.x, v.y, v.theta, v.length, v.width, vehicleScale(v, mpp), false, options.drawShadows);
     }
     for (const SlotGhost& g : scene.slots) {
+      if (!finitePose(g.x, g.y, g.theta)) continue;
       VehicleDraw sized;
       sized.length = g.length;
       addBox(g.kind, g.x, g.y, g.theta, g.length, g.width, vehicleScale(sized, mpp), true, false);
@@ -775,7 +789,7 @@ struct Renderer::Impl {
     // Vehicle labels, beside each vehicle (only for small teams, else they clutter).
     if (static_cast<int>(scene.vehicles.size()) <= options.maxLabels) {
       for (const VehicleDraw& v : scene.vehicles) {
-        if (v.label.empty()) continue;
+        if (v.label.empty() || !finitePose(v.x, v.y, v.theta)) continue;
         // Label beside the top of the vehicle as drawn (aircraft fly above their ground point).
         const MeshGpu& m = meshes[v.kind == VehicleKind::kAircraft ? 0 : 1];
         const double scale = vehicleScale(v, mpp);

@@ -194,6 +194,25 @@ TEST_F(RenderTest, SameSceneTwiceGivesIdenticalBytes) {
   EXPECT_EQ(encodePng(a), encodePng(c));
 }
 
+TEST_F(RenderTest, NonFinitePosesAreSkippedAndTheRestIsDrawn) {
+  SceneSnapshot scene = probeScene();
+  VehicleDraw bad = scene.vehicles[0];
+  bad.x = std::nan("");
+  scene.vehicles.push_back(bad);
+  bad.x = 1e300;
+  bad.y = -1e300;
+  scene.vehicles.push_back(bad);
+  scene.trails.push_back({{{0.0, 0.0}, {std::nan(""), 1.0}, {3.0, 2.0}}, {0.2f, 0.2f, 0.2f}});
+  scene.slots.push_back({std::nan(""), 0.0, 0.0, {1.0f, 0.0f, 0.0f}, 4.5, 1.8, VehicleKind::kCar});
+  const Image image = renderer_->render(scene, fixedView());
+  for (const Probe& p : kProbes) {
+    EXPECT_LE(nearestColourDistance(image, columnOf(p.x), rowOf(p.y), 2, p.colour), 24);
+  }
+  Camera camera;
+  const CameraView& view = camera.update(scene, 0.0, static_cast<double>(kW) / kH);
+  EXPECT_TRUE(std::isfinite(view.centerX) && std::isfinite(view.halfHeight));
+}
+
 TEST_F(RenderTest, ObliqueViewDrawsVehiclesWhereTheyProject) {
   CameraView view = fixedView();
   view.style = ViewStyle::kOblique;
