@@ -889,6 +889,11 @@ struct Renderer::Impl {
         !std::isfinite(view.centerY)) {
       throw RenderError("Renderer::render: the camera view needs a finite centre and halfHeight > 0");
     }
+    if (view.style == ViewStyle::kOblique &&
+        !(view.pitch > 0.0 && view.pitch <= detail::kPi / 2.0 && view.fovY > 0.0 && view.fovY < detail::kPi &&
+          std::isfinite(view.azimuth))) {
+      throw RenderError("Renderer::render: an oblique view needs 0 < pitch <= pi/2, 0 < fovY < pi and a finite azimuth");
+    }
     Scope scope(*context);
     const double mpp = view.metresPerPixel(options.height);
     const auto vp = view.viewProjection(options.width, options.height);
