@@ -110,11 +110,16 @@ struct SwitchRun {
 
 // Runs a team through `schedule` and measures every follower against the ideal X(d) written in
 // the test (its own smoothstep/linear profile, with d0 and Δd from the switch_started events).
+// pieces > 0: exactly that many sub-pieces per step; pieces = 0: the default (a cap on the
+// sub-piece length).
 SwitchRun runSwitches(std::shared_ptr<control::LeaderController> controller, std::vector<ScheduleEntry> schedule,
                       double seconds, double dt, int pieces, std::unique_ptr<Team>& holder) {
   TeamSpec spec = ft::basicSpec(std::move(controller), {ft::vee(), line(), abreast()});
   spec.schedule.insert(spec.schedule.end(), schedule.begin(), schedule.end());
-  spec.piecesPerStep = pieces;
+  if (pieces > 0) {
+    spec.piecesPerStep = pieces;
+    spec.maxPieceLength = 1e9;
+  }
   holder = std::make_unique<Team>(spec);
   Team& team = *holder;
   ft::Observer obs(team);
@@ -183,7 +188,7 @@ TEST(Switching, StraightAndTurningLeadersStayOnTheIdealTrajectory) {
       const SwitchRun r = runSwitches(constantLeader(60.0, K),
                                       {{300.0, "line", 800.0, prof}, {1500.0, "abreast", 600.0, prof},
                                        {2600.0, "vee", 700.0, prof}},
-                                      70.0, 1.0 / 60.0, 16, team);
+                                      70.0, 1.0 / 60.0, 0, team);
       RecordProperty("during_K" + std::to_string(K), std::to_string(r.maxDuring));
       EXPECT_LE(r.maxDuring, 1e-3) << "K " << K;
       EXPECT_LE(r.maxOutside, 1e-5) << "K " << K;
@@ -203,11 +208,16 @@ TEST(Switching, ErrorShrinksWithMorePiecesAndSmallerSteps) {
   };
   const double e1 = run(1.0 / 60.0, 1), e4 = run(1.0 / 60.0, 4), e16 = run(1.0 / 60.0, 16);
   const double e240 = run(1.0 / 240.0, 16);
+  const double eDefault = run(1.0 / 60.0, 0), eDefault240 = run(1.0 / 240.0, 0);
   RecordProperty("err_pieces1_dt60", std::to_string(e1));
   RecordProperty("err_pieces16_dt60", std::to_string(e16));
   RecordProperty("err_pieces16_dt240", std::to_string(e240));
-  std::printf("switch error: 1 piece/60 Hz %.3g m, 4 pieces %.3g m, 16 pieces %.3g m, 16 pieces/240 Hz %.3g m\n",
-              e1, e4, e16, e240);
+  std::printf("switch error: 1 piece/60 Hz %.3g m, 4 pieces %.3g m, 16 pieces %.3g m, 16 pieces/240 Hz %.3g m, "
+              "default (<= 2.5 cm pieces) %.3g m at 60 Hz, %.3g m at 240 Hz\n",
+              e1, e4, e16, e240, eDefault, eDefault240);
+  RecordProperty("err_default_dt60", std::to_string(eDefault));
+  RecordProperty("err_default_dt240", std::to_string(eDefault240));
+  EXPECT_LE(eDefault, 1e-6);
   // Second order in the piece length: 4x the pieces, about 16x less error.
   EXPECT_LT(e4, e1 / 8);
   EXPECT_LT(e16, e4 / 8);
@@ -250,7 +260,7 @@ TEST(Switching, LeaderCurvatureIsLockedUnderEveryProjectionPoint) {
 TEST(Switching, TooShortASwitchIsLengthenedToStayInsideLimits) {
   std::unique_ptr<Team> team;
   const SwitchRun r = runSwitches(constantLeader(100.0, 0.002), {{300.0, "abreast", 40.0, PProfile::kCubic}}, 30.0,
-                                  1.0 / 60.0, 16, team);
+                                  1.0 / 60.0, 0, team);
   EXPECT_EQ(team->eventTotal(EventKind::kSwitchLengthened), 1);
   EXPECT_GT(r.lengthChosen, 40.0);
   EXPECT_LE(r.maxDuring, 1e-3);

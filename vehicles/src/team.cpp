@@ -117,6 +117,7 @@ Team::Team(TeamSpec spec) : spec_(std::move(spec)) {
   requirePositive(spec_.historyMargin, "history_margin", "m");
   if (spec_.piecesPerStep < 1 || spec_.piecesPerStep > 1024)
     throw ConfigError("pieces_per_step", "must be an integer in [1, 1024], got " + std::to_string(spec_.piecesPerStep));
+  requirePositive(spec_.maxPieceLength, "max_piece_length", "m of leader distance");
 
   // --- formations
   const std::size_t n = spec_.followers.size();
@@ -301,7 +302,8 @@ void Team::updateSchedule(double dt) noexcept {
   const bool havePending = nextPending_ < pending_.size();
   const double lockStart = havePending ? pending_[nextPending_].entry.at + minSlotP(formation_) : 0.0;
 
-  if (lock_.active && !switchRunning_ && d >= lock_.end) {
+  // The lock ends once no switching follower's projection can reach new path: d >= d1 + max p1.
+  if (lock_.active && d >= lock_.end) {
     if (havePending && d >= lockStart && !pending_[nextPending_].locked) {
       pending_[nextPending_].locked = true;  // the next switch inherits the held curvature
       lock_.end = std::numeric_limits<double>::infinity();
@@ -316,7 +318,10 @@ void Team::updateSchedule(double dt) noexcept {
   // A switch that should have begun already starts now: its profile cannot reach into the past.
   if (p.entry.at < d) delayPending(nextPending_, d);
   const double start = p.entry.at + minSlotP(formation_);
-  if (!p.locked && d >= start) {
+  const double uMax = spec_.vehicleTypes[leaderType_].limits.u_max;
+  // Lock at the last step start before the lock region, so that a zero lead (min p = 0) does
+  // not make the switch late.
+  if (!p.locked && d + uMax * dt >= start) {
     if (!lock_.active && !curvatureConstant(start, d, leaderControls_.K)) {
       // The leader turned under the projection points before the lock could begin: the
       // lock starts now and the switch moves back by the lock's lead.
@@ -331,7 +336,6 @@ void Team::updateSchedule(double dt) noexcept {
     lock_.end = std::numeric_limits<double>::infinity();
     p.locked = true;
   }
-  const double uMax = spec_.vehicleTypes[leaderType_].limits.u_max;
   if (p.locked && p.entry.at - d <= uMax * dt) {
     beginSwitch(p);
     ++nextPending_;
@@ -519,7 +523,8 @@ void Team::advancePieces(std::size_t i, double a, double b, double uL, Fn&& unit
   // follower's (3-point Gauss–Legendre), so heading and distance are right to high order.
   FollowerState& f = followers_[i];
   const control::VehicleLimits& lim = spec_.vehicleTypes[f.type].limits;
-  const int m = spec_.piecesPerStep;
+  const int m = std::max(spec_.piecesPerStep,
+                         static_cast<int>(std::min(4096.0, std::ceil((b - a) / spec_.maxPieceLength))));
   const double h = (b - a) / m;
   for (int k = 0; k < m; ++k) {
     const double pa = a + k * h;
@@ -849,9 +854,15 @@ void Team::step(double dt) noexcept {
     return;
   }
   ++step_;
-  lastDt_ = dt;
+  // Time as base + count·dt while dt stays fixed (as Bullet's fixed substeps are), so it does
+  // not drift by a rounding per step.
+  if (dt != lastDt_) {
+    tBase_ = t_;
+    stepBase_ = step_ - 1;
+    lastDt_ = dt;
+  }
   const double t0 = t_;
-  t_ += dt;
+  t_ = tBase_ + static_cast<double>(step_ - stepBase_) * dt;
   updateSchedule(dt);
   updateAcquisitions();
 

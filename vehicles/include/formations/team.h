@@ -70,7 +70,8 @@ struct TeamSpec {
   std::vector<FollowerSpec> followers;
   std::vector<ScheduleEntry> schedule;  ///< first entry (at = 0) picks the initial formation
   double historyMargin = 50.0;          ///< leader history kept beyond the farthest follower, m
-  int piecesPerStep = 16;               ///< sub-pieces per step for varying controls (switching, acquiring)
+  int piecesPerStep = 4;                ///< fewest sub-pieces per step for varying controls (switching, acquiring)
+  double maxPieceLength = 0.025;        ///< longest sub-piece, m of leader distance (the error is second order in it)
   bool assignSlots = true;              ///< followers that start away from their slots swap slots (same type only) for the least total distance
   double reacquireDistance = 1.0;       ///< a static follower farther than this from its slot re-acquires it, m (<= 0: never)
   double reacquireHeading = 0.1;        ///< ... or whose heading differs by more than this, rad (<= 0: never)
@@ -271,6 +272,8 @@ class Team {
   double t_ = 0.0;
   double minP_ = 0.0;
   double lastDt_ = 1.0 / 60.0;
+  double tBase_ = 0.0;           // time is tBase_ + (step_ − stepBase_)·lastDt_ while dt stays the same
+  std::int64_t stepBase_ = 0;
   std::vector<Event> events_;
   std::int64_t dropped_ = 0;
   std::array<std::int64_t, static_cast<int>(EventKind::kCount)> totals_{};

@@ -53,7 +53,7 @@ class ScriptController final : public LeaderController {
 struct WaypointParams {
   double kp = 0.02;               ///< curvature per radian of heading error, 1/(m·rad)
   double ki = 0.0;                ///< 1/(m·rad·s)
-  double kd = 0.01;               ///< s/(m·rad)
+  double kd = 0.002;              ///< s/(m·rad); above about 1/u the derivative term oscillates step to step
   double arriveRadius = 0.0;      ///< m; a target is reached within it (0: 2 turning radii)
   double slowRadius = 0.0;        ///< m; full speed beyond it (0: 6 turning radii)
   bool loop = false;              ///< cycle through the targets instead of circling the last
