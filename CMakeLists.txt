@@ -14,9 +14,12 @@ string(REPLACE "-DNDEBUG" "" CMAKE_CXX_FLAGS_RELWITHDEBINFO "${CMAKE_CXX_FLAGS_R
 
 option(BUILD_SHARED_LIBS "Build shared libraries" OFF)
 option(FORMATIONS_WERROR "Treat warnings as errors" ON)
+set(FORMATIONS_SANITIZE "" CACHE STRING
+    "Sanitizers for every target, as for -fsanitize= (e.g. address,undefined); empty: none")
 
 list(APPEND CMAKE_MODULE_PATH "${PROJECT_SOURCE_DIR}/cmake")
 include(GNUInstallDirs)
+include(FormationsSanitizers)
 include(FormationsBullet)
 if(NOT TARGET Formations::BulletDouble)
   message(FATAL_ERROR "Double-precision Bullet (pkg-config module bullet-float64) not found: "
