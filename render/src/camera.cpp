@@ -137,6 +137,38 @@ void Camera::enforceVisible(const SceneSnapshot& scene, double aspect) {
   }
 }
 
+void Camera::updateLead(const SceneSnapshot& scene, double dt) {
+  // The team's velocity as the per-axis median of the vehicles' displacements: a vehicle that
+  // jumps (a disturbance, a respawn) does not move the camera's aim.
+  const std::size_t n = scene.vehicles.size();
+  if (lastPositions_.size() == n && dt > 0.0) {
+    std::vector<double> vx, vy;
+    vx.reserve(n);
+    vy.reserve(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const VehicleDraw& v = scene.vehicles[i];
+      const Point2& p = lastPositions_[i];
+      if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(p.x) || !std::isfinite(p.y)) continue;
+      vx.push_back((v.x - p.x) / dt);
+      vy.push_back((v.y - p.y) / dt);
+    }
+    if (!vx.empty()) {
+      auto median = [](std::vector<double>& a) {
+        const std::size_t m = a.size() / 2;
+        std::nth_element(a.begin(), a.begin() + static_cast<std::ptrdiff_t>(m), a.end());
+        double mid = a[m];
+        if (a.size() % 2 == 0) mid = 0.5 * (mid + *std::max_element(a.begin(), a.begin() + static_cast<std::ptrdiff_t>(m)));
+        return mid;
+      };
+      const double alpha = 1.0 - std::exp(-dt / std::max(1e-3, options_.smoothingTime));
+      leadVx_ += alpha * (median(vx) - leadVx_);
+      leadVy_ += alpha * (median(vy) - leadVy_);
+    }
+  }
+  lastPositions_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) lastPositions_[i] = {scene.vehicles[i].x, scene.vehicles[i].y};
+}
+
 const CameraView& Camera::update(const SceneSnapshot& scene, double dt, double aspect) {
   if (options_.mode == CameraMode::kFixed) return view_;
   if (options_.mode == CameraMode::kOverview) {
@@ -166,6 +198,14 @@ const CameraView& Camera::update(const SceneSnapshot& scene, double dt, double a
   }
   double cx = 0.0, cy = 0.0, half = 0.0;
   fit(scene, aspect, cx, cy, half);
+  if (options_.mode == CameraMode::kFollow && options_.leadCompensation) {
+    updateLead(scene, dt);
+    // A critically damped spring trails a target moving at v by 2v/ω = v·smoothingTime; the
+    // target is taken at the end of each update interval and held over it, which gains dt/2.
+    const double lag = std::max(0.0, std::max(1e-3, options_.smoothingTime) - 0.5 * dt);
+    cx += leadVx_ * lag;
+    cy += leadVy_ * lag;
+  }
   const double logHalf = std::log(half);
   if (!initialised_) {
     x_ = Spring{cx, 0.0};

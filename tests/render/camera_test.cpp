@@ -64,6 +64,52 @@ TEST(Camera, FollowKeepsEveryVehicleInViewAndMovesSmoothly) {
   }
 }
 
+// A team moving in a straight line at 60 m/s, the centre of its box at (vt, 0); `jumper` of its
+// vehicles is thrown 80 m sideways from t = 6 s.
+SceneSnapshot straightTeam(double t, bool jump) {
+  SceneSnapshot scene;
+  for (int i = 0; i < 5; ++i) {
+    VehicleDraw v;
+    v.x = 60.0 * t - 20.0 * i;
+    v.y = 10.0 * (i % 2 ? 1 : -1) * (i + 1) / 2 + (i == 4 ? 10.0 : 0.0);
+    if (jump && i == 3 && t >= 6.0) v.y += 80.0;
+    scene.vehicles.push_back(v);
+  }
+  return scene;
+}
+
+TEST(Camera, LeadCompensationKeepsASteadilyMovingTeamCentred) {
+  const double dt = 0.1;
+  for (bool lead : {true, false}) {
+    CameraOptions options;
+    options.leadCompensation = lead;
+    Camera camera(options);
+    double offset = 0.0;
+    for (int frame = 0; frame <= 100; ++frame) {
+      const double t = frame * dt;
+      offset = camera.update(straightTeam(t, false), dt, kAspect).centerX - (60.0 * t - 40.0);
+    }
+    if (lead) {
+      EXPECT_NEAR(offset, 0.0, 0.5) << "the view centre follows the box centre without lag";
+    } else {
+      // Continuous time: v·smoothingTime; the target held over each interval gains dt/2.
+      EXPECT_NEAR(offset, -60.0 * (options.smoothingTime - 0.5 * dt), 0.5) << "a spring alone trails";
+    }
+  }
+  // One vehicle jumping sideways moves the aim only by the box change, not by a velocity spike
+  // (the mean velocity would jump by 800/5 m/s for a frame): across the motion the view moves
+  // exactly as a camera without lead compensation does.
+  CameraOptions noLead;
+  noLead.leadCompensation = false;
+  Camera a, b(noLead);
+  for (int frame = 0; frame <= 100; ++frame) {
+    const double t = frame * dt;
+    const CameraView& va = a.update(straightTeam(t, true), dt, kAspect);
+    const CameraView& vb = b.update(straightTeam(t, true), dt, kAspect);
+    EXPECT_NEAR(va.centerY, vb.centerY, 1e-9) << "frame " << frame;
+  }
+}
+
 TEST(Camera, ZoomHasADeadBandAgainstJitter) {
   Camera camera;
   SceneSnapshot scene = test::makeScene(4, 2.0, VehicleKind::kCar, false);

@@ -5,6 +5,7 @@
 
 #include <array>
 #include <string_view>
+#include <vector>
 
 namespace formations::render {
 
@@ -55,6 +56,11 @@ struct CameraOptions {
   double fovY = 0.69813170079773179;        ///< oblique vertical field of view, rad (40°)
   double azimuth = 1.5707963267948966;      ///< oblique look direction, rad from +x (north)
   bool chase = false;  ///< oblique: look along the leader's smoothed heading instead of `azimuth`
+  /// Follow: aim ahead of the team by its velocity (the per-axis median of the vehicles' motion
+  /// since the last update, low-passed over smoothingTime) times the spring's lag, so that a team
+  /// moving steadily stays centred instead of trailing by speed × smoothingTime. The median
+  /// ignores a vehicle that jumps.
+  bool leadCompensation = true;
   CameraView fixed{};  ///< the view in CameraMode::kFixed (its style is replaced by `style`)
 };
 
@@ -77,6 +83,8 @@ class Camera {
   void reset() {
     initialised_ = false;
     seenAny_ = false;
+    lastPositions_.clear();
+    leadVx_ = leadVy_ = 0.0;
   }
 
  private:
@@ -86,10 +94,13 @@ class Camera {
   };
   void fit(const SceneSnapshot& scene, double aspect, double& cx, double& cy, double& half);
   void enforceVisible(const SceneSnapshot& scene, double aspect);
+  void updateLead(const SceneSnapshot& scene, double dt);
 
   CameraOptions options_;
   CameraView view_;
   Spring x_, y_, logHalf_, heading_;
+  std::vector<Point2> lastPositions_;  // vehicle positions at the last update (lead compensation)
+  double leadVx_ = 0.0, leadVy_ = 0.0;  // low-passed team velocity, m/s
   double zoomTarget_ = 0.0;  // log of the half height the zoom spring is heading for
   bool initialised_ = false;
   bool seenAny_ = false;  // overview: the seen box below is valid
