@@ -8,6 +8,8 @@
 #include <formations/scenario/scenario.h>
 #include <formations/scenario/telemetry.h>
 
+#include "render_output.h"
+
 #include <BulletCollision/BroadphaseCollision/btDbvtBroadphase.h>
 #include <BulletCollision/CollisionDispatch/btCollisionDispatcher.h>
 #include <BulletCollision/CollisionDispatch/btDefaultCollisionConfiguration.h>
@@ -58,7 +60,7 @@ extern "C" void onSignal(int signo) { gSignal = signo; }
 struct Options {
   std::optional<fs::path> scenario;  ///< none: the built-in default
   std::optional<fs::path> out;       ///< none: out/<scenario name>
-  bool render = false;               ///< no renderer exists yet; --no-render is the only mode
+  formations::demo::RenderSettings render;  ///< frames, plots, video (demo/render_output.h)
   bool help = false;
 };
 
@@ -71,13 +73,19 @@ struct Flag {
 };
 
 const std::vector<Flag>& flags() {
-  static const std::vector<Flag> table = {
-      {"--out", "DIR", "write telemetry.csv and summary.json to DIR (default: out/<scenario name>)",
+  static const std::vector<Flag> table = [] {
+    std::vector<Flag> t = {
+      {"--out", "DIR", "write telemetry.csv, summary.json, frames/, plots/ and run.mp4 to DIR (default: out/<scenario name>)",
        [](Options& o, const std::string& v) { o.out = fs::path(v); }},
-      {"--no-render", nullptr, "run headless (the only mode until the renderer arrives)",
-       [](Options& o, const std::string&) { o.render = false; }},
+      {"--no-render", nullptr, "no frames and no video: telemetry and summary only (plots with --plots)",
+       [](Options& o, const std::string&) { o.render.enabled = false; }},
       {"--help", nullptr, "print this help and exit", [](Options& o, const std::string&) { o.help = true; }},
-  };
+    };
+    // The render flags (demo/render_output.h), before --help.
+    for (const formations::demo::RenderFlag& f : formations::demo::renderFlags())
+      t.insert(t.end() - 1, {f.name, f.value, f.help, [&f](Options& o, const std::string& v) { f.apply(o.render, v); }});
+    return t;
+  }();
   return table;
 }
 
@@ -137,7 +145,7 @@ std::optional<std::string> parseArgs(int argc, char** argv, Options& o) {
     }
     flag->apply(o, value);
   }
-  return std::nullopt;
+  return formations::demo::validate(o.render);
 }
 
 // ----------------------------------------------------------------------------- helpers
@@ -180,11 +188,20 @@ class Progress {
     if (elapsed < kProgressDelay || seconds(now - last_) < kProgressInterval) return;
     last_ = now;
     shown_ = onLine_ = true;
-    std::fprintf(stderr, "\r%s: step %lld/%lld  %5.1f%%  %.0f steps/s   ", kProgram, static_cast<long long>(done),
-                 static_cast<long long>(total_), 100.0 * static_cast<double>(done) / static_cast<double>(total_),
-                 static_cast<double>(done) / elapsed);
+    // With frames, their count, rate and ETA replace the step rate (the line stays within 80 columns).
+    const std::string frames = detail ? detail() : std::string();
+    if (!frames.empty()) {
+      std::fprintf(stderr, "\r%s: step %lld/%lld  %s   ", kProgram, static_cast<long long>(done),
+                   static_cast<long long>(total_), frames.c_str());
+    } else {
+      std::fprintf(stderr, "\r%s: step %lld/%lld  %5.1f%%  %.0f steps/s   ", kProgram, static_cast<long long>(done),
+                   static_cast<long long>(total_), 100.0 * static_cast<double>(done) / static_cast<double>(total_),
+                   static_cast<double>(done) / elapsed);
+    }
     std::fflush(stderr);
   }
+  /// The frames' progress (render::formatProgress), or empty.
+  std::function<std::string()> detail;
   /// Ends a progress line that is showing, so that other output starts on a line of its own.
   void interrupt() {
     if (!onLine_) return;
@@ -271,9 +288,13 @@ int run(const Options& options) {
   const auto start = Progress::Clock::now();
   Progress progress(steps, start);
   std::int64_t done = 0, printedEvents = 0;
+  std::optional<formations::demo::RenderOutput> render;  // frames, plots and video (demo/render_output.h)
   try {
+    render.emplace(options.render, out, sc, action, assetsDir());
+    progress.detail = [&render] { return render->progressText(); };
     telemetry->write(team);
     summary.observe(team);
+    render->observe();
     for (; done < steps && !gSignal; ++done) {
       // One fixed substep per call: Bullet's accumulator then holds exactly 0 after each call.
       world.stepSimulation(sc.dt, 1, sc.dt);
@@ -284,6 +305,7 @@ int run(const Options& options) {
       }
       telemetry->write(team);
       summary.observe(team);
+      render->observe();
       printedEvents += printEvents(action.team(), printedEvents, progress);
       progress.update(done + 1);
     }
@@ -295,6 +317,7 @@ int run(const Options& options) {
 
     std::fprintf(stderr, "%s: %lld steps (%.6g s simulated) in %.3g s wall\n", kProgram, static_cast<long long>(done),
                  team.time(), wall);
+    render->finish(gSignal != 0);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "\n%s: %s\n", kProgram, e.what());
     return kExitFailure;
@@ -331,6 +354,8 @@ int run(const Options& options) {
   }
   std::printf("%s: wrote %s (%lld rows) and %s\n", kProgram, csvPath.string().c_str(),
               static_cast<long long>(telemetry->rows()), summaryPath.string().c_str());
+  render->printOutputs();
+  if (code == kExitOk && !render->ok()) code = kExitFailure;  // gnuplot or ffmpeg ran and failed
   if (gSignal) {
     std::fprintf(stderr, "%s: interrupted by %s after %lld of %lld steps\n", kProgram, signalName(gSignal),
                  static_cast<long long>(done), static_cast<long long>(steps));
