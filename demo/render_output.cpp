@@ -378,10 +378,13 @@ void RenderOutput::buildScene() {
       s.slots.push_back(ghost);
     }
     if (const control::AcquisitionPlan* plan = team.acquisition(i)) {
+      // The part still ahead: τ = (d − d0)/Δd now (the part behind is the trail).
+      const double tau0 = plan->length > 0.0 ? std::clamp((d - plan->d0) / plan->length, 0.0, 1.0) : 0.0;
       fr::Polyline curve;
       curve.colour = fr::followerColour(i);
       for (int k = 0; k <= kPlannedCurvePoints; ++k) {
-        const Eigen::Vector2d p = plan->curve.point(static_cast<double>(k) / kPlannedCurvePoints);
+        const double tau = tau0 + (1.0 - tau0) * static_cast<double>(k) / kPlannedCurvePoints;
+        const Eigen::Vector2d p = plan->curve.point(tau);
         curve.points.push_back({p.x(), p.y()});
       }
       s.plannedCurves.push_back(std::move(curve));
