@@ -192,6 +192,8 @@ TeamSpec makeSpec(FuzzedDataProvider& in) {
   spec.piecesPerStep = in.ConsumeBool() ? spec.piecesPerStep
                        : in.ConsumeIntegralInRange<int>(0, 15) == 15 ? in.ConsumeIntegral<int>()
                                                                      : in.ConsumeIntegralInRange<int>(1, 64);
+  spec.maxPieceLength = in.ConsumeBool() ? spec.maxPieceLength : number(in, 1e-3, 1.0);
+  spec.assignSlots = !in.ConsumeBool();  // an exhausted input keeps the default (true)
   spec.reacquireDistance = in.ConsumeBool() ? spec.reacquireDistance : number(in, -1.0, 20.0);
   spec.reacquireHeading = in.ConsumeBool() ? spec.reacquireHeading : number(in, -1.0, 3.0);
   return spec;
@@ -217,8 +219,9 @@ void print(const TeamSpec& spec, const char* controllerKind) {
   for (const formations::ScheduleEntry& e : spec.schedule)
     std::fprintf(stderr, "  schedule: at %.17g formation '%s' over %.17g %s\n", e.at, e.formation.c_str(), e.over,
                  e.profile == formations::PProfile::kCubic ? "cubic" : "linear");
-  std::fprintf(stderr, "  history_margin %.17g pieces_per_step %d reacquire %.17g m %.17g rad\n", spec.historyMargin,
-               spec.piecesPerStep, spec.reacquireDistance, spec.reacquireHeading);
+  std::fprintf(stderr, "  history_margin %.17g pieces_per_step %d max_piece_length %.17g assign_slots %d reacquire %.17g m %.17g rad\n",
+               spec.historyMargin, spec.piecesPerStep, spec.maxPieceLength, spec.assignSlots ? 1 : 0,
+               spec.reacquireDistance, spec.reacquireHeading);
 }
 
 void check(const Team& team, int step) {
