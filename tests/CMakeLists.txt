@@ -1,14 +1,19 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# formations_add_test(NAME SOURCES... LIBS ...): one GoogleTest executable, discovered by ctest.
+# formations_add_test(NAME SOURCES... LIBS ... [LABELS ...]): one GoogleTest executable,
+# discovered by ctest.
 function(formations_add_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest_main formations_warnings)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/tests)
   target_compile_definitions(${name} PRIVATE FORMATIONS_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  if(ARG_LABELS)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 LABELS "${ARG_LABELS}")
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  endif()
 endfunction()
 
 add_subdirectory(vehicles)
@@ -29,3 +34,4 @@ add_test(NAME formations_cmake_export
     "-DSANITIZE_FLAGS=${_formations_export_flags}"
     -P "${CMAKE_CURRENT_SOURCE_DIR}/cmake_export/run.cmake")
 set_tests_properties(formations_cmake_export PROPERTIES TIMEOUT 300 LABELS package)
+add_subdirectory(benchmarks)

@@ -382,7 +382,8 @@ ScheduleEntry Reader::scheduleEntry(const Json& j, const std::string& path, bool
 
 Scenario Reader::read(const Json& root) {
   keys(root, "", {"name", "dt", "duration", "vehicle_types", "leader", "formations", "followers", "schedule"},
-       {"seed", "pieces_per_step", "history_margin"});
+       {"seed", "pieces_per_step", "history_margin", "disturbances", "collision_checking", "reacquire",
+        "assign_slots"});
   Scenario sc;
   sc.file = file_;
   sc.name = string(root["name"], "name", "scenario name");
@@ -458,6 +459,39 @@ Scenario Reader::read(const Json& root) {
   // schedule
   const Json& schedule = array(root["schedule"], "schedule", "[{\"at\": 0, \"formation\": name}, ...]", true);
   for (std::size_t k = 0; k < schedule.size(); ++k) team.schedule.push_back(scheduleEntry(schedule[k], index("schedule", k), k == 0));
+
+  // acquisition: collision checking, error correction, disturbances
+  if (root.contains("collision_checking"))
+    sc.collisionChecking = boolean(root["collision_checking"], "collision_checking", "check acquisition curves for collisions");
+  if (root.contains("assign_slots"))
+    team.assignSlots = boolean(root["assign_slots"], "assign_slots", "followers starting away from their slots trade slots");
+  if (root.contains("reacquire")) {
+    const Json& r = root["reacquire"];
+    keys(r, "reacquire", {}, {"distance", "heading"});
+    if (r.contains("distance")) team.reacquireDistance = number(r["distance"], "reacquire.distance", "m (<= 0: never)");
+    if (r.contains("heading")) team.reacquireHeading = number(r["heading"], "reacquire.heading", "rad (<= 0: never)");
+  }
+  if (root.contains("disturbances")) {
+    const Json& ds = array(root["disturbances"], "disturbances", "[{\"t\": s, \"follower\": i, \"offset\": [dx, dy, dθ]}, ...]", true);
+    for (std::size_t k = 0; k < ds.size(); ++k) {
+      const std::string dp = index("disturbances", k);
+      keys(ds[k], dp, {"t", "follower", "offset"}, {});
+      Disturbance d;
+      d.t = number(ds[k]["t"], join(dp, "t"), "simulated time, s");
+      if (d.t < 0.0 || d.t > sc.duration) fail(join(dp, "t"), "must lie in [0, duration = " + num(sc.duration) + "] s, got " + num(d.t));
+      if (k > 0 && d.t < sc.disturbances.back().t)
+        fail(join(dp, "t"), "disturbances must be in time order; the previous one is at " + num(sc.disturbances.back().t) + " s");
+      const Json& fi = ds[k]["follower"];
+      if (!fi.is_number_unsigned() || fi.get<std::uint64_t>() >= team.followers.size())
+        fail(join(dp, "follower"), "must be a follower index in [0, " + std::to_string(team.followers.size()) + "), got " + describe(fi));
+      d.follower = fi.get<std::size_t>();
+      const auto off = tuple(ds[k]["offset"], join(dp, "offset"), 3, "[dx, dy, dθ]", {"dx, m", "dy, m", "dθ, rad"});
+      d.dx = off[0];
+      d.dy = off[1];
+      d.dtheta = off[2];
+      sc.disturbances.push_back(d);
+    }
+  }
   return sc;
 }
 

@@ -107,7 +107,7 @@ Errors runAndCheck(const std::string& scenarioName, const fs::path& dir, std::op
   for (auto& f : sc["followers"]) followerLimits.push_back(types.at(f["type"].get<std::string>()));
   const std::size_t n = followerLimits.size();
 
-  const DemoResult r = runDemo({file.filename().string(), "--out", "run"}, dir);
+  const DemoResult r = runDemo({file.filename().string(), "--out", "run", "--no-render"}, dir);
   e.seconds = r.seconds;
   EXPECT_EQ(r.exitCode, 0) << r.err;
   const auto rows = readTelemetry(dir / "run" / "telemetry.csv");

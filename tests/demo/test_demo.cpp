@@ -225,7 +225,7 @@ TEST(Demo, AssetsFolderFromEnvironment) {
   Json j = Json::parse(smallScenario(1.0));
   j["name"] = "from env";
   writeFile(dir.path() / "assets" / "scenarios" / "default.json", j.dump());
-  const DemoResult r = runDemo({}, dir.path(), std::nullopt, {"FORMATIONS_ASSETS=" + (dir.path() / "assets").string()});
+  const DemoResult r = runDemo({"--no-render"}, dir.path(), std::nullopt, {"FORMATIONS_ASSETS=" + (dir.path() / "assets").string()});
   ASSERT_EQ(r.exitCode, 0) << r.err;
   EXPECT_TRUE(fs::exists(dir.path() / "out" / "from_env" / "telemetry.csv"));
 }
@@ -233,8 +233,8 @@ TEST(Demo, AssetsFolderFromEnvironment) {
 TEST(Demo, SameScenarioTwiceGivesIdenticalTelemetry) {
   TempDir dir;
   writeFile(dir.path() / "small.json", smallScenario());
-  const DemoResult a = runDemo({"small.json", "--out", "a"}, dir.path());
-  const DemoResult b = runDemo({"small.json", "--out", "b"}, dir.path());
+  const DemoResult a = runDemo({"small.json", "--out", "a", "--no-render"}, dir.path());
+  const DemoResult b = runDemo({"small.json", "--out", "b", "--no-render"}, dir.path());
   ASSERT_EQ(a.exitCode, 0) << a.err;
   ASSERT_EQ(b.exitCode, 0) << b.err;
   const std::string ta = readFile(dir.path() / "a" / "telemetry.csv"), tb = readFile(dir.path() / "b" / "telemetry.csv");
@@ -248,7 +248,7 @@ TEST(Demo, VehicleContactExitsWith3) {
   j["formations"]["vee"][0] = Json::array({-8, 1});  // two 4 m x 2 m cars 1 m apart sideways
   j["formations"]["vee"][1] = Json::array({-8, 0});
   writeFile(dir.path() / "crash.json", j.dump());
-  const DemoResult r = runDemo({"crash.json", "--out", "run"}, dir.path());
+  const DemoResult r = runDemo({"crash.json", "--out", "run", "--no-render"}, dir.path());
   EXPECT_EQ(r.exitCode, 3) << r.err;
   EXPECT_NE(r.err.find("VEHICLE CONTACT"), std::string::npos) << r.err;
   const Json s = Json::parse(readFile(dir.path() / "run" / "summary.json"));
@@ -263,9 +263,9 @@ TEST(Demo, VirtualLeaderHasNoBody) {
   writeFile(dir.path() / "real.json", j.dump());
   j["leader"]["virtual"] = true;
   writeFile(dir.path() / "virtual.json", j.dump());
-  const DemoResult real = runDemo({"real.json", "--out", "real"}, dir.path());
+  const DemoResult real = runDemo({"real.json", "--out", "real", "--no-render"}, dir.path());
   EXPECT_EQ(real.exitCode, 3) << real.err;
-  const DemoResult virt = runDemo({"virtual.json", "--out", "virtual"}, dir.path());
+  const DemoResult virt = runDemo({"virtual.json", "--out", "virtual", "--no-render"}, dir.path());
   EXPECT_EQ(virt.exitCode, 0) << virt.err;
 }
 
@@ -274,7 +274,7 @@ TEST(Demo, VirtualLeaderHasNoBody) {
 void interruptLongRun(int signo, int expectedExit) {
   TempDir dir;
   writeFile(dir.path() / "long.json", smallScenario(3600.0, 1));  // 216000 steps: far longer than the test waits
-  DemoProcess p({"long.json", "--out", "run"}, dir.path(), dir.path());
+  DemoProcess p({"long.json", "--out", "run", "--no-render"}, dir.path(), dir.path());
   const fs::path tmp = dir.path() / "run" / "telemetry.csv.tmp";
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
   std::error_code ec;

@@ -36,6 +36,26 @@ geometry::Pose2 AcquisitionPlan::poseAt(double d) const noexcept {
   return {x.x(), x.y(), std::atan2(t.y(), t.x())};
 }
 
+geometry::Pose2 predictedSlot(const geometry::LeaderPath& path, double KL, double length, double p, double q,
+                              double* N1) noexcept {
+  // Target slot at d + Δd: on the recorded path if it is behind the leader now, else on the
+  // leader's predicted arc of its current curvature.
+  const double d0 = path.endS();
+  const double ahead = length + p;
+  geometry::Pose2 base;
+  double K1;
+  if (ahead <= 0.0) {
+    base = path.poseAt(d0 + ahead);
+    K1 = path.curvatureAt(d0 + ahead);
+  } else {
+    base = geometry::advanceArc(path.endPose(), KL, ahead);
+    K1 = KL;
+  }
+  if (N1) *N1 = 1.0 - q * K1;
+  const Eigen::Vector2d x = base.position() + q * base.normal();
+  return {x.x(), x.y(), base.theta};
+}
+
 namespace {
 
 struct Candidate {
@@ -52,24 +72,13 @@ Candidate evaluate(const geometry::LeaderPath& path, const AcquisitionRequest& r
   plan.KL = r.KL;
   plan.r1Scale = r.r1Scale;
   plan.r4Scale = r.r4Scale;
-  // Target slot at d0 + Δd: on the recorded path if it is behind the leader now, else on the
-  // leader's predicted arc of its current curvature.
-  const double ahead = length + r.p;
-  geometry::Pose2 base;
-  double K1;
-  if (ahead <= 0.0) {
-    base = path.poseAt(d0 + ahead);
-    K1 = path.curvatureAt(d0 + ahead);
-  } else {
-    base = geometry::advanceArc(path.endPose(), r.KL, ahead);
-    K1 = r.KL;
-  }
-  const double N1 = 1.0 - r.q * K1;
+  double N1 = 0.0;
+  const geometry::Pose2 slot = predictedSlot(path, r.KL, length, r.p, r.q, &N1);
   if (!(N1 > 0.0)) return c;
   plan.curve.P1 = r.follower.position();
-  plan.curve.P4 = base.position() + r.q * base.normal();
+  plan.curve.P4 = slot.position();
   plan.curve.T1 = length * r.r1Scale * (r.followerSpeed / r.uL) * r.follower.tangent();
-  plan.curve.T4 = length * r.r4Scale * N1 * base.tangent();
+  plan.curve.T4 = length * r.r4Scale * N1 * slot.tangent();
 
   const double kLim = r.limits.K_max * (1.0 - kAcquisitionMargin);
   double hMin = std::numeric_limits<double>::infinity(), hMax = 0.0;

@@ -20,6 +20,8 @@ constexpr std::size_t kEventCapacity = 4096;
 constexpr double kLimitSlack = 1e-9;  // relative, for rounding in limit checks
 constexpr double kPlanMargin = 1e-6;  // relative, switch plans keep this far inside the limits
 constexpr int kRetrySteps = 30;       // steps between acquisition planning attempts after a failure
+constexpr int kMaxWaitSteps = 1200;
+constexpr double kCompletionTolerance = 5e-3;  // m: a curve that ends farther from its slot is followed by another   // longest a follower waits for earlier ones before planning anyway
 
 bool finite(double v) { return std::isfinite(v); }
 
@@ -67,6 +69,7 @@ const char* toString(EventKind kind) noexcept {
     case EventKind::kConflictUnresolved: return "conflict_unresolved";
     case EventKind::kDisturbed: return "disturbed";
     case EventKind::kReacquire: return "reacquire";
+    case EventKind::kAcquireMissed: return "acquire_missed";
     case EventKind::kInvalidStep: return "invalid_step";
     case EventKind::kCount: break;
   }
@@ -397,6 +400,7 @@ void Team::beginSwitch(PendingSwitch& pending) noexcept {
     if (in.acquiring) {
       in.slot = to.slots[followers_[i].slot];
       in.planned = false;  // plans again, for the new slot, next step
+      in.neighbour = -1.0;
       continue;
     }
     in.sw = {true, d0, d0 + length, in.slot, to.slots[followers_[i].slot], pending.entry.profile};
@@ -452,10 +456,12 @@ Controls Team::clampLeader(Controls req, double dt) noexcept {
     if (in.acquiring) {
       // A committed curve needs u_L·|H'| inside the limits; the plan sampled |H'| with a
       // margin of kAcquisitionMargin, of which half is kept here for the unsampled extremes.
+      const control::VehicleLimits& lim = spec_.vehicleTypes[followers_[i].type].limits;
       if (in.planned) {
-        const control::VehicleLimits& lim = spec_.vehicleTypes[followers_[i].type].limits;
-        const double m = 0.5 * control::kAcquisitionMargin;
-        iv.restrictBy({lim.u_min * (1.0 + m), lim.u_max * (1.0 - m), lim.K_max}, in.plan.hMin, in.plan.hMax);
+        continue;  // after the hard constraints, below
+      } else if (iv.lo <= lim.u_max * (1.0 - spec_.acquireSpeedHeadroom)) {
+        // Leave it room to catch up with its slot (it drives by time, not bound to u_L).
+        iv.hi = std::min(iv.hi, lim.u_max * (1.0 - spec_.acquireSpeedHeadroom));
       }
       continue;
     }
@@ -470,6 +476,23 @@ Controls Team::clampLeader(Controls req, double dt) noexcept {
     if (d < in.sw.d1 && dMax > in.sw.d0) iv.restrictBy(inner, in.qMin, in.qMax);
     if (d < in.sw.d0) restrictStatic(iv, i, in.sw.from, d, std::min(dMax, in.sw.d0), c.K, d);
     if (dMax > in.sw.d1) restrictStatic(iv, i, in.sw.to, std::max(d, in.sw.d1), dMax, c.K, d);
+  }
+  // Committed curves come after the hard constraints (the leader's, static and switching
+  // followers'): a curve whose speed range no longer fits is replanned for the chosen speed
+  // (in step()) instead of being driven outside its limits.
+  const double m = 0.5 * control::kAcquisitionMargin;
+  for (std::size_t i : acquiringOrder_) {
+    Internal& in = internal_[i];
+    in.speedMismatch = false;
+    if (!in.acquiring || !in.planned) continue;
+    const control::VehicleLimits& lim = spec_.vehicleTypes[followers_[i].type].limits;
+    control::SpeedInterval narrowed = iv;
+    narrowed.restrictBy({lim.u_min * (1.0 + m), lim.u_max * (1.0 - m), lim.K_max}, in.plan.hMin, in.plan.hMax);
+    if (narrowed.empty() || iv.empty()) {
+      in.speedMismatch = true;
+    } else {
+      iv = narrowed;
+    }
   }
   c.u = iv.empty() ? iv.lo : std::clamp(req.u, iv.lo, iv.hi);
 
@@ -613,8 +636,16 @@ void Team::advanceAcquiring(std::size_t i, double dBegin, double L, double uL, d
     });
   }
   if (dEnd >= d1) {
-    in.acquiring = false;
     in.planned = false;
+    // Error where the curve ends, at leader distance d1 (within this step).
+    const double err = (f.pose.position() - path_.pointAt(d1 + in.slot.p, in.slot.q)).norm();
+    if (err > kCompletionTolerance) {
+      // The target moved under the curve (the leader turned and replans failed): plan again,
+      // now a short correction (the target is then on the recorded path for any p < 0).
+      report(EventKind::kAcquireMissed, static_cast<int>(i), err, 0.0);
+      return;
+    }
+    in.acquiring = false;
     f.mode = FollowerMode::kStatic;
     in.cursor = path_.find(d1 + in.slot.p);
     if (dEnd > d1) advanceStaticRange(i, in.slot, d1, dEnd, uL);
@@ -622,8 +653,8 @@ void Team::advanceAcquiring(std::size_t i, double dBegin, double L, double uL, d
   }
 }
 
-Controls Team::waitingControls(std::size_t i) const noexcept {
-  const Internal& in = internal_[i];
+Controls Team::waitingControls(std::size_t i) noexcept {
+  Internal& in = internal_[i];
   const FollowerState& f = followers_[i];
   const control::VehicleLimits& lim = spec_.vehicleTypes[f.type].limits;
   auto pursue = [&](const Eigen::Vector2d& target) {
@@ -637,11 +668,26 @@ Controls Team::waitingControls(std::size_t i) const noexcept {
     // that the leader comes closer and passes it (paper III.B, "moves towards the leader").
     c = {lim.u_min, pursue(path_.endPose().position())};
   } else {
-    // No curve yet (limits or conflicts): home on a point one turning radius ahead of the
-    // slot, at the slot's speed plus a catch-up term, so the next plan starts closer.
+    // No curve yet (limits or conflicts): home on the corridor beside and behind the slot,
+    // half the distance to the nearest other slot off to the follower's side, so that it
+    // neither waits in line behind the follower in the next slot back nor ploughs through the
+    // rows; the next plan then starts short and clear. Speed: the slot's plus a catch-up term.
+    if (in.neighbour < 0.0) {
+      in.neighbour = std::numeric_limits<double>::infinity();
+      const Formation& fm = spec_.formations[formation_];
+      for (const FollowerState& o : followers_) {
+        if (&o == &f) continue;
+        const Slot& os = fm.slots[o.slot];
+        in.neighbour = std::min(in.neighbour, std::hypot(os.p - in.slot.p, os.q - in.slot.q));
+      }
+      if (!std::isfinite(in.neighbour)) in.neighbour = 4.0 * spec_.vehicleTypes[f.type].length;
+    }
     const geometry::Pose2 slot = slotPose(path_.endS() + in.slot.p, in.slot.q);
-    const Eigen::Vector2d aim = slot.position() + slot.tangent() / lim.K_max;
-    const double along = (slot.position() - f.pose.position()).dot(slot.tangent());
+    const double side = (f.pose.position() - slot.position()).dot(slot.normal()) >= 0.0 ? 1.0 : -1.0;
+    const Eigen::Vector2d corridor =
+        slot.position() + 0.5 * in.neighbour * (side * slot.normal() - slot.tangent());
+    const Eigen::Vector2d aim = corridor + slot.tangent() / lim.K_max;
+    const double along = (corridor - f.pose.position()).dot(slot.tangent());
     const double N = 1.0 - in.slot.q * leaderControls_.K;
     c = {leaderControls_.u * std::max(N, 0.0) + 0.05 * along, pursue(aim)};
   }
@@ -658,7 +704,18 @@ void Team::chooseFallback(std::size_t i) noexcept {
   const control::VehicleLimits& lim = spec_.vehicleTypes[followers_[i].type].limits;
   const Controls hold{std::clamp(followers_[i].controls.u, lim.u_min, lim.u_max),
                       std::clamp(followers_[i].controls.K, -lim.K_max, lim.K_max)};
-  const Controls options[] = {waitingControls(i),        hold,
+  // Moving like the formation (Eq. 9 at its current offset) keeps its place among the
+  // followers that hold slots; steering towards the path heading aligns it for the next plan.
+  const FollowerState& f = followers_[i];
+  const auto proj = path_.project(f.pose.position(), -std::numeric_limits<double>::infinity(), path_.endS());
+  const double q = proj ? proj->q : 0.0;
+  const double N = std::max(1.0 - q * leaderControls_.K, 1e-3);
+  const double pathHeading = proj ? path_.poseAt(proj->s).theta : path_.endPose().theta;
+  const double headingError = geometry::wrapAngle(pathHeading - f.pose.theta);
+  const Controls like{std::clamp(leaderControls_.u * N, lim.u_min, lim.u_max),
+                      std::clamp(leaderControls_.K / N, -lim.K_max, lim.K_max)};
+  const Controls align{like.u, std::clamp(leaderControls_.K / N + headingError * lim.K_max, -lim.K_max, lim.K_max)};
+  const Controls options[] = {waitingControls(i),        align,  like,  hold,
                               {lim.u_min, lim.K_max},    {lim.u_min, -lim.K_max},
                               {lim.u_min, 0.0},          {lim.u_max, 0.0},
                               {lim.u_max, lim.K_max},    {lim.u_max, -lim.K_max}};
@@ -667,9 +724,9 @@ void Team::chooseFallback(std::size_t i) noexcept {
   for (const Controls& c : options) {
     const auto conflict = checker_->firstConflictMotion(*this, i, c, horizon);
     if (!conflict) {
+      latest = std::numeric_limits<double>::infinity();
       in.fallback = c;
-      in.holdFallback = true;
-      return;
+      break;
     }
     if (conflict->second > latest) {
       latest = conflict->second;
@@ -677,6 +734,9 @@ void Team::chooseFallback(std::size_t i) noexcept {
     }
   }
   in.holdFallback = true;
+  // predictPose extrapolates the current controls: followers choosing after this one in the
+  // same step must see the motion it has just committed to.
+  followers_[i].controls = in.fallback;
 }
 
 geometry::Pose2 Team::slotPose(double s, double q) const noexcept {
@@ -727,7 +787,7 @@ void Team::disturb(std::size_t i, double dx, double dy, double dtheta) noexcept 
   report(EventKind::kDisturbed, static_cast<int>(i), dx, dy);
 }
 
-bool Team::tryPlan(std::size_t i, bool replan) noexcept {
+Team::PlanResult Team::tryPlan(std::size_t i, bool replan) noexcept {
   Internal& in = internal_[i];
   FollowerState& f = followers_[i];
   const double d = path_.endS();
@@ -735,7 +795,7 @@ bool Team::tryPlan(std::size_t i, bool replan) noexcept {
     if (!in.episodeReported) report(EventKind::kNoProjection, static_cast<int>(i), f.pose.x, f.pose.y);
     in.episodeReported = true;
     in.planned = false;
-    return false;
+    return PlanResult::kNoProjection;
   }
   control::AcquisitionRequest r;
   r.follower = f.pose;
@@ -759,7 +819,7 @@ bool Team::tryPlan(std::size_t i, bool replan) noexcept {
     if (!in.episodeReported) report(EventKind::kAcquireInfeasible, static_cast<int>(i), in.slot.p, in.slot.q);
     in.episodeReported = true;
     if (!replan) in.planned = false;
-    return false;
+    return PlanResult::kInfeasible;
   }
   // Collision resolution: reshape the curve (|R1|, |R4|) and lengthen Δd, in this order, and
   // take the first variant that conflicts with nobody.
@@ -798,7 +858,7 @@ bool Team::tryPlan(std::size_t i, bool replan) noexcept {
              firstConflict ? firstConflict->second : d);
     }
     in.conflictReported = true;
-    return false;
+    return PlanResult::kConflict;
   }
   if (firstConflict) report(EventKind::kAcquireConflict, static_cast<int>(i), firstConflict->first, firstConflict->second);
   if (firstConflict) report(EventKind::kConflictResolved, static_cast<int>(i), variant, chosen->length);
@@ -808,11 +868,12 @@ bool Team::tryPlan(std::size_t i, bool replan) noexcept {
   in.conflictReported = false;
   report(replan ? EventKind::kAcquireReplanned : EventKind::kAcquireStarted, static_cast<int>(i), chosen->d0,
          chosen->length);
-  return true;
+  return PlanResult::kPlanned;
 }
 
 void Team::updateAcquisitions() noexcept {
   const double d = path_.endS();
+  acquiringOrder_.clear();
   for (std::size_t i = 0; i < followers_.size(); ++i) {
     Internal& in = internal_[i];
     FollowerState& f = followers_[i];
@@ -824,26 +885,63 @@ void Team::updateAcquisitions() noexcept {
         in.acquiring = true;
         in.planned = false;
         in.episodeReported = false;
+        in.waited = 0;
         f.mode = FollowerMode::kAcquiring;
       }
     }
-    if (!in.acquiring) continue;
+    if (in.acquiring) acquiringOrder_.push_back(i);
+  }
+  if (acquiringOrder_.empty()) return;
+  // Staggered starts: slots nearer the front of the formation are taken first, so that later
+  // curves into rear slots need not pass through rows that are already held. A follower waits
+  // while one before it in this order has no curve yet (at most kMaxWaitSteps).
+  std::sort(acquiringOrder_.begin(), acquiringOrder_.end(), [&](std::size_t a, std::size_t b) {
+    const Slot& sa = internal_[a].slot;
+    const Slot& sb = internal_[b].slot;
+    if (sa.p != sb.p) return sa.p > sb.p;
+    if (std::abs(sa.q) != std::abs(sb.q)) return std::abs(sa.q) < std::abs(sb.q);
+    return a < b;
+  });
+  bool earlierWaiting = false;
+  for (std::size_t i : acquiringOrder_) {
+    Internal& in = internal_[i];
     if (in.retryIn > 0) {
       --in.retryIn;
+      in.waited += 1;
+      earlierWaiting = earlierWaiting || (!in.planned && in.blocking);
       continue;
     }
     if (!in.planned) {
       // After a failure, planning is retried every kRetrySteps steps, not every step, and
       // meanwhile the follower drives a checked constant motion.
-      if (!tryPlan(i, false)) {
+      PlanResult r = PlanResult::kPlanned;
+      if (earlierWaiting && in.waited < kMaxWaitSteps) {
+        r = PlanResult::kConflict;  // staggered: not its turn yet
+      } else {
+        r = tryPlan(i, false);
+      }
+      if (r != PlanResult::kPlanned) {
         in.retryIn = kRetrySteps;
+        in.blocking = r != PlanResult::kNoProjection;
         chooseFallback(i);
+        earlierWaiting = earlierWaiting || in.blocking;
       } else {
         in.holdFallback = false;
       }
-    } else if (in.plan.KL != leaderControls_.K && in.plan.d0 + in.plan.length + in.slot.p > d) {
-      // The leader's predicted path moved under the target: replan from the current pose (III.B).
-      tryPlan(i, true);
+    } else if (in.plan.KL != leaderControls_.K) {
+      // The leader's curvature changed, so its predicted path moved under the target: replan
+      // from the current pose (III.B) once the target has moved by more than a tolerance that
+      // shrinks with the predicted distance (to 1 mm once the target lies on the recorded path).
+      const double remaining = in.plan.d0 + in.plan.length - d;
+      const double ahead = remaining + in.slot.p;
+      const geometry::Pose2 target = control::predictedSlot(path_, leaderControls_.K, remaining, in.slot.p, in.slot.q);
+      const double tolerance = std::max(1e-3, 5e-4 * ahead);
+      // The end heading matters as much: an error δ there becomes δ·distance in static mode.
+      const double planHeading = std::atan2(in.plan.curve.T4.y(), in.plan.curve.T4.x());
+      const double headingTolerance = std::max(1e-9, 5e-7 * ahead);
+      if ((target.position() - in.plan.curve.P4).norm() > tolerance ||
+          std::abs(geometry::wrapAngle(target.theta - planHeading)) > headingTolerance)
+        tryPlan(i, true);
     }
   }
 }
@@ -881,6 +979,17 @@ void Team::step(double dt) noexcept {
   }
   const Controls c = clampLeader(req, dt);
   leaderControls_ = c;
+  for (std::size_t i : acquiringOrder_) {
+    Internal& in = internal_[i];
+    if (!in.speedMismatch) continue;
+    // Replan for the leader speed just chosen; failing that, leave the curve and wait.
+    if (tryPlan(i, true) != PlanResult::kPlanned) {
+      in.planned = false;
+      in.retryIn = kRetrySteps;
+      chooseFallback(i);
+    }
+    in.speedMismatch = false;
+  }
   const double dBegin = path_.endS(), L = c.u * dt;
   path_.append(c.K, L, c.u);
   for (std::size_t i = 0; i < followers_.size(); ++i) advanceFollower(i, dBegin, L, c.u, dt);

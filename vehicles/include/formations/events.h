@@ -1,5 +1,6 @@
 #pragma once
-/// @file Runtime events a team reports instead of failing.
+/// @file
+/// Runtime events a team reports instead of failing.
 #include <cstdint>
 
 namespace formations {
@@ -28,6 +29,7 @@ enum class EventKind : std::uint8_t {
   kConflictUnresolved,    ///< no conflict-free curve this step: the start is staggered; value = {other vehicle, d}
   kDisturbed,             ///< a follower's pose was moved from outside; value = {dx or dθ, dy}
   kReacquire,             ///< a static follower left its slot by more than the tolerance; value = {err_pos, err_theta}
+  kAcquireMissed,         ///< a curve ended more than 5 mm from the slot (the leader turned and no replan was possible); it plans again; value = {err_pos, 0}
   kInvalidStep,           ///< step() was called with dt <= 0 or not finite; nothing moved; value = {dt, 0}
   kCount
 };

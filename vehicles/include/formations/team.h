@@ -1,5 +1,6 @@
 #pragma once
-/// @file A leader and its followers: the pure core of the formation method (no Bullet).
+/// @file
+/// A leader and its followers: the pure core of the formation method (no Bullet).
 #include <formations/control/admissible.h>
 #include <formations/control/hermite.h>
 #include <formations/control/leader_controller.h>
@@ -73,6 +74,7 @@ struct TeamSpec {
   int piecesPerStep = 4;                ///< fewest sub-pieces per step for varying controls (switching, acquiring)
   double maxPieceLength = 0.025;        ///< longest sub-piece, m of leader distance (the error is second order in it)
   bool assignSlots = true;              ///< followers that start away from their slots swap slots (same type only) for the least total distance
+  double acquireSpeedHeadroom = 0.2;    ///< while a follower waits for a curve the leader keeps below (1 − this)·its u_max, so it can catch up
   double reacquireDistance = 1.0;       ///< a static follower farther than this from its slot re-acquires it, m (<= 0: never)
   double reacquireHeading = 0.1;        ///< ... or whose heading differs by more than this, rad (<= 0: never)
 };
@@ -176,8 +178,10 @@ class Team {
   int leaderType() const noexcept { return leaderType_; }
   /// The formations, by index.
   const std::vector<Formation>& formations() const noexcept { return spec_.formations; }
-  /// Index of the formation the team is in (the target one while switching).
+  /// Index of the formation the team is in (the one it is leaving while a switch runs).
   int currentFormation() const noexcept { return formation_; }
+  /// Index of the formation a running switch goes to, or −1 when no switch runs.
+  int switchTarget() const noexcept { return switchRunning_ ? switchTarget_ : -1; }
   /// The admissible leader set of the team.
   const control::AdmissibleLeaderSet& admissible() const noexcept { return admissible_; }
   /// Whether the leader's curvature is locked for a switch.
@@ -216,6 +220,10 @@ class Team {
     bool conflictReported = false;  // an unresolved conflict already reported
     int retryIn = 0;                // steps until the next planning attempt after a failure
     bool holdFallback = false;      // drive `fallback` (a checked constant motion) until the retry
+    bool blocking = false;          // waiting with a projection: later followers wait for it
+    int waited = 0;                 // steps spent waiting for a curve
+    bool speedMismatch = false;     // its curve does not admit this step's leader speed
+    double neighbour = -1.0;        // distance from its slot to the nearest other slot (m; < 0: not yet known)
     control::Controls fallback;
     control::AcquisitionPlan plan;
   };
@@ -240,8 +248,9 @@ class Team {
                       double Knew, double dNew) const noexcept;
   void delayPending(std::size_t k, double newAt) noexcept;
   void updateAcquisitions() noexcept;
-  bool tryPlan(std::size_t i, bool replan) noexcept;
-  control::Controls waitingControls(std::size_t i) const noexcept;
+  enum class PlanResult : std::uint8_t { kPlanned, kNoProjection, kInfeasible, kConflict };
+  PlanResult tryPlan(std::size_t i, bool replan) noexcept;
+  control::Controls waitingControls(std::size_t i) noexcept;
   void chooseFallback(std::size_t i) noexcept;
   void advanceAcquiring(std::size_t i, double dBegin, double L, double uL, double dt) noexcept;
   template <class Fn>
@@ -256,6 +265,7 @@ class Team {
   control::Controls leaderControls_;
   std::vector<FollowerState> followers_;
   std::vector<Internal> internal_;
+  std::vector<std::size_t> acquiringOrder_;  // scratch: acquiring followers in planning order
   int formation_ = 0;
   std::vector<PendingSwitch> pending_;  // sorted by start
   std::size_t nextPending_ = 0;

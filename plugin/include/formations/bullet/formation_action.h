@@ -1,5 +1,6 @@
 #pragma once
-/// @file The Bullet adapter: a btActionInterface that drives a Team's vehicles as kinematic bodies.
+/// @file
+/// The Bullet adapter: a btActionInterface that drives a Team's vehicles as kinematic bodies.
 #include <formations/team.h>
 
 #include <BulletDynamics/Dynamics/btActionInterface.h>

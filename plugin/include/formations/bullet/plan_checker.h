@@ -1,5 +1,6 @@
 #pragma once
-/// @file Collision checking of acquisition curves with Bullet's collision world.
+/// @file
+/// Collision checking of acquisition curves with Bullet's collision world.
 #include <formations/team.h>
 
 #include <cstdint>

@@ -1,5 +1,6 @@
 #pragma once
-/// @file Scenario files: the JSON user interface, validated and turned into a TeamSpec.
+/// @file
+/// Scenario files: the JSON user interface, validated and turned into a TeamSpec.
 ///
 /// Format (plain JSON; SI units: m, s, rad, 1/m; every key not listed is an error, and so is a
 /// key given twice; "?" marks optional keys):
@@ -33,6 +34,7 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace formations::scenario {
 
@@ -51,6 +53,13 @@ class ScenarioError : public std::runtime_error {
   std::string jsonPath_;
 };
 
+/// A pose offset applied to a follower from outside at a given time ("disturbances").
+struct Disturbance {
+  double t = 0.0;           ///< simulated time, s ("t")
+  std::size_t follower = 0; ///< follower index ("follower")
+  double dx = 0.0, dy = 0.0, dtheta = 0.0;  ///< world-frame offset, m, m, rad ("offset": [dx, dy, dθ])
+};
+
 /// A loaded scenario. Units are SI: metres, seconds, radians, 1/m.
 struct Scenario {
   std::string name;            ///< "name"
@@ -59,6 +68,8 @@ struct Scenario {
   std::uint64_t seed = 1;      ///< "seed" (optional)
   bool virtualLeader = false;  ///< "leader.virtual" (optional): the leader has no body
   TeamSpec team;               ///< everything else, ready for Team's constructor
+  std::vector<Disturbance> disturbances;  ///< "disturbances" (optional), sorted by t
+  bool collisionChecking = true;          ///< "collision_checking" (optional): check acquisition curves with Bullet
   std::filesystem::path file;  ///< where it was loaded from (or the name given to parseScenario)
   /// Makes a new leader controller in its initial state. Controllers keep state (script cursor,
   /// PID integral), so `team.controller` serves one Team; use freshTeamSpec() for any further one.

@@ -1,5 +1,6 @@
 #pragma once
-/// @file Telemetry CSV and the run summary, written atomically (temp name, then rename).
+/// @file
+/// Telemetry CSV and the run summary, written atomically (temp name, then rename).
 #include <formations/team.h>
 
 #include <cstdint>

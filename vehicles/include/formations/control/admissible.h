@@ -1,5 +1,6 @@
 #pragma once
-/// @file The leader controls for which every follower's controls stay inside its limits.
+/// @file
+/// The leader controls for which every follower's controls stay inside its limits.
 #include <formations/control/limits.h>
 
 #include <vector>

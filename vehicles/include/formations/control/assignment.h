@@ -1,5 +1,6 @@
 #pragma once
-/// @file Slot assignment for followers that acquire a formation together.
+/// @file
+/// Slot assignment for followers that acquire a formation together.
 #include <vector>
 
 namespace formations::control {

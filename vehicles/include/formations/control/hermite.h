@@ -1,5 +1,6 @@
 #pragma once
-/// @file Acquiring a slot from any pose: Hermite curves in the leader's frame (Eqs. 12–14).
+/// @file
+/// Acquiring a slot from any pose: Hermite curves in the leader's frame (Eqs. 12–14).
 #include <formations/control/admissible.h>
 #include <formations/control/limits.h>
 #include <formations/geometry/leader_path.h>
@@ -64,6 +65,13 @@ struct AcquisitionRequest {
 /// lies behind the leader, the arc of curvature K_L ahead of it otherwise. |R1| = u_f/u_L and
 /// |R4| = N1 keep the speed continuous at both ends (ERRATA). std::nullopt if no Δd works.
 std::optional<AcquisitionPlan> planAcquisition(const geometry::LeaderPath& path, const AcquisitionRequest& request) noexcept;
+
+/// Where a slot (p, q) will be when the leader has covered `length` metres beyond the end of
+/// `path`: on the recorded path if d + length + p lies behind the leader now, else on the arc of
+/// curvature K_L ahead of it. Returns the slot's pose (heading along the path) and sets N1 to
+/// 1 − q·K there.
+geometry::Pose2 predictedSlot(const geometry::LeaderPath& path, double KL, double length, double p, double q,
+                              double* N1 = nullptr) noexcept;
 
 /// The relative margin inside the limits that plans keep (their extremes are sampled).
 inline constexpr double kAcquisitionMargin = 1e-3;

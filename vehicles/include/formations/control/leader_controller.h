@@ -1,5 +1,6 @@
 #pragma once
-/// @file Leader controllers: where the reference agent's (u_L, K_L) come from.
+/// @file
+/// Leader controllers: where the reference agent's (u_L, K_L) come from.
 #include <formations/control/limits.h>
 #include <formations/geometry/pose.h>
 

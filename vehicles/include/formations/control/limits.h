@@ -1,5 +1,6 @@
 #pragma once
-/// @file Control limits of a simple car (Eq. 2 of the paper).
+/// @file
+/// Control limits of a simple car (Eq. 2 of the paper).
 
 namespace formations::control {
 

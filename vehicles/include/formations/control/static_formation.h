@@ -1,5 +1,6 @@
 #pragma once
-/// @file The static formation control law (Eq. 9 of the paper).
+/// @file
+/// The static formation control law (Eq. 9 of the paper).
 #include <formations/control/limits.h>
 
 #include <optional>

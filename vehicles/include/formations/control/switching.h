@@ -1,5 +1,6 @@
 #pragma once
-/// @file Dynamic formations: switching p and q together (Eqs. 5–11 of the paper, with ERRATA).
+/// @file
+/// Dynamic formations: switching p and q together (Eqs. 5–11 of the paper, with ERRATA).
 #include <formations/control/limits.h>
 
 #include <cstdint>

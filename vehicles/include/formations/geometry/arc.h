@@ -1,5 +1,6 @@
 #pragma once
-/// @file Exact integration of the simple car (Eq. 1 of the paper) over constant controls.
+/// @file
+/// Exact integration of the simple car (Eq. 1 of the paper) over constant controls.
 #include <formations/geometry/pose.h>
 
 namespace formations::geometry {

@@ -1,5 +1,6 @@
 #pragma once
-/// @file The leader's past path, indexed by its arc length.
+/// @file
+/// The leader's past path, indexed by its arc length.
 #include <formations/geometry/pose.h>
 
 #include <cstddef>

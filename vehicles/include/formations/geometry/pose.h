@@ -1,5 +1,6 @@
 #pragma once
-/// @file Planar poses of simple cars.
+/// @file
+/// Planar poses of simple cars.
 #include <Eigen/Core>
 #include <cmath>
 

@@ -1,0 +1,19 @@
+#pragma once
+/// @file
+/// Umbrella header: the core (pure math), the Bullet adapter and scenario files.
+#include <formations/bullet/formation_action.h>
+#include <formations/bullet/plan_checker.h>
+#include <formations/control/admissible.h>
+#include <formations/control/assignment.h>
+#include <formations/control/hermite.h>
+#include <formations/control/leader_controller.h>
+#include <formations/control/limits.h>
+#include <formations/control/static_formation.h>
+#include <formations/control/switching.h>
+#include <formations/events.h>
+#include <formations/geometry/arc.h>
+#include <formations/geometry/leader_path.h>
+#include <formations/geometry/pose.h>
+#include <formations/scenario/scenario.h>
+#include <formations/scenario/telemetry.h>
+#include <formations/team.h>

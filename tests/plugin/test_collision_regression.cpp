@@ -1,0 +1,244 @@
+// Collision-regression suite for acquisition: seeded random scenes in a real Bullet world. Every
+// scene must end with every follower in its slot, zero vehicle contacts (Bullet's own contact
+// manifolds, plus an independent brute-force rectangle-overlap check) and zero limit violations.
+#include <formations/bullet/formation_action.h>
+#include <formations/bullet/plan_checker.h>
+#include <gtest/gtest.h>
+
+#include <btBulletDynamicsCommon.h>
+
+#include <cstdlib>
+#include <random>
+
+using namespace formations;
+
+namespace {
+
+VehicleType aircraft() {
+  VehicleType t;
+  t.name = "aircraft";
+  t.limits = {30.0, 120.0, 0.01};
+  t.length = 17.0;
+  t.width = 17.0;
+  t.height = 4.0;
+  t.radius = 12.1;  // circumradius of the 17 × 17 footprint
+  return t;
+}
+
+// Exact overlap of two oriented rectangles by separating axes (the independent truth).
+bool rectanglesOverlap(const geometry::Pose2& a, const geometry::Pose2& b, double hl, double hw) {
+  const Eigen::Vector2d d = b.position() - a.position();
+  const Eigen::Vector2d axes[4] = {a.tangent(), a.normal(), b.tangent(), b.normal()};
+  for (const Eigen::Vector2d& ax : axes) {
+    auto extent = [&](const geometry::Pose2& p) {
+      return hl * std::abs(p.tangent().dot(ax)) + hw * std::abs(p.normal().dot(ax));
+    };
+    if (std::abs(d.dot(ax)) > extent(a) + extent(b)) return false;
+  }
+  return true;
+}
+
+struct Scene {
+  TeamSpec spec;
+  int followers = 0;
+};
+
+// 5–50 followers at random poses (at least `separation` apart), behind or beside the leader,
+// with random headings; the leader straight or turning.
+Scene makeScene(std::uint64_t seed, int minFollowers, int maxFollowers) {
+  std::mt19937_64 rng(seed);
+  Scene s;
+  s.followers = std::uniform_int_distribution<int>(minFollowers, maxFollowers)(rng);
+  const double K = std::array<double, 3>{0.0, 0.0015, -0.0015}[seed % 3];
+  s.spec.vehicleTypes = {aircraft()};
+  s.spec.leaderType = "aircraft";
+  s.spec.leaderPose = {0.0, 0.0, 0.0};
+  s.spec.controller = std::make_shared<control::ScriptController>(
+      std::vector<control::ScriptSegment>{{1.0, 60.0, K}});
+  // Slots: rows of up to 7, 60 m apart (the paper's spacing), behind the leader.
+  Formation grid{"grid", {}};
+  for (int k = 0; k < s.followers; ++k) grid.slots.push_back({-60.0 * (k / 7 + 1), 60.0 * (k % 7 - 3)});
+  s.spec.formations = {grid};
+  s.spec.schedule = {{0.0, "grid"}};
+  const double separation = 3 * 17.0;
+  const double depth = 200.0 + 25.0 * s.followers, halfWidth = 150.0 + 6.0 * s.followers;
+  std::uniform_real_distribution<double> x(-depth, -60.0), y(-halfWidth, halfWidth), th(-1.3, 1.3);
+  std::vector<Eigen::Vector2d> placed{{0.0, 0.0}};
+  while (static_cast<int>(s.spec.followers.size()) < s.followers) {
+    const Eigen::Vector2d p(x(rng), y(rng));
+    bool ok = true;
+    for (const auto& q : placed) ok = ok && (p - q).norm() >= separation;
+    if (!ok) continue;
+    placed.push_back(p);
+    s.spec.followers.push_back({"aircraft", geometry::Pose2{p.x(), p.y(), th(rng)}});
+  }
+  return s;
+}
+
+struct Outcome {
+  int contactSteps = 0;
+  int bruteOverlaps = 0;
+  std::int64_t violations = 0;
+  int inSlot = 0;
+  double maxCompletionErr = 0.0;
+  std::int64_t conflicts = 0, resolved = 0, unresolved = 0;
+  std::int64_t checks = 0, samples = 0;
+  double seconds = 0.0;
+};
+
+Outcome runScene(const Scene& scene, bool checking, double maxSeconds = 400.0) {
+  btDefaultCollisionConfiguration config;
+  btCollisionDispatcher dispatcher(&config);
+  btDbvtBroadphase broadphase;
+  btSequentialImpulseConstraintSolver solver;
+  btDiscreteDynamicsWorld world(&dispatcher, &broadphase, &solver, &config);
+  auto team = std::make_unique<Team>(scene.spec);
+  bullet::BulletPlanChecker checker(*team);
+  checker.setEnabled(checking);
+  team->setPlanChecker(&checker);
+  bullet::FormationAction action(world, std::move(team));
+  world.addAction(&action);
+  const double dt = 1.0 / 60.0;
+  Outcome o;
+  const Team& t = action.team();
+  int k = 0;
+  for (; k < static_cast<int>(maxSeconds / dt); ++k) {
+    world.stepSimulation(dt, 1, dt);
+    if (!action.contacts().empty()) {
+      if (o.contactSteps == 0 && std::getenv("FORMATIONS_DEBUG_CONTACTS")) {
+        for (const auto& c : action.contacts()) {
+          auto describe = [&](int v) {
+            if (v < 0) return std::string("leader");
+            const auto& f = t.followers()[v];
+            return "f" + std::to_string(v) + " " + toString(f.mode) + (t.acquisition(v) ? " planned" : " unplanned") +
+                   " u=" + std::to_string(f.controls.u) + " K=" + std::to_string(f.controls.K);
+          };
+          std::printf("first contact at t=%.2f d=%.1f: %s <-> %s depth %.2f\n", k * dt, t.leaderDistance(),
+                      describe(c.a).c_str(), describe(c.b).c_str(), c.depth);
+        }
+      }
+      ++o.contactSteps;
+    }
+    for (const Event& e : t.events())
+      if (e.kind == EventKind::kAcquireCompleted) o.maxCompletionErr = std::max(o.maxCompletionErr, e.value[0]);
+    action.team().clearEvents();
+    // Brute force over every pair, on the poses just written.
+    const auto& fs = t.followers();
+    for (std::size_t i = 0; i < fs.size(); ++i) {
+      if (rectanglesOverlap(fs[i].pose, t.leaderPose(), 8.5, 8.5)) ++o.bruteOverlaps;
+      for (std::size_t j = i + 1; j < fs.size(); ++j)
+        if (rectanglesOverlap(fs[i].pose, fs[j].pose, 8.5, 8.5)) ++o.bruteOverlaps;
+    }
+    bool all = true;
+    for (const auto& f : fs) all = all && f.mode == FollowerMode::kStatic;
+    if (all) break;
+  }
+  o.seconds = k * dt;
+  if (std::getenv("FORMATIONS_DEBUG_CONTACTS")) {
+    for (std::size_t i = 0; i < t.followers().size(); ++i) {
+      const auto& f = t.followers()[i];
+      if (f.mode == FollowerMode::kStatic) continue;
+      const Eigen::Vector2d slot = t.path().pointAt(t.leaderDistance() + f.reference.p, f.reference.q);
+      control::AcquisitionRequest r;
+      r.follower = f.pose;
+      r.followerSpeed = f.controls.u;
+      r.limits = t.vehicleTypes()[f.type].limits;
+      r.p = f.reference.p;
+      r.q = f.reference.q;
+      r.uL = t.leaderControls().u;
+      r.KL = t.leaderControls().K;
+      const auto plan = control::planAcquisition(t.path(), r);
+      std::string why = "no plan";
+      if (plan) {
+        const auto c = checker.firstConflict(t, i, *plan);
+        why = c ? "conflict with " + std::to_string(c->first) + " at +" + std::to_string(c->second - plan->d0) +
+                      " m (len " + std::to_string(plan->length) + ")"
+                : "free";
+      }
+      std::printf("stuck f%zu at (%.0f, %.0f) th %.2f u %.1f K %.4f, slot (%.0f, %.0f) [%g, %g], %s\n", i, f.pose.x,
+                  f.pose.y, f.pose.theta, f.controls.u, f.controls.K, slot.x(), slot.y(), f.reference.p, f.reference.q,
+                  why.c_str());
+    }
+  }
+  for (std::size_t i = 0; i < t.followers().size(); ++i)
+    if (t.followers()[i].mode == FollowerMode::kStatic && t.slotError(i).first <= 1e-2) ++o.inSlot;
+  o.violations = t.limitViolations();
+  o.conflicts = t.eventTotal(EventKind::kAcquireConflict);
+  o.resolved = t.eventTotal(EventKind::kConflictResolved);
+  o.unresolved = t.eventTotal(EventKind::kConflictUnresolved);
+  o.checks = checker.checks();
+  o.samples = checker.samples();
+  world.removeAction(&action);
+  return o;
+}
+
+// Seeds that ever failed are kept here by name, so they run forever after.
+constexpr std::uint64_t kRegressionSeeds[] = {0};
+
+// FORMATIONS_COLLISION_SWEEP: the full sweep (5–50 followers, 100 seeds), a separate command
+// (scripts/collision-sweep); otherwise the CI part (100 seeds of 5–20 followers).
+#ifdef FORMATIONS_COLLISION_SWEEP
+constexpr int kMinFollowers = 5, kMaxFollowers = 50;
+constexpr std::uint64_t kSeeds = 100;
+#else
+constexpr int kMinFollowers = 5, kMaxFollowers = 20;
+constexpr std::uint64_t kSeeds = 100;
+#endif
+
+class CollisionRegression : public ::testing::TestWithParam<std::uint64_t> {};
+
+}  // namespace
+
+TEST_P(CollisionRegression, SceneEndsInFormationWithoutContacts) {
+  const Scene scene = makeScene(GetParam(), kMinFollowers, kMaxFollowers);
+  const Outcome o = runScene(scene, true);
+  EXPECT_EQ(o.contactSteps, 0) << "Bullet reported vehicle contacts";
+  EXPECT_EQ(o.bruteOverlaps, 0) << "brute-force footprint overlaps";
+  EXPECT_EQ(o.violations, 0);
+  EXPECT_EQ(o.inSlot, scene.followers) << "followers not in their slots after " << o.seconds << " s";
+  EXPECT_LE(o.maxCompletionErr, 1e-2);
+  RecordProperty("followers", scene.followers);
+  RecordProperty("conflicts", std::to_string(o.conflicts));
+  RecordProperty("completion_err_max_m", std::to_string(o.maxCompletionErr));
+  std::printf("seed %llu: %d followers, in formation after %.1f s, conflicts %lld resolved %lld staggered %lld, "
+              "completion error %.2g m, %lld checks, %lld samples\n",
+              static_cast<unsigned long long>(GetParam()), scene.followers, o.seconds,
+              static_cast<long long>(o.conflicts), static_cast<long long>(o.resolved),
+              static_cast<long long>(o.unresolved), o.maxCompletionErr, static_cast<long long>(o.checks),
+              static_cast<long long>(o.samples));
+}
+
+INSTANTIATE_TEST_SUITE_P(Seeds, CollisionRegression, ::testing::Range<std::uint64_t>(1, kSeeds + 1));
+INSTANTIATE_TEST_SUITE_P(Kept, CollisionRegression, ::testing::ValuesIn(kRegressionSeeds));
+
+TEST(CollisionChecking, CrossingCurvesCollideWithoutCheckingAndNotWithIt) {
+  // Two followers mirrored about the leader's line, heading across it: their shortest Hermite
+  // curves to the opposite-side slots cross at the same leader distance.
+  Scene s;
+  s.followers = 2;
+  s.spec.vehicleTypes = {aircraft()};
+  s.spec.leaderType = "aircraft";
+  s.spec.leaderPose = {0, 0, 0};
+  s.spec.controller = std::make_shared<control::ScriptController>(
+      std::vector<control::ScriptSegment>{{1.0, 60.0, 0.0}});
+  s.spec.formations = {{"pair", {{-60.0, -60.0}, {-60.0, 60.0}}}};
+  s.spec.schedule = {{0.0, "pair"}};
+  s.spec.followers = {{"aircraft", geometry::Pose2{-300.0, 120.0, -0.6}},
+                      {"aircraft", geometry::Pose2{-300.0, -120.0, 0.6}}};
+  s.spec.assignSlots = false;  // keep the crossing assignment: slot i for follower i
+  const Outcome off = runScene(s, false, 120.0);
+  const Outcome on = runScene(s, true, 120.0);
+  // Slot assignment alone also removes this crossing (least total distance never crosses).
+  s.spec.assignSlots = true;
+  const Outcome assigned = runScene(s, false, 120.0);
+  EXPECT_EQ(assigned.contactSteps, 0);
+  EXPECT_EQ(assigned.inSlot, 2);
+  EXPECT_GT(off.contactSteps, 0) << "the constructed scene should collide without checking";
+  EXPECT_EQ(on.contactSteps, 0);
+  EXPECT_EQ(on.bruteOverlaps, 0);
+  EXPECT_GE(on.conflicts, 1);
+  EXPECT_EQ(on.inSlot, 2);
+  std::printf("crossing: without checking %d contact steps, with checking %d (conflicts %lld, resolved %lld)\n",
+              off.contactSteps, on.contactSteps, static_cast<long long>(on.conflicts),
+              static_cast<long long>(on.resolved));
+}
