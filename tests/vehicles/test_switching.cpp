@@ -118,7 +118,7 @@ SwitchRun runSwitches(std::shared_ptr<control::LeaderController> controller, std
   spec.schedule.insert(spec.schedule.end(), schedule.begin(), schedule.end());
   if (pieces > 0) {
     spec.piecesPerStep = pieces;
-    spec.maxPieceLength = 1e9;
+    spec.maxPieceLength = 1e6;  // no cap: exactly `pieces` per step
   }
   holder = std::make_unique<Team>(spec);
   Team& team = *holder;

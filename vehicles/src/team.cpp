@@ -31,8 +31,15 @@ std::string num(double v) {
   return buf;
 }
 
-void requirePositive(double v, const std::string& path, const char* what) {
+void requirePositive(double v, const std::string& path, const char* what, double maxValue = 1e9) {
   if (!finite(v) || !(v > 0.0)) throw ConfigError(path, std::string("must be a finite number > 0 (") + what + "), got " + num(v));
+  // Far beyond any vehicle, and far enough from overflow that products of them stay finite.
+  if (v > maxValue) throw ConfigError(path, std::string("must be <= ") + num(maxValue) + " (" + what + "), got " + num(v));
+}
+
+void requireCoordinate(double v, const std::string& path, const char* what) {
+  if (!finite(v) || std::abs(v) > 1e9)
+    throw ConfigError(path, std::string("must be a finite number with |value| <= 1e9 (") + what + "), got " + num(v));
 }
 
 // Gauss–Legendre nodes and weights on [0, 1], 3 points (exact for degree 5).
@@ -94,15 +101,15 @@ Team::Team(TeamSpec spec) : spec_(std::move(spec)) {
     const std::string path = "vehicle_types." + t.name;
     if (t.name.empty()) throw ConfigError("vehicle_types", "a vehicle type needs a non-empty name");
     if (!typeIndex.emplace(t.name, static_cast<int>(k)).second) throw ConfigError(path, "duplicate vehicle type name");
-    requirePositive(t.limits.u_min, path + ".u_min", "minimum speed, m/s");
-    requirePositive(t.limits.u_max, path + ".u_max", "maximum speed, m/s");
+    requirePositive(t.limits.u_min, path + ".u_min", "minimum speed, m/s", 1e5);
+    requirePositive(t.limits.u_max, path + ".u_max", "maximum speed, m/s", 1e5);
     if (!(t.limits.u_max > t.limits.u_min))
       throw ConfigError(path + ".u_max", "must be > u_min = " + num(t.limits.u_min) + ", got " + num(t.limits.u_max));
-    requirePositive(t.limits.K_max, path + ".K_max", "maximum curvature, 1/m");
-    requirePositive(t.length, path + ".length", "m");
-    requirePositive(t.width, path + ".width", "m");
-    requirePositive(t.height, path + ".height", "m");
-    requirePositive(t.radius, path + ".radius", "m");
+    requirePositive(t.limits.K_max, path + ".K_max", "maximum curvature, 1/m", 1e3);
+    requirePositive(t.length, path + ".length", "m", 1e5);
+    requirePositive(t.width, path + ".width", "m", 1e5);
+    requirePositive(t.height, path + ".height", "m", 1e5);
+    requirePositive(t.radius, path + ".radius", "m", 1e5);
   }
   auto findType = [&](const std::string& name, const std::string& path) {
     auto it = typeIndex.find(name);
@@ -115,12 +122,14 @@ Team::Team(TeamSpec spec) : spec_(std::move(spec)) {
   };
   leaderType_ = findType(spec_.leaderType, "leader.type");
   const Pose2& lp = spec_.leaderPose;
-  if (!finite(lp.x) || !finite(lp.y) || !finite(lp.theta)) throw ConfigError("leader.pose", "must be three finite numbers [x, y, heading]");
+  requireCoordinate(lp.x, "leader.pose[0]", "x, m");
+  requireCoordinate(lp.y, "leader.pose[1]", "y, m");
+  requireCoordinate(lp.theta, "leader.pose[2]", "heading, rad");
   if (!spec_.controller) throw ConfigError("leader.controller", "a leader controller is required");
-  requirePositive(spec_.historyMargin, "history_margin", "m");
+  requirePositive(spec_.historyMargin, "history_margin", "m", 1e7);
   if (spec_.piecesPerStep < 1 || spec_.piecesPerStep > 1024)
     throw ConfigError("pieces_per_step", "must be an integer in [1, 1024], got " + std::to_string(spec_.piecesPerStep));
-  requirePositive(spec_.maxPieceLength, "max_piece_length", "m of leader distance");
+  requirePositive(spec_.maxPieceLength, "max_piece_length", "m of leader distance", 1e6);
 
   // --- formations
   const std::size_t n = spec_.followers.size();
@@ -137,8 +146,8 @@ Team::Team(TeamSpec spec) : spec_(std::move(spec)) {
     for (std::size_t i = 0; i < f.slots.size(); ++i) {
       const Slot& s = f.slots[i];
       const std::string sp = path + "[" + std::to_string(i) + "]";
-      if (!finite(s.p)) throw ConfigError(sp + "[0]", "p must be a finite number, got " + num(s.p));
-      if (!finite(s.q)) throw ConfigError(sp + "[1]", "q must be a finite number, got " + num(s.q));
+      requireCoordinate(s.p, sp + "[0]", "p, m");
+      requireCoordinate(s.q, sp + "[1]", "q, m");
       if (s.p > 0.0) throw ConfigError(sp + "[0]", "p must be <= 0 (behind the leader), got " + num(s.p));
     }
   }
@@ -150,8 +159,9 @@ Team::Team(TeamSpec spec) : spec_(std::move(spec)) {
     const std::string path = "followers[" + std::to_string(i) + "]";
     followers_[i].type = findType(spec_.followers[i].type, path + ".type");
     if (const auto& pose = spec_.followers[i].pose) {
-      if (!finite(pose->x) || !finite(pose->y) || !finite(pose->theta))
-        throw ConfigError(path + ".pose", "must be three finite numbers [x, y, heading]");
+      requireCoordinate(pose->x, path + ".pose[0]", "x, m");
+      requireCoordinate(pose->y, path + ".pose[1]", "y, m");
+      requireCoordinate(pose->theta, path + ".pose[2]", "heading, rad");
     }
   }
 
@@ -170,8 +180,8 @@ Team::Team(TeamSpec spec) : spec_(std::move(spec)) {
     const ScheduleEntry& e = spec_.schedule[k];
     const std::string path = "schedule[" + std::to_string(k) + "]";
     const int f = lookupFormation(e.formation, path + ".formation");
-    if (!finite(e.at)) throw ConfigError(path + ".at", "must be a finite leader distance, m");
-    if (!finite(e.over) || e.over < 0.0) throw ConfigError(path + ".over", "must be a finite distance >= 0, m");
+    requireCoordinate(e.at, path + ".at", "leader distance, m");
+    if (!finite(e.over) || e.over < 0.0 || e.over > 1e9) throw ConfigError(path + ".over", "must be a distance in [0, 1e9], m");
     if (k == 0) {
       if (e.at != 0.0 || e.over != 0.0)
         throw ConfigError(path, "the first entry picks the initial formation: it needs at = 0 and no 'over'");
