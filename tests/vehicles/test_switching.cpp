@@ -278,3 +278,46 @@ TEST(Switching, OverlappingScheduleIsRejectedAtConstruction) {
     EXPECT_EQ(e.path(), "schedule[2].at");
   }
 }
+
+TEST(Switching, RandomScriptedSwitchesOnStraightAndCircularLeaders) {
+  std::mt19937_64 rng(77);
+  std::uniform_real_distribution<double> over(200.0, 900.0), gap(50.0, 400.0), K(-0.003, 0.003);
+  const char* names[] = {"vee", "line", "abreast"};
+  for (int trial = 0; trial < 6; ++trial) {
+    const double k = trial % 3 == 0 ? 0.0 : K(rng);
+    std::vector<ScheduleEntry> s;
+    double at = 200.0;
+    int current = 0;
+    for (int m = 0; m < 3; ++m) {
+      int next = (current + 1 + static_cast<int>(rng() % 2)) % 3;
+      const double o = over(rng);
+      s.push_back({at, names[next], o, rng() % 2 ? PProfile::kCubic : PProfile::kLinear});
+      at += o + gap(rng);
+      current = next;
+    }
+    std::unique_ptr<Team> team;
+    const SwitchRun r = runSwitches(constantLeader(70.0, k), s, at / 70.0 + 20.0, 1.0 / 60.0, 0, team);
+    EXPECT_LE(r.maxDuring, 1e-3) << "trial " << trial;
+    EXPECT_LE(r.maxOutside, 1e-5) << "trial " << trial;
+    EXPECT_EQ(team->eventTotal(EventKind::kSwitchEnded), 3) << "trial " << trial;
+  }
+}
+
+TEST(Switching, RequestedFromTheApi) {
+  TeamSpec spec = ft::basicSpec(constantLeader(60.0, 0.002), {ft::vee(), line()});
+  Team team(spec);
+  team.requestSwitch({400.0, "line", 500.0, PProfile::kCubic});
+  EXPECT_THROW(team.requestSwitch({900.0, "nope", 100.0, PProfile::kCubic}), ConfigError);
+  ft::Observer obs(team);
+  for (int k = 0; k < 60 * 25; ++k) {
+    team.step(1.0 / 60.0);
+    obs.afterStep(team, 1.0 / 60.0);
+    if (team.switchTarget() >= 0) {
+      EXPECT_EQ(team.formations()[team.switchTarget()].name, "line");
+    }
+  }
+  EXPECT_EQ(team.eventTotal(EventKind::kSwitchStarted), 1);
+  EXPECT_EQ(team.eventTotal(EventKind::kSwitchEnded), 1);
+  EXPECT_EQ(team.formations()[team.currentFormation()].name, "line");
+  for (std::size_t i = 0; i < 5; ++i) EXPECT_LE(obs.error(team, i, line().slots[i].p, line().slots[i].q), 1e-5);
+}
