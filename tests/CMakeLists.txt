@@ -35,4 +35,6 @@ add_test(NAME formations_cmake_export
     "-DSANITIZE_FLAGS=${_formations_export_flags}"
     -P "${CMAKE_CURRENT_SOURCE_DIR}/cmake_export/run.cmake")
 set_tests_properties(formations_cmake_export PROPERTIES TIMEOUT 300 LABELS package)
-add_subdirectory(benchmarks)
+if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/benchmarks/CMakeLists.txt")
+  add_subdirectory(benchmarks)
+endif()
