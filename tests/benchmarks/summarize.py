@@ -1,0 +1,128 @@
+#!/usr/bin/env python3
+"""Tables (Markdown) from the JSON of formations_benchmarks.
+
+    python3 tests/benchmarks/summarize.py bench.json
+
+Takes each benchmark's median when the run had repetitions (else its only run) and prints CPU
+time per item, the world-step ratios formation/bare (and teams/bare_teams) at each N, and the
+machine the numbers came from. CPU time is this thread's, so it depends less on the machine's
+load than wall time does (both are in the JSON).
+"""
+import json
+import re
+import sys
+
+
+def load(path):
+    with open(path) as f:
+        data = json.load(f)
+    runs, medians = {}, {}
+    for b in data["benchmarks"]:
+        if b.get("error_occurred"):
+            runs.setdefault(b["run_name"], None)
+            continue
+        if b.get("run_type") == "aggregate":
+            if b.get("aggregate_name") == "median":
+                medians[b["run_name"]] = b
+        else:
+            runs.setdefault(b["run_name"], b)
+    runs.update(medians)
+    return data["context"], runs
+
+
+def ns(seconds):
+    return f"{seconds * 1e9:.0f}" if seconds is not None else "–"
+
+
+def per_item(b, key):
+    return b.get(key) if b else None
+
+
+def main():
+    if len(sys.argv) != 2:
+        sys.exit(__doc__)
+    context, runs = load(sys.argv[1])
+    print(f"Machine: {context.get('num_cpus')} CPUs at {context.get('mhz_per_cpu')} MHz, "
+          f"load average {', '.join(f'{x:.1f}' for x in context.get('load_avg', []))} when the run started; "
+          f"{context.get('date')}; Google Benchmark library built as {context.get('library_build_type')}.")
+    print()
+
+    def get(name):
+        return runs.get(name)
+
+    print("| follower updates (Team::step) | followers | CPU ns per follower | M updates/s | allocations per step |")
+    print("| --- | ---: | ---: | ---: | ---: |")
+    for name, b in runs.items():
+        m = re.match(r"BM_Follower(\w+)/(\d+)$", name)
+        if m and b:
+            t = b["per_follower"]
+            print(f"| {m.group(1).lower()} | {m.group(2)} | {ns(t)} | {1e-6 / t:.2f} | {b['allocs_per_step']:.2g} |")
+    for name, b in runs.items():
+        m = re.match(r"BM_Kernel_(\w+)(?:/(\d+))?$", name)
+        if m and b:
+            t = per_item(b, "per_follower") or 1.0 / b["items_per_second"]
+            print(f"| kernel {m.group(1)} | {m.group(2) or ''} | {ns(t)} | {1e-6 / t:.2f} | |")
+    print()
+
+    print("| world step, N vehicles | bare ns/vehicle | formation ns/vehicle | ratio | formation Hz "
+          "| bare_teams | teams | ratio | teams Hz | interleaved ratio |")
+    print("| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
+    sizes = sorted({int(m.group(1)) for n in runs for m in [re.match(r"BM_WorldStep/\w+/(\d+)$", n)] if m})
+    for n in sizes:
+        row = [str(n)]
+        for bare, form in (("bare", "formation"), ("bare_teams", "teams")):
+            b, f = get(f"BM_WorldStep/{bare}/{n}"), get(f"BM_WorldStep/{form}/{n}")
+            tb, tf = per_item(b, "per_vehicle"), per_item(f, "per_vehicle")
+            row += [ns(tb), ns(tf), f"{tf / tb:.2f}" if tb and tf else "–", f"{f['Hz']:.1f}" if f else "–"]
+        i = get(f"BM_WorldStepInterleaved/{n}")
+        row.append(f"{i['ratio']:.2f}" if i else "–")
+        print("| " + " | ".join(row) + " |")
+    print()
+
+    print("| world step with dbvt prediction 0.5, N | bare_predict ns/vehicle | formation_predict ns/vehicle | ratio | formation Hz |")
+    print("| ---: | ---: | ---: | ---: | ---: |")
+    for n in sizes:
+        b, f = get(f"BM_WorldStep/bare_predict/{n}"), get(f"BM_WorldStep/formation_predict/{n}")
+        if b or f:
+            tb, tf = per_item(b, "per_vehicle"), per_item(f, "per_vehicle")
+            print(f"| {n} | {ns(tb)} | {ns(tf)} | {f'{tf / tb:.2f}' if tb and tf else '–'} | {f['Hz']:.1f} |" if f else f"| {n} | {ns(tb)} | – | – | – |")
+    print()
+
+    variants = []
+    for name in runs:
+        m = re.match(r"BM_Broadphase/(\w+)/(\d+)$", name)
+        if m and m.group(1) not in variants:
+            variants.append(m.group(1))
+    if variants:
+        bsizes = sorted({int(m.group(1)) for n in runs for m in [re.match(r"BM_Broadphase/\w+/(\d+)$", n)] if m})
+        print("| bare world, straight grid: broadphase | " + " | ".join(f"N = {n}: ns/vehicle (pairs)" for n in bsizes) + " |")
+        print("| --- |" + " ---: |" * len(bsizes))
+        for v in variants:
+            cells = []
+            for n in bsizes:
+                b = get(f"BM_Broadphase/{v}/{n}")
+                cells.append(f"{ns(b['per_vehicle'])} ({b['pairs']:.0f})" if b else "–")
+            print(f"| {v} | " + " | ".join(cells) + " |")
+        print()
+
+    print("| other | value |")
+    print("| --- | ---: |")
+    for s in (60, 3600):
+        b = get(f"BM_LeaderHistory/{s}")
+        if b:
+            print(f"| leader history after {s} s simulated | {b['history_bytes']:.0f} bytes, {b['history_segments']:.0f} segments |")
+    for name, b in runs.items():
+        if name.startswith("BM_ScenarioParse") and b:
+            print(f"| parseScenario {name.split('/', 1)[1]} ({b['followers']:.0f} followers) | "
+                  f"{b['cpu_time']:.4g} {b['time_unit']}, {b['bytes_per_second'] / 1e6:.1f} MB/s |")
+    for name, b in runs.items():
+        if name.startswith("BM_Telemetry") and b:
+            print(f"| {name} | {b['items_per_second'] / 1e6:.2f} M rows/s ({ns(b['per_row'])} ns/row) |")
+    for name, b in runs.items():
+        if name.startswith("BM_AcquirePlan") and b:
+            print(f"| {name} | {b['per_plan'] * 1e3:.3g} ms per plan, {100 * b['planned_share']:.0f}% planned, "
+                  f"{b['checks_per_plan']:.1f} checks and {b['samples_per_plan']:.0f} samples per plan |")
+
+
+if __name__ == "__main__":
+    main()
