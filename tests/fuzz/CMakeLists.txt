@@ -19,7 +19,7 @@ function(formations_add_fuzzer name source)
   target_link_libraries(${target} PRIVATE ${ARG_LIBS} formations_warnings)
   target_link_options(${target} PRIVATE -fsanitize=fuzzer)
   add_test(NAME ${target}_replay
-           COMMAND ${target} -runs=0 "${CMAKE_CURRENT_SOURCE_DIR}/regressions/${name}" ${ARG_SEEDS})
+           COMMAND ${target} -runs=0 -timeout=10 "${CMAKE_CURRENT_SOURCE_DIR}/regressions/${name}" ${ARG_SEEDS})
   set_tests_properties(${target}_replay PROPERTIES LABELS fuzz TIMEOUT 300)
 endfunction()
 
