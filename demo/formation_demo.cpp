@@ -9,6 +9,7 @@
 #include <formations/scenario/telemetry.h>
 
 #include "render_output.h"
+#include "telemetry_output.h"
 
 #include <BulletCollision/BroadphaseCollision/btDbvtBroadphase.h>
 #include <BulletCollision/CollisionDispatch/btCollisionDispatcher.h>
@@ -61,6 +62,7 @@ struct Options {
   std::optional<fs::path> scenario;  ///< none: the built-in default
   std::optional<fs::path> out;       ///< none: out/<scenario name>
   formations::demo::RenderSettings render;  ///< frames, plots, video (demo/render_output.h)
+  formations::demo::TelemetrySettings telemetry;  ///< --telemetry-every, --telemetry-vehicles (demo/telemetry_output.h)
   bool help = false;
 };
 
@@ -84,6 +86,9 @@ const std::vector<Flag>& flags() {
     // The render flags (demo/render_output.h), before --help.
     for (const formations::demo::RenderFlag& f : formations::demo::renderFlags())
       t.insert(t.end() - 1, {f.name, f.value, f.help, [&f](Options& o, const std::string& v) { f.apply(o.render, v); }});
+    // The telemetry flags (demo/telemetry_output.h), before --help.
+    for (const formations::demo::TelemetryFlag& f : formations::demo::telemetryFlags())
+      t.insert(t.end() - 1, {f.name, f.value, f.help, [&f](Options& o, const std::string& v) { f.apply(o.telemetry, v); }});
     return t;
   }();
   return table;
@@ -248,6 +253,10 @@ int run(const Options& options) {
     std::fprintf(stderr, "%s: %s\n", kProgram, e.what());
     return kExitUsage;
   }
+  if (const auto error = formations::demo::checkSelection(options.telemetry.vehicles, sc.team.followers.size())) {
+    std::fprintf(stderr, "%s: %s\n", kProgram, error->c_str());
+    return kExitUsage;
+  }
 
   const fs::path out = options.out ? *options.out : fs::path("out") / folderName(sc.name);
   std::error_code ec;
@@ -258,9 +267,9 @@ int run(const Options& options) {
     return kExitUsage;
   }
   const fs::path csvPath = out / "telemetry.csv", summaryPath = out / "summary.json";
-  std::optional<formations::scenario::TelemetryWriter> telemetry;
+  std::optional<formations::demo::Telemetry> telemetry;  // rows as --telemetry-every/--telemetry-vehicles ask
   try {
-    telemetry.emplace(csvPath);
+    telemetry.emplace(csvPath, options.telemetry, sc.steps());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "%s: output folder %s is not writable: %s\n", kProgram, out.string().c_str(), e.what());
     return kExitUsage;
@@ -311,7 +320,7 @@ int run(const Options& options) {
     }
     progress.finish(done);
     world.removeAction(&action);
-    telemetry->close();
+    telemetry->finish(team);  // an interrupted run's last step too
     const double wall = Progress::seconds(Progress::Clock::now() - start);
     summary.write(summaryPath, team, sc.name, action.contactSteps(), action.contactPairsTotal(), wall, gSignal != 0);
 
@@ -371,6 +380,10 @@ int main(int argc, char** argv) {
   installSignalHandlers();
   Options options;
   if (const auto error = parseArgs(argc, argv, options)) {
+    std::fprintf(stderr, "%s: %s\n%s: try '%s --help'\n", kProgram, error->c_str(), kProgram, kProgram);
+    return kExitUsage;
+  }
+  if (const auto error = formations::demo::validate(options.telemetry)) {
     std::fprintf(stderr, "%s: %s\n%s: try '%s --help'\n", kProgram, error->c_str(), kProgram, kProgram);
     return kExitUsage;
   }

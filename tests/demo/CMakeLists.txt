@@ -12,3 +12,7 @@ formations_add_test(formations_demo_render_tests SOURCES test_render_output.cpp 
 target_include_directories(formations_demo_render_tests SYSTEM PRIVATE ${FORMATIONS_STB_IMAGE_DIR})
 target_compile_definitions(formations_demo_render_tests PRIVATE FORMATIONS_DEMO_EXE="$<TARGET_FILE:formations_demo>")
 add_dependencies(formations_demo_render_tests formations_demo)
+# --telemetry-every and --telemetry-vehicles through the real binary.
+formations_add_test(formations_demo_telemetry_tests SOURCES test_telemetry_flags.cpp LIBS nlohmann_json::nlohmann_json)
+target_compile_definitions(formations_demo_telemetry_tests PRIVATE FORMATIONS_DEMO_EXE="$<TARGET_FILE:formations_demo>")
+add_dependencies(formations_demo_telemetry_tests formations_demo)
