@@ -5,6 +5,7 @@
 // bad scenario or unusable output folder, 3 a vehicle–vehicle contact happened, 4 a follower
 // control left its limits (a defect), 128 + signal when interrupted (130 SIGINT, 143 SIGTERM).
 #include <formations/bullet/formation_action.h>
+#include <formations/bullet/plan_checker.h>
 #include <formations/scenario/scenario.h>
 #include <formations/scenario/telemetry.h>
 
@@ -288,6 +289,14 @@ int run(const Options& options) {
   actionOptions.virtualLeader = sc.virtualLeader;
   formations::bullet::FormationAction action(world, std::make_unique<formations::Team>(sc.team), actionOptions);
   const formations::Team& team = action.team();
+  // Acquisition curves are checked against the other vehicles with Bullet before a follower
+  // commits to one (scenario "collision_checking", default on).
+  std::optional<formations::bullet::BulletPlanChecker> checker;
+  if (sc.collisionChecking) {
+    checker.emplace(team);
+    action.team().setPlanChecker(&*checker);
+  }
+  std::size_t nextDisturbance = 0;
   const formations::control::SpeedInterval speeds = team.admissible().straightSpeeds();
   std::fprintf(stderr, "%s: %s: %zu followers, %lld steps of %.9g s; admissible leader |K| <= %.6g 1/m, u in [%.6g, %.6g] m/s\n",
                kProgram, sc.name.c_str(), team.followers().size(), static_cast<long long>(steps), sc.dt,
@@ -305,6 +314,12 @@ int run(const Options& options) {
     summary.observe(team);
     render->observe();
     for (; done < steps && !gSignal; ++done) {
+      // Scenario disturbances due by the middle of this step knock a follower out of place.
+      while (nextDisturbance < sc.disturbances.size() &&
+             sc.disturbances[nextDisturbance].t <= team.time() + 0.5 * sc.dt) {
+        const auto& dist = sc.disturbances[nextDisturbance++];
+        action.team().disturb(dist.follower, dist.dx, dist.dy, dist.dtheta);
+      }
       // One fixed substep per call: Bullet's accumulator then holds exactly 0 after each call.
       world.stepSimulation(sc.dt, 1, sc.dt);
       if (team.stepCount() != done + 1) {

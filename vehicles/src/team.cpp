@@ -31,8 +31,10 @@ std::string num(double v) {
   return buf;
 }
 
-void requirePositive(double v, const std::string& path, const char* what, double maxValue = 1e9) {
+void requirePositive(double v, const std::string& path, const char* what, double maxValue = 1e9, double minValue = 1e-9) {
   if (!finite(v) || !(v > 0.0)) throw ConfigError(path, std::string("must be a finite number > 0 (") + what + "), got " + num(v));
+  // Tiny (e.g. denormal) values make ratios overflow: below this nothing physical is meant.
+  if (v < minValue) throw ConfigError(path, std::string("must be >= ") + num(minValue) + " (" + what + "), got " + num(v));
   // Far beyond any vehicle, and far enough from overflow that products of them stay finite.
   if (v > maxValue) throw ConfigError(path, std::string("must be <= ") + num(maxValue) + " (" + what + "), got " + num(v));
 }
@@ -101,15 +103,15 @@ Team::Team(TeamSpec spec) : spec_(std::move(spec)) {
     const std::string path = "vehicle_types." + t.name;
     if (t.name.empty()) throw ConfigError("vehicle_types", "a vehicle type needs a non-empty name");
     if (!typeIndex.emplace(t.name, static_cast<int>(k)).second) throw ConfigError(path, "duplicate vehicle type name");
-    requirePositive(t.limits.u_min, path + ".u_min", "minimum speed, m/s", 1e5);
-    requirePositive(t.limits.u_max, path + ".u_max", "maximum speed, m/s", 1e5);
+    requirePositive(t.limits.u_min, path + ".u_min", "minimum speed, m/s", 1e5, 1e-6);
+    requirePositive(t.limits.u_max, path + ".u_max", "maximum speed, m/s", 1e5, 1e-6);
     if (!(t.limits.u_max > t.limits.u_min))
       throw ConfigError(path + ".u_max", "must be > u_min = " + num(t.limits.u_min) + ", got " + num(t.limits.u_max));
     requirePositive(t.limits.K_max, path + ".K_max", "maximum curvature, 1/m", 1e3);
-    requirePositive(t.length, path + ".length", "m", 1e5);
-    requirePositive(t.width, path + ".width", "m", 1e5);
-    requirePositive(t.height, path + ".height", "m", 1e5);
-    requirePositive(t.radius, path + ".radius", "m", 1e5);
+    requirePositive(t.length, path + ".length", "m", 1e5, 1e-6);
+    requirePositive(t.width, path + ".width", "m", 1e5, 1e-6);
+    requirePositive(t.height, path + ".height", "m", 1e5, 1e-6);
+    requirePositive(t.radius, path + ".radius", "m", 1e5, 1e-6);
   }
   auto findType = [&](const std::string& name, const std::string& path) {
     auto it = typeIndex.find(name);
@@ -129,7 +131,7 @@ Team::Team(TeamSpec spec) : spec_(std::move(spec)) {
   requirePositive(spec_.historyMargin, "history_margin", "m", 1e7);
   if (spec_.piecesPerStep < 1 || spec_.piecesPerStep > 1024)
     throw ConfigError("pieces_per_step", "must be an integer in [1, 1024], got " + std::to_string(spec_.piecesPerStep));
-  requirePositive(spec_.maxPieceLength, "max_piece_length", "m of leader distance", 1e6);
+  requirePositive(spec_.maxPieceLength, "max_piece_length", "m of leader distance", 1e6, 1e-6);
 
   // --- formations
   const std::size_t n = spec_.followers.size();
