@@ -7,9 +7,15 @@
 cmake_minimum_required(VERSION 3.25)
 project(FormationsConsumer LANGUAGES CXX)
 
-find_package(Formations 0.1 REQUIRED COMPONENTS core bullet scenario)
-message(STATUS "Formations ${Formations_VERSION} from ${Formations_DIR} (shared libraries: ${Formations_SHARED_LIBS})")
+find_package(Formations 0.1 REQUIRED COMPONENTS core bullet scenario OPTIONAL_COMPONENTS render)
+message(STATUS "Formations ${Formations_VERSION} from ${Formations_DIR} (shared libraries: ${Formations_SHARED_LIBS}, "
+               "render: ${Formations_render_FOUND})")
 
 add_executable(formations_consumer main.cpp)
 # C++17 and double-precision Bullet come with the targets.
 target_link_libraries(formations_consumer PRIVATE Formations::bullet Formations::scenario)
+if(Formations_render_FOUND)
+  # Links only (no GL context is opened): the render library's link interface works for users.
+  target_link_libraries(formations_consumer PRIVATE Formations::render)
+  target_compile_definitions(formations_consumer PRIVATE FORMATIONS_CONSUMER_RENDER=1)
+endif()

@@ -1,10 +1,15 @@
 // Consumer of the installed Formations package: a real btDiscreteDynamicsWorld, a team built in
-// code, FormationAction added with addAction, 300 fixed steps. Exits 1 if any follower ends a
-// step farther than 1e-6 m from its slot, if the scenario library misbehaves, or if anything
-// throws; prints one line of results.
+// code, FormationAction added with addAction, 300 fixed steps (and, when the package has it, a
+// call into Formations::render). Exits 1 if any follower ends a step farther than 1e-6 m from
+// its slot, if the scenario or render library misbehaves, or if anything throws; prints one
+// line of results.
 #include <formations/bullet/formation_action.h>
 #include <formations/scenario/scenario.h>
 #include <formations/team.h>
+
+#ifdef FORMATIONS_CONSUMER_RENDER
+#include <formations/render/camera.h>
+#endif
 
 #include <btBulletDynamicsCommon.h>
 
@@ -65,6 +70,12 @@ int main() try {
     std::fprintf(stderr, "formations_consumer: the scenario library did not behave\n");
     return 1;
   }
+#ifdef FORMATIONS_CONSUMER_RENDER
+  if (formations::render::parseCameraSpec("overview").mode != formations::render::CameraMode::kOverview) {
+    std::fprintf(stderr, "formations_consumer: the render library did not behave\n");
+    return 1;
+  }
+#endif
 
   btDefaultCollisionConfiguration configuration;
   btCollisionDispatcher dispatcher(&configuration);
