@@ -140,7 +140,8 @@ class PathTracker {
         f.key = parsed.get<std::string>();
         f.pendingKey = true;
         if (!f.keys.insert(f.key).second)
-          raise(file_, join(f.path, f.key), "duplicate key (each key may appear once per object)");
+          raise(file_, shown(join(f.path, f.key.empty() ? "\"\"" : f.key)),
+                "duplicate key (each key may appear once per object)");
         break;
       }
       case E::object_end:

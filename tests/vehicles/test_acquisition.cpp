@@ -180,3 +180,24 @@ TEST(Acquisition, DisturbedFollowerReacquiresItsSlot) {
   EXPECT_EQ(team.followers()[1].mode, FollowerMode::kStatic);
   EXPECT_EQ(team.limitViolations(), 0);
 }
+
+TEST(Acquisition, NarrowSpeedRangeStillPlansSafely) {
+  // Fuzz regression: u_max/u_min < 1.004 left no speed inside the planning margins.
+  VehicleType t = ft::aircraftType("slow");
+  t.limits = {1.0, 1.00001, 0.1};
+  TeamSpec spec;
+  spec.vehicleTypes = {t};
+  spec.leaderType = "slow";
+  spec.controller = std::make_shared<control::ScriptController>(std::vector<control::ScriptSegment>{{1.0, 1.000005, 0.0}});
+  spec.formations = {{"one", {{-5.0, 0.0}}}};
+  spec.followers = {{"slow", std::nullopt}};
+  spec.schedule = {{0.0, "one"}};
+  Team team(spec);
+  for (int k = 0; k < 600; ++k) {
+    if (k == 10) team.disturb(0, 2.0, 0.0, 0.0);
+    team.step(1.0 / 60.0);
+    const auto& f = team.followers()[0];
+    ASSERT_TRUE(std::isfinite(f.pose.x) && std::isfinite(f.pose.y) && std::isfinite(f.pose.theta));
+  }
+  EXPECT_EQ(team.eventTotal(EventKind::kReacquire), 1);
+}

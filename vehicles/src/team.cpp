@@ -815,7 +815,9 @@ Team::PlanResult Team::tryPlan(std::size_t i, bool replan) noexcept {
   // Speed continuity at τ = 0, kept just inside the plan's margin so that a follower at a
   // speed limit can still plan (a jump of at most 2·kAcquisitionMargin relative).
   const double m2 = 2.0 * control::kAcquisitionMargin;
-  r.followerSpeed = std::clamp(f.controls.u, lim.u_min * (1.0 + m2), lim.u_max * (1.0 - m2));
+  const double lo = lim.u_min * (1.0 + m2), hi = lim.u_max * (1.0 - m2);
+  // A speed range narrower than the margins leaves no inner interval: take its middle.
+  r.followerSpeed = lo <= hi ? std::clamp(f.controls.u, lo, hi) : 0.5 * (lim.u_min + lim.u_max);
   r.limits = lim;
   r.p = in.slot.p;
   r.q = in.slot.q;
