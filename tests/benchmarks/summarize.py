@@ -119,10 +119,11 @@ def main():
         if name.startswith("BM_Telemetry") and b:
             print(f"| {name} | {b['items_per_second'] / 1e6:.2f} M rows/s ({ns(b['per_row'])} ns/row) |")
     for name, b in runs.items():
-        if name.startswith("BM_AcquirePlan") and b:
-            print(f"| {name} | {b['per_plan'] * 1e3:.3g} ms per plan, {100 * b['planned_share']:.0f}% planned, "
-                  f"{b['checks_per_plan']:.1f} checks and {b['samples_per_plan']:.0f} samples per plan |")
-
+        if name.startswith("BM_AcquirePlan") and b and "plans" in b:
+            check = (f", {b['per_check'] * 1e3:.3g} ms per check, {b['checks_per_plan']:.1f} checks per plan"
+                     if b.get("per_check") else "")
+            print(f"| {name} | {b['per_plan'] * 1e3:.3g} ms per committed plan ({b['plans']:.0f} plans in {b['steps']:.0f} steps, "
+                  f"worst step {b['worst_step_ms']:.0f} ms wall{check}) |")
 
 if __name__ == "__main__":
     main()
