@@ -7,7 +7,7 @@ build="${1:-$here/build}"
 
 packages=(cmake g++ make pkg-config libbullet-dev libeigen3-dev libgtest-dev nlohmann-json3-dev
           libbenchmark-dev libosmesa6-dev libegl-dev libgl-dev libstb-dev libtinyobjloader-dev
-          fonts-dejavu-core gnuplot-nox zlib1g-dev ffmpeg)
+          fonts-dejavu-core gnuplot-nox zlib1g-dev ffmpeg doxygen)
 
 missing=()
 for p in "${packages[@]}"; do

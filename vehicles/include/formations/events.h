@@ -39,6 +39,7 @@ const char* toString(EventKind kind) noexcept;
 
 /// One reported event.
 struct Event {
+  /// What happened (the meaning of value[] depends on it).
   EventKind kind = EventKind::kLeaderClamped;
   std::int64_t step = 0;   ///< step index at which it happened (1 = the first step)
   double t = 0.0;          ///< simulated time at the end of that step, s

@@ -37,7 +37,9 @@ struct Slot {
 
 /// A named formation: slot i belongs to follower i.
 struct Formation {
+  /// Unique name, used by the schedule (ScheduleEntry::formation).
   std::string name;
+  /// One slot per follower, curvilinear coordinates (p, q) along the leader's path in m (Eq. 3).
   std::vector<Slot> slots;
 };
 
@@ -52,6 +54,7 @@ struct ScheduleEntry {
   double at = 0.0;        ///< leader arc length where the switch starts, m
   std::string formation;  ///< target formation
   double over = 0.0;      ///< leader distance the switch takes, m (0: instant, only for the first entry)
+  /// How p moves during the switch (q always follows the cubic of Eq. 10).
   PProfile profile = PProfile::kCubic;
 };
 
@@ -63,11 +66,14 @@ struct FollowerSpec {
 
 /// Everything a Team is built from: the C++ API equivalent of a scenario file.
 struct TeamSpec {
+  /// The kinds of vehicle (limits of Eq. 2, body sizes in m), each with a unique name.
   std::vector<VehicleType> vehicleTypes;
   std::string leaderType;                                ///< a VehicleType name
   geometry::Pose2 leaderPose;                            ///< world frame
   std::shared_ptr<control::LeaderController> controller; ///< must be set
+  /// The formations the schedule may name, each with one slot per follower (m, curvilinear).
   std::vector<Formation> formations;
+  /// The followers, in slot order (follower i holds slot i unless assignSlots swaps them).
   std::vector<FollowerSpec> followers;
   std::vector<ScheduleEntry> schedule;  ///< first entry (at = 0) picks the initial formation
   double historyMargin = 50.0;          ///< leader history kept beyond the farthest follower, m
@@ -83,6 +89,7 @@ struct TeamSpec {
 /// would be valid. Thrown only while a team is built, never from step().
 class ConfigError : public std::runtime_error {
  public:
+  /// An error at JSON-style field `path`; what() is "path: message".
   ConfigError(std::string path, const std::string& message)
       : std::runtime_error(path + ": " + message), path_(std::move(path)) {}
   /// The offending field.
@@ -119,6 +126,7 @@ class PlanChecker {
 struct FollowerState {
   geometry::Pose2 pose;       ///< world frame
   control::Controls controls; ///< controls at the end of the last step
+  /// Static formation (Eq. 4), switching (Eqs. 5–11) or acquiring (Eqs. 12–14) during the last step.
   FollowerMode mode = FollowerMode::kStatic;
   Slot reference;             ///< reference (p, q) at the current leader distance, m
   int type = 0;               ///< index into the team's vehicle types

@@ -99,6 +99,7 @@ class FormationAction : public btActionInterface {
 
   /// The team being driven.
   Team& team() noexcept { return *team_; }
+  /// The team being driven, read-only.
   const Team& team() const noexcept { return *team_; }
   /// The leader's body, or nullptr for a virtual leader.
   btRigidBody* leaderBody() const noexcept;

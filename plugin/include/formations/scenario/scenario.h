@@ -42,10 +42,13 @@ namespace formations::scenario {
 /// be valid. what() is the one-line message the demo prints before exiting with code 2.
 class ScenarioError : public std::runtime_error {
  public:
+  /// An error in `file` at `jsonPath`; what() is "file: jsonPath: message".
   ScenarioError(std::string file, std::string jsonPath, const std::string& message)
       : std::runtime_error(file + ": " + jsonPath + ": " + message),
         file_(std::move(file)), jsonPath_(std::move(jsonPath)) {}
+  /// The scenario file as given (or a name for text parsed from memory).
   const std::string& file() const noexcept { return file_; }
+  /// The offending field, e.g. `formations.vee[3][1]` (empty: the whole document).
   const std::string& jsonPath() const noexcept { return jsonPath_; }
 
  private:
@@ -57,7 +60,10 @@ class ScenarioError : public std::runtime_error {
 struct Disturbance {
   double t = 0.0;           ///< simulated time, s ("t")
   std::size_t follower = 0; ///< follower index ("follower")
+  /// dx, world frame, m; dy (m) and dtheta (rad) follow.
   double dx = 0.0, dy = 0.0, dtheta = 0.0;  ///< world-frame offset, m, m, rad ("offset": [dx, dy, dθ])
+  /** @var dy
+      World-frame offset along y, m. */
 };
 
 /// A loaded scenario. Units are SI: metres, seconds, radians, 1/m.

@@ -17,6 +17,7 @@ struct AdmissibleMember {
 struct SpeedInterval {
   double lo = 0.0;  ///< m/s
   double hi = 0.0;  ///< m/s
+  /// True when no leader speed is admissible (lo > hi, or either is NaN).
   bool empty() const noexcept { return !(lo <= hi); }
   /// Narrows the interval so that u·N stays in [limits.u_min, limits.u_max] for every speed
   /// ratio N in [nLo, nHi] (both > 0).

@@ -13,7 +13,9 @@ namespace formations::control {
 /// T = Δd·R, so that C = Δd·H and dC/dd = H'(τ). World frame (the leader's frame at the start
 /// of the acquisition, fixed in the world once planned).
 struct HermiteCurve {
+  /// P1: start point, world frame, m (the follower's position when planned); P4: end point, m.
   Eigen::Vector2d P1{0, 0}, P4{0, 0};  ///< end points, m
+  /// T1: start tangent dC/dτ, world frame, m (along the follower's heading); T4: end tangent, m.
   Eigen::Vector2d T1{0, 0}, T4{0, 0};  ///< end tangents dC/dτ, m
 
   /// C(τ), m.
@@ -31,6 +33,7 @@ std::optional<Controls> hermiteControls(double uL, const HermiteCurve& curve, do
 /// A committed acquisition: the follower drives `curve` while the leader goes from d0 to
 /// d0 + length, then holds `target` in static formation.
 struct AcquisitionPlan {
+  /// The curve the follower drives, world frame, m (Eq. 12).
   HermiteCurve curve;
   double d0 = 0.0;       ///< leader distance at the start, m
   double length = 1.0;   ///< Δd, m
@@ -49,6 +52,7 @@ struct AcquisitionRequest {
   geometry::Pose2 follower;     ///< current follower pose, world
   double followerSpeed = 0.0;   ///< current follower speed, m/s (R1 keeps it continuous)
   VehicleLimits limits;         ///< the follower's limits
+  /// Target slot p, curvilinear along the leader's path, m (<= 0: behind the leader); q below.
   double p = 0.0, q = 0.0;      ///< target slot, m
   double uL = 1.0;              ///< leader speed now, m/s (the plan must admit it)
   double KL = 0.0;              ///< leader curvature now, 1/m (the prediction holds it)

@@ -83,6 +83,7 @@ class WaypointController final : public LeaderController {
 /// Leader controls from a user function, called once per step.
 class CallbackController final : public LeaderController {
  public:
+  /// Returns the leader's controls (u in m/s, K in 1/m) for its state (world frame) and the step dt, s.
   using Function = std::function<Controls(const LeaderState&, double dt)>;
   /// `fn` must be callable; it should not throw (an exception ends the program).
   explicit CallbackController(Function fn) : fn_(std::move(fn)) {}
