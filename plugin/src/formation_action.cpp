@@ -12,6 +12,7 @@
 #include <cassert>
 #include <cmath>
 #include <cstddef>
+#include <cstdio>
 
 namespace formations::bullet {
 namespace {
@@ -30,7 +31,26 @@ btTransform transformOf(const geometry::Pose2& pose, double z) noexcept {
 
 btVector3 colorOf(const std::array<double, 3>& c) noexcept { return btVector3(c[0], c[1], c[2]); }
 
+// How Bullet leaves a body it detaches: btCollisionWorld::removeCollisionObject destroys the
+// broadphase proxy and sets the world array index to −1; ~btCollisionWorld destroys the proxies
+// of the objects still in it but leaves their index. So a body without a proxy whose index is
+// still set was in a world that has been destroyed.
+bool inAWorld(const btCollisionObject& body) noexcept { return body.getBroadphaseHandle() != nullptr; }
+bool leftByADestroyedWorld(const btCollisionObject& body) noexcept {
+  return body.getBroadphaseHandle() == nullptr && body.getWorldArrayIndex() >= 0;
+}
+
 }  // namespace
+
+const char* toString(Misuse kind) noexcept {
+  switch (kind) {
+    case Misuse::kBodyRemoved: return "body_removed";
+    case Misuse::kWrongWorld: return "wrong_world";
+    case Misuse::kWorldGone: return "world_gone";
+    case Misuse::kCount: break;
+  }
+  return "unknown";
+}
 
 FormationAction::FormationAction(btDiscreteDynamicsWorld& world, std::unique_ptr<Team> team, ActionOptions options)
     : world_(world), team_(std::move(team)), options_(options) {
@@ -71,17 +91,67 @@ FormationAction::FormationAction(btDiscreteDynamicsWorld& world, std::unique_ptr
 
   writeBodies(0.0);
   for (auto& body : bodies_) world_.addRigidBody(body.get(), options_.group, options_.mask);
+  inWorld_.assign(bodies_.size(), 1);
 }
 
 FormationAction::~FormationAction() {
-#ifndef NDEBUG
-  // A world destroyed first has cleared every proxy, and world_ dangles: check before touching it.
-  for (const auto& body : bodies_)
-    assert(body->getBroadphaseHandle() && "destroy a FormationAction before its btDiscreteDynamicsWorld");
-#endif
+  // A world destroyed first has dropped the bodies' proxies, and world_ dangles: check before
+  // touching it.
+  if (worldGone()) {
+    assert(!"destroy a FormationAction before its btDiscreteDynamicsWorld");
+    try {
+      report(Misuse::kWorldGone, -1);
+    } catch (...) {
+      // A destructor cannot pass it on.
+    }
+    return;
+  }
   world_.removeAction(this);  // harmless when the user already removed it
-  for (auto& body : bodies_) world_.removeRigidBody(body.get());
+  for (auto& body : bodies_)
+    if (inAWorld(*body)) world_.removeRigidBody(body.get());
   bodies_.clear();
+}
+
+bool FormationAction::worldGone() const noexcept {
+  return std::any_of(bodies_.begin(), bodies_.end(), [](const auto& b) { return leftByADestroyedWorld(*b); });
+}
+
+std::size_t FormationAction::bodiesInWorld() const noexcept {
+  return static_cast<std::size_t>(
+      std::count_if(bodies_.begin(), bodies_.end(), [](const auto& b) { return inAWorld(*b); }));
+}
+
+void FormationAction::report(Misuse kind, VehicleId vehicle) {
+  ++misuses_[static_cast<std::size_t>(kind)];
+  if (options_.onMisuse) {
+    options_.onMisuse(kind, vehicle);
+    return;
+  }
+  switch (kind) {
+    case Misuse::kBodyRemoved:
+      if (vehicle < 0)
+        std::fprintf(stderr, "formations: FormationAction: the leader's body was removed from the world; it no longer collides\n");
+      else
+        std::fprintf(stderr, "formations: FormationAction: follower %d's body was removed from the world; it no longer collides\n",
+                     vehicle);
+      break;
+    case Misuse::kWrongWorld:
+      std::fprintf(stderr, "formations: FormationAction: updateAction called with another world than its own; ignored\n");
+      break;
+    case Misuse::kWorldGone:
+      std::fprintf(stderr, "formations: FormationAction: its btDiscreteDynamicsWorld was destroyed first; the world is left alone\n");
+      break;
+    case Misuse::kCount: break;
+  }
+}
+
+void FormationAction::checkBodies() {
+  const VehicleId first = options_.virtualLeader ? 0 : -1;
+  for (std::size_t k = 0; k < bodies_.size(); ++k) {
+    const bool now = inAWorld(*bodies_[k]);
+    if (inWorld_[k] && !now) report(Misuse::kBodyRemoved, first + static_cast<VehicleId>(k));
+    inWorld_[k] = now ? 1 : 0;
+  }
 }
 
 btRigidBody* FormationAction::leaderBody() const noexcept {
@@ -105,8 +175,17 @@ std::optional<VehicleId> FormationAction::vehicleOf(const btCollisionObject* bod
 }
 
 void FormationAction::updateAction(btCollisionWorld* world, btScalar dt) {
-  assert(world == &world_);
-  (void)world;
+  if (world != &world_) {
+    assert(!"FormationAction::updateAction called with another world than the one it was built for");
+    report(Misuse::kWrongWorld, -1);
+    return;
+  }
+  if (worldGone()) {
+    assert(!"FormationAction stepped after its btDiscreteDynamicsWorld was destroyed");
+    report(Misuse::kWorldGone, -1);
+    return;
+  }
+  checkBodies();
   team_->step(dt);
   writeBodies(dt);
 
@@ -178,6 +257,13 @@ void FormationAction::collectContacts() noexcept {
 }
 
 void FormationAction::detectContactsNow() {
+  if (worldGone()) {
+    assert(!"FormationAction::detectContactsNow called after its btDiscreteDynamicsWorld was destroyed");
+    report(Misuse::kWorldGone, -1);
+    contacts_.clear();
+    return;
+  }
+  checkBodies();
   world_.performDiscreteCollisionDetection();
   collectContacts();
 }

@@ -695,6 +695,161 @@ TEST_F(FormationActionTest, DestroyingRemovesExactlyItsBodies) {
   EXPECT_EQ(world_.getNumCollisionObjects(), 2);
 }
 
+// --- misuse (see FormationAction's documentation)
+
+TEST_F(FormationActionTest, AFollowerBodyRemovedByTheUserIsReportedOnceAndTheTeamStepsOn) {
+  std::vector<std::pair<Misuse, VehicleId>> reports;
+  ActionOptions options;
+  options.onMisuse = [&](Misuse kind, VehicleId id) { reports.emplace_back(kind, id); };
+  // Followers 0 and 1 overlap by 0.5 m across (as in OverlappingSlotsReportExactlyThatPair).
+  FormationAction& action = addFormation(makeSpec({{-10.0, 0.0}, {-10.0, 1.5}, {-10.0, -8.0}}, {{20.0, 2.0, 0.02}}), options);
+  step(5);
+  ASSERT_EQ(action.contacts().size(), 1u);
+  const int objects = world_.getNumCollisionObjects();
+  btRigidBody* body = action.followerBody(1);
+  world_.removeRigidBody(body);
+  ASSERT_EQ(world_.getNumCollisionObjects(), objects - 1);
+  EXPECT_TRUE(reports.empty()) << "reported before the next step";
+
+  step(30);
+  ASSERT_EQ(reports.size(), 1u);
+  EXPECT_EQ(reports[0].first, Misuse::kBodyRemoved);
+  EXPECT_EQ(reports[0].second, 1);
+  EXPECT_EQ(action.misuseCount(Misuse::kBodyRemoved), 1);
+  EXPECT_EQ(action.bodiesInWorld(), 3u);  // leader, f0, f2
+  EXPECT_TRUE(action.contacts().empty()) << "a body outside the world has no contacts";
+  EXPECT_EQ(action.team().stepCount(), 35);
+  // The body is still the action's and still follows its vehicle.
+  EXPECT_EQ(action.vehicleOf(body), std::optional<VehicleId>(1));
+  const FollowerState& f1 = action.team().followers()[1];
+  EXPECT_NEAR(body->getWorldTransform().getOrigin().x(), f1.pose.x, 1e-12);
+  EXPECT_NEAR(body->getWorldTransform().getOrigin().y(), f1.pose.y, 1e-12);
+
+  // Added back with the action's filter: its contact is found again, and nothing is reported.
+  world_.addRigidBody(body, kVehicleGroup, kVehicleMask);
+  step(5);
+  EXPECT_EQ(reports.size(), 1u);
+  EXPECT_EQ(action.bodiesInWorld(), 4u);
+  ASSERT_EQ(action.contacts().size(), 1u);
+  EXPECT_EQ(action.contacts().front().a, 0);
+  EXPECT_EQ(action.contacts().front().b, 1);
+
+  // Removed again: reported again. The fixture then destroys the action with the body outside.
+  world_.removeRigidBody(body);
+  step();
+  ASSERT_EQ(reports.size(), 2u);
+  EXPECT_EQ(reports[1], std::make_pair(Misuse::kBodyRemoved, VehicleId{1}));
+}
+
+TEST_F(FormationActionTest, RemovedLeaderBodyIsReportedAsMinusOneOnStderrByDefault) {
+  FormationAction& action = addFormation(makeSpec({{-8.0, 0.0}}, {{5.0, 2.0, 0.0}}));
+  step();
+  world_.removeRigidBody(action.leaderBody());
+  testing::internal::CaptureStderr();
+  step(3);
+  const std::string err = testing::internal::GetCapturedStderr();
+  EXPECT_EQ(err, "formations: FormationAction: the leader's body was removed from the world; it no longer collides\n");
+  EXPECT_EQ(action.misuseCount(Misuse::kBodyRemoved), 1);
+  EXPECT_EQ(action.misuseCount(Misuse::kWorldGone), 0);
+  EXPECT_EQ(action.misuseCount(Misuse::kWrongWorld), 0);
+  EXPECT_EQ(action.bodiesInWorld(), 1u);
+}
+
+TEST_F(FormationActionTest, DestroyingAfterTheUserRemovedBodiesRemovesTheRestOnly) {
+  btRigidBody* ground = addGround();
+  auto action = std::make_unique<FormationAction>(
+      world_, std::make_unique<Team>(makeSpec({{-6.0, 3.0}, {-6.0, -3.0}}, {{5.0, 2.0, 0.05}})));
+  world_.addAction(action.get());
+  step(10);
+  world_.removeRigidBody(action->followerBody(0));
+  world_.removeRigidBody(action->leaderBody());
+  ASSERT_EQ(world_.getNumCollisionObjects(), 2);
+  action.reset();  // the team goes while its other body is still in the world
+  ASSERT_EQ(world_.getNumCollisionObjects(), 1);
+  EXPECT_EQ(world_.getCollisionObjectArray()[0], ground);
+  step(10);  // the action is gone from the world's actions too (ASan would see a stale one)
+}
+
+#ifndef NDEBUG
+TEST(FormationActionDeathTest, SteppingAfterTheWorldIsGoneIsCaught) {
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  EXPECT_DEATH(
+      {
+        btDefaultCollisionConfiguration config;
+        btCollisionDispatcher dispatcher(&config);
+        btDbvtBroadphase broadphase;
+        btSequentialImpulseConstraintSolver solver;
+        auto world = std::make_unique<btDiscreteDynamicsWorld>(&dispatcher, &broadphase, &solver, &config);
+        btDiscreteDynamicsWorld* dangling = world.get();
+        auto action = std::make_unique<FormationAction>(
+            *world, std::make_unique<Team>(makeSpec({{-6.0, 0.0}}, {{5.0, 2.0, 0.0}})));
+        world->addAction(action.get());
+        world->stepSimulation(kDt, 1, kDt);
+        world.reset();
+        action->updateAction(dangling, kDt);
+      },
+      "stepped after its btDiscreteDynamicsWorld was destroyed");
+  EXPECT_DEATH(
+      {
+        btDefaultCollisionConfiguration config;
+        btCollisionDispatcher dispatcher(&config);
+        btDbvtBroadphase broadphase;
+        btSequentialImpulseConstraintSolver solver;
+        auto world = std::make_unique<btDiscreteDynamicsWorld>(&dispatcher, &broadphase, &solver, &config);
+        auto action = std::make_unique<FormationAction>(
+            *world, std::make_unique<Team>(makeSpec({{-6.0, 0.0}}, {{5.0, 2.0, 0.0}})));
+        world.reset();
+        action->detectContactsNow();
+      },
+      "detectContactsNow called after its btDiscreteDynamicsWorld was destroyed");
+}
+
+TEST(FormationActionDeathTest, SteppingInAnotherWorldIsCaught) {
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  EXPECT_DEATH(
+      {
+        btDefaultCollisionConfiguration config;
+        btCollisionDispatcher dispatcher(&config);
+        btDbvtBroadphase broadphase;
+        btDbvtBroadphase broadphase2;
+        btSequentialImpulseConstraintSolver solver;
+        btDiscreteDynamicsWorld world(&dispatcher, &broadphase, &solver, &config);
+        btDiscreteDynamicsWorld other(&dispatcher, &broadphase2, &solver, &config);
+        FormationAction action(world, std::make_unique<Team>(makeSpec({{-6.0, 0.0}}, {{5.0, 2.0, 0.0}})));
+        other.addAction(&action);
+        other.stepSimulation(kDt, 1, kDt);
+      },
+      "called with another world");
+}
+#else
+// Without asserts the same misuses are reported and leave the world alone.
+TEST(FormationActionMisuse, SteppingAfterTheWorldIsGoneIsReported) {
+  std::vector<Misuse> reports;
+  ActionOptions options;
+  options.onMisuse = [&](Misuse kind, VehicleId) { reports.push_back(kind); };
+  btDefaultCollisionConfiguration config;
+  btCollisionDispatcher dispatcher(&config);
+  btDbvtBroadphase broadphase;
+  btSequentialImpulseConstraintSolver solver;
+  auto world = std::make_unique<btDiscreteDynamicsWorld>(&dispatcher, &broadphase, &solver, &config);
+  btDiscreteDynamicsWorld* dangling = world.get();
+  auto action = std::make_unique<FormationAction>(
+      *world, std::make_unique<Team>(makeSpec({{-6.0, 0.0}}, {{5.0, 2.0, 0.0}})), options);
+  world.reset();
+  action->updateAction(dangling, kDt);
+  action->detectContactsNow();
+  EXPECT_EQ(action->team().stepCount(), 0);
+  action.reset();
+  EXPECT_EQ(reports, (std::vector<Misuse>{Misuse::kWorldGone, Misuse::kWorldGone, Misuse::kWorldGone}));
+}
+#endif
+
+TEST(FormationActionMisuse, MisuseKindsHaveNames) {
+  EXPECT_STREQ(toString(Misuse::kBodyRemoved), "body_removed");
+  EXPECT_STREQ(toString(Misuse::kWrongWorld), "wrong_world");
+  EXPECT_STREQ(toString(Misuse::kWorldGone), "world_gone");
+}
+
 #ifndef NDEBUG
 TEST(FormationActionDeathTest, DestroyingTheWorldFirstIsCaught) {
   GTEST_FLAG_SET(death_test_style, "threadsafe");

@@ -8,6 +8,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <vector>
@@ -54,12 +55,26 @@ struct VehicleContact {
   double depth = 0.0;
 };
 
+/// A misuse of a FormationAction that it detected (see FormationAction, "Misuse").
+enum class Misuse : std::uint8_t {
+  kBodyRemoved,  ///< a vehicle's body was removed from the world by someone else
+  kWrongWorld,   ///< updateAction was called with a world other than the one given at construction
+  kWorldGone,    ///< the world was destroyed while some of the action's bodies were still in it
+  kCount,        ///< number of kinds (not a kind)
+};
+/// Name of a misuse kind (snake_case: `body_removed`, `wrong_world`, `world_gone`).
+const char* toString(Misuse kind) noexcept;
+/// Receives each detected misuse: its kind and the vehicle concerned (kBodyRemoved) or −1.
+using MisuseHandler = std::function<void(Misuse kind, VehicleId vehicle)>;
+
 /// How the action builds its bodies.
 struct ActionOptions {
   bool virtualLeader = false;  ///< the leader has no body (a virtual reference agent)
   double bodyZ = 0.0;          ///< height of the bodies' centres above the plane z = 0, m
   int group = kVehicleGroup;   ///< collision group of the vehicle bodies
   int mask = kVehicleMask;     ///< collision mask of the vehicle bodies
+  /// Called once for each misuse detected; empty: one line on stderr per misuse.
+  MisuseHandler onMisuse;
 };
 
 /// Drives a Team inside a user's btDiscreteDynamicsWorld. Add it with world.addAction(&action);
@@ -70,6 +85,23 @@ struct ActionOptions {
 /// The action owns its bodies and shapes; it adds them to `world` on construction and removes
 /// them on destruction, so it must be destroyed before the world (asserted in debug builds).
 /// Destruction also removes the action from the world's actions if it is still there.
+///
+/// Misuse, and what the action does about it (never undefined behaviour where it can tell):
+/// - Destroying the action (removing the team) while its bodies are in the world and the action
+///   is still added: allowed. The destructor removes the action and its bodies from the world;
+///   the world steps on without them. Pointers from leaderBody()/followerBody() dangle after it.
+/// - A vehicle body removed from the world by the user (world.removeRigidBody(followerBody(i))):
+///   reported once as Misuse::kBodyRemoved (onMisuse) at the next updateAction. The team keeps
+///   stepping and the body keeps being moved, so adding it back (with the action's group and
+///   mask) resumes its contacts; bodiesInWorld() counts the bodies still in. Destroying the
+///   action later is fine. The bodies belong to the action: deleting one is a double free.
+/// - The world destroyed before the action: the destructor asserts in debug builds; without
+///   asserts it reports Misuse::kWorldGone and leaves the world alone. Stepping after the world
+///   is gone (updateAction or detectContactsNow called by hand) asserts or reports the same and
+///   does nothing. It is detected through the bodies Bullet detached while destroying the world,
+///   so it cannot be detected when the user had removed every body (or the team has none).
+/// - updateAction called with another world: asserted in debug builds, otherwise reported as
+///   Misuse::kWrongWorld and ignored.
 ///
 /// Each body's user index is its VehicleId + 2 (the leader's is 1, follower i's is i + 2), so
 /// that other code can tell vehicles apart; vehicleOf() also checks that a body is its own.
@@ -113,6 +145,11 @@ class FormationAction : public btActionInterface {
   const std::vector<VehicleContact>& contacts() const noexcept { return contacts_; }
   /// Re-runs the world's collision detection now and refreshes contacts() for the current poses.
   void detectContactsNow();
+  /// Bodies of this action that are in the world now (leader and followers; removed ones not).
+  std::size_t bodiesInWorld() const noexcept;
+  /// How often each misuse kind was detected since construction.
+  std::int64_t misuseCount(Misuse kind) const noexcept { return misuses_[static_cast<std::size_t>(kind)]; }
+
   /// Substeps with at least one vehicle–vehicle contact since construction.
   std::int64_t contactSteps() const noexcept { return contactSteps_; }
   /// Sum over substeps of the number of contacting vehicle pairs since construction.
@@ -121,6 +158,9 @@ class FormationAction : public btActionInterface {
  private:
   void writeBodies(double dt) noexcept;
   void collectContacts() noexcept;
+  bool worldGone() const noexcept;
+  void checkBodies();
+  void report(Misuse kind, VehicleId vehicle);
 
   btDiscreteDynamicsWorld& world_;
   std::unique_ptr<Team> team_;
@@ -134,6 +174,8 @@ class FormationAction : public btActionInterface {
   std::vector<VehicleContact> contacts_;
   std::int64_t contactSteps_ = 0;
   std::int64_t contactPairsTotal_ = 0;
+  std::vector<char> inWorld_;  // per body: in the world at the last check
+  std::array<std::int64_t, static_cast<std::size_t>(Misuse::kCount)> misuses_{};
 };
 
 }  // namespace formations::bullet
