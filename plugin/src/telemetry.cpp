@@ -9,6 +9,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstring>
+#include <string>
 #include <stdexcept>
 #include <system_error>
 
@@ -55,7 +56,9 @@ GroundTruth groundTruth(const Team& team, std::size_t i) noexcept {
 
 // ----------------------------------------------------------------------------- TelemetryWriter
 
-TelemetryWriter::TelemetryWriter(std::filesystem::path path) : path_(std::move(path)) {
+TelemetryWriter::TelemetryWriter(std::filesystem::path path, TelemetryVehicles vehicles, std::int64_t every)
+    : path_(std::move(path)), vehicles_(std::move(vehicles)), every_(every) {
+  if (every_ < 1) throw std::invalid_argument("TelemetryWriter: every must be >= 1, got " + std::to_string(every_));
   tmp_ = path_;
   tmp_ += ".tmp";
   file_ = std::fopen(tmp_.c_str(), "wb");
@@ -75,33 +78,49 @@ TelemetryWriter::~TelemetryWriter() {
 
 void TelemetryWriter::write(const Team& team) {
   if (!file_) throw std::logic_error("TelemetryWriter::write after close(): " + path_.string());
+  if (team.stepCount() % every_ == 0) writeRows(team);
+}
+
+void TelemetryWriter::finish(const Team& team) {
+  if (!file_) throw std::logic_error("TelemetryWriter::finish after close(): " + path_.string());
+  if (team.stepCount() != lastWritten_) writeRows(team);
+  close();
+}
+
+void TelemetryWriter::writeRows(const Team& team) {
   const std::int64_t step = team.stepCount();
   const double t = team.time(), d = team.leaderDistance();
+  lastWritten_ = step;
+  std::string& b = buffer_;
 
   // step,t,id,role,mode,x,y,theta,u,K,d,p,q,err_pos,err_theta
-  const geometry::Pose2& lp = team.leaderPose();
-  const control::Controls& lc = team.leaderControls();
-  std::string& b = buffer_;
-  appendNumber(b, step);
-  b += ',';
-  appendNumber(b, t);
-  b += ",leader,leader,leader,";
-  appendNumber(b, lp.x);
-  b += ',';
-  appendNumber(b, lp.y);
-  b += ',';
-  appendNumber(b, lp.theta);
-  b += ',';
-  appendNumber(b, lc.u);
-  b += ',';
-  appendNumber(b, lc.K);
-  b += ',';
-  appendNumber(b, d);
-  b += ",0,0,0,0\n";
-  ++rows_;
+  if (vehicles_.all || vehicles_.leader) {
+    const geometry::Pose2& lp = team.leaderPose();
+    const control::Controls& lc = team.leaderControls();
+    appendNumber(b, step);
+    b += ',';
+    appendNumber(b, t);
+    b += ",leader,leader,leader,";
+    appendNumber(b, lp.x);
+    b += ',';
+    appendNumber(b, lp.y);
+    b += ',';
+    appendNumber(b, lp.theta);
+    b += ',';
+    appendNumber(b, lc.u);
+    b += ',';
+    appendNumber(b, lc.K);
+    b += ',';
+    appendNumber(b, d);
+    b += ",0,0,0,0\n";
+    ++rows_;
+  }
 
   const auto& followers = team.followers();
-  for (std::size_t i = 0; i < followers.size(); ++i) {
+  const std::size_t n = vehicles_.all ? followers.size() : vehicles_.followers.size();
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t i = vehicles_.all ? k : vehicles_.followers[k];
+    if (i >= followers.size()) continue;
     const FollowerState& f = followers[i];
     const GroundTruth g = groundTruth(team, i);
     appendNumber(b, step);

@@ -24,18 +24,33 @@ struct GroundTruth {
 /// Ground-truth errors of follower i of `team` now.
 GroundTruth groundTruth(const Team& team, std::size_t i) noexcept;
 
+/// Which vehicles get telemetry rows (ids as in the CSV: `leader`, `f0`, `f1`, ...).
+struct TelemetryVehicles {
+  bool all = true;                    ///< every vehicle (the default)
+  bool leader = false;                ///< the leader (when not all)
+  std::vector<std::size_t> followers; ///< follower indices, ascending, unique (when not all); indices the team lacks are skipped
+};
+
 /// Writes `DIR/telemetry.csv`, one row per vehicle per step; doubles round-trip (shortest
 /// representation that reads back bit-exactly). Rows go to `telemetry.csv.tmp`, renamed on close().
+/// Optionally only some vehicles (always the leader first, then followers by index) and only
+/// every Nth step (step 0 included; finish() adds the last one); the rows written are the
+/// same bytes as the full file's rows for those vehicles and steps.
 class TelemetryWriter {
  public:
-  /// Opens `path`.tmp for writing; throws std::runtime_error naming the path if it cannot.
-  explicit TelemetryWriter(std::filesystem::path path);
+  /// Opens `path`.tmp for writing; throws std::runtime_error naming the path if it cannot, and
+  /// std::invalid_argument for every < 1.
+  explicit TelemetryWriter(std::filesystem::path path, TelemetryVehicles vehicles = {}, std::int64_t every = 1);
   ~TelemetryWriter();  ///< closes (flush + rename) if still open
   TelemetryWriter(const TelemetryWriter&) = delete;
   TelemetryWriter& operator=(const TelemetryWriter&) = delete;
 
-  /// Appends the rows of the team's current state (the leader, then every follower).
+  /// Appends the rows of the selected vehicles in the team's current state (the leader, then
+  /// followers by index) if its step is a multiple of `every`.
   void write(const Team& team);
+  /// Appends the team's current rows unless that step was the last one written (so a run's
+  /// last step, or an interrupted run's, is always in the file), then closes.
+  void finish(const Team& team);
   /// Flushes, closes and renames to the final name. Safe to call twice.
   void close();
   /// Rows written so far (not counting the header).
@@ -45,8 +60,12 @@ class TelemetryWriter {
 
  private:
   void flush();
+  void writeRows(const Team& team);
 
   std::filesystem::path path_, tmp_;
+  TelemetryVehicles vehicles_;
+  std::int64_t every_ = 1;
+  std::int64_t lastWritten_ = -1;  // step of the newest rows, −1 before any
   std::FILE* file_ = nullptr;
   std::string buffer_;
   std::int64_t rows_ = 0;
