@@ -294,7 +294,16 @@ VehicleType Reader::vehicleType(const std::string& name, const Json& j, const st
   t.width = positive(j["width"], join(path, "width"), "body width, m");
   t.radius = positive(j["radius"], join(path, "radius"), "footprint radius, m");
   if (j.contains("height")) t.height = positive(j["height"], join(path, "height"), "body height, m");
-  if (j.contains("mesh")) t.mesh = string(j["mesh"], join(path, "mesh"), "mesh file relative to the assets folder");
+  if (j.contains("mesh")) {
+    const std::string mp = join(path, "mesh");
+    t.mesh = string(j["mesh"], mp, "mesh file relative to the assets folder");
+    // A file inside the assets folder: relative, no ".." step out of it, not empty.
+    const std::filesystem::path p(t.mesh);
+    bool escapes = t.mesh.empty() || p.is_absolute() || p.has_root_name();
+    for (const auto& part : p) escapes = escapes || part == "..";
+    if (escapes)
+      fail(mp, "must be a file name relative to the assets folder, without '..' or a leading '/', got " + describe(j["mesh"]));
+  }
   return t;
 }
 

@@ -150,8 +150,57 @@ INSTANTIATE_TEST_SUITE_P(
                  [](Json& j) {
                    j["vehicle_types"]["slow"] = {{"u_min", 0.1}, {"u_max", 1}, {"K_max", 0.5}, {"length", 1}, {"width", 1}, {"radius", 1}};
                    j["followers"][0]["type"] = "slow";
-                 }}),
+                 }},
+        BadInput{"NaNString", "vehicle_types.car.u_max", [](Json& j) { j["vehicle_types"]["car"]["u_max"] = "NaN"; }},
+        BadInput{"InfString", "dt", [](Json& j) { j["dt"] = "inf"; }},
+        BadInput{"HugeNumber", "vehicle_types.car.length", [](Json& j) { j["vehicle_types"]["car"]["length"] = 1e300; }},
+        BadInput{"HugeCoordinate", "leader.pose[1]", [](Json& j) { j["leader"]["pose"][1] = 1e300; }},
+        BadInput{"NegativeDt", "dt", [](Json& j) { j["dt"] = -0.01; }},
+        BadInput{"BillionsOfSteps", "duration", [](Json& j) { j["duration"] = 3.2e7; }},  // 1.9e9 steps of 1/60 s
+        BadInput{"MeshEscapesAssets", "vehicle_types.car.mesh", [](Json& j) { j["vehicle_types"]["car"]["mesh"] = "../../etc/passwd"; }},
+        BadInput{"AbsoluteMesh", "vehicle_types.car.mesh", [](Json& j) { j["vehicle_types"]["car"]["mesh"] = "/etc/passwd"; }}),
     [](const ::testing::TestParamInfo<BadInput>& info) { return std::string(info.param.name); });
+
+// Bad inputs that only raw text can hold: the demo exits with 2 and names the JSON path (or,
+// for a file that is no JSON, where the parser stopped).
+struct BadText {
+  const char* name;
+  const char* path;       // expected JSON path in the message
+  const char* fragment;   // expected in the message too
+  std::string (*edit)(std::string);
+};
+
+class DemoBadText : public ::testing::TestWithParam<BadText> {};
+
+TEST_P(DemoBadText, ExitsWith2NamingThePath) {
+  TempDir dir;
+  writeFile(dir.path() / "bad.json", GetParam().edit(smallScenario(1.0)));
+  const DemoResult r = runDemo({"bad.json", "--out", "run"}, dir.path());
+  EXPECT_EQ(r.exitCode, 2) << r.err;
+  EXPECT_NE(r.err.find("bad.json: " + std::string(GetParam().path) + ": "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find(GetParam().fragment), std::string::npos) << r.err;
+  EXPECT_EQ(countLines(r.err), 1u) << r.err;
+  EXPECT_FALSE(fs::exists(dir.path() / "run" / "telemetry.csv"));
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Classes, DemoBadText,
+    ::testing::Values(
+        BadText{"Truncated", "(root)", "unexpected end of input",
+                [](std::string t) { return t.substr(0, t.find("\"formations\"")); }},
+        BadText{"TruncatedInsideAnArray", "leader.controller.segments[1][2]", "unexpected end of input",
+                [](std::string t) { return t.substr(0, t.find("0.03")); }},
+        BadText{"DuplicateFormationName", "formations.vee", "duplicate key",
+                [](std::string t) { return t.insert(t.find("\"vee\""), "\"vee\": [[-1, 1], [-1, -1], [-2, 2]],\n"); }},
+        BadText{"DuplicateVehicleTypeName", "vehicle_types.car", "duplicate key",
+                [](std::string t) {
+                  return t.insert(t.find("\"car\": {"), "\"car\": {\"u_min\": 1, \"u_max\": 2, \"K_max\": 1, \"length\": 1, \"width\": 1, \"radius\": 1},\n");
+                }},
+        BadText{"NumberOverflow", "dt", "number overflow",
+                [](std::string t) { return t.replace(t.find("0.016666666666666666"), 20, "1e999"); }},
+        BadText{"NaNLiteral", "dt", "syntax error",
+                [](std::string t) { return t.replace(t.find("0.016666666666666666"), 20, "NaN"); }}),
+    [](const ::testing::TestParamInfo<BadText>& info) { return std::string(info.param.name); });
 
 TEST(Demo, SyntaxErrorExitsWith2) {
   TempDir dir;

@@ -148,6 +148,51 @@ TEST(ScenarioErrors, NonFiniteNumbersAreRejected) {
   expectTextError("{\"name\": \"x\", \"dt\": 1e400}", "dt", "number overflow");
 }
 
+TEST(ScenarioErrors, NonFiniteAndHugeNumbersWrittenAsStringsOrValues) {
+  // Written as strings: rejected as strings, naming the path and what was given.
+  for (const char* text : {"NaN", "nan", "inf", "-Infinity", "1e999"}) {
+    Json j = validScenario();
+    j["vehicle_types"]["aircraft"]["u_max"] = text;
+    expectError(j, "vehicle_types.aircraft.u_max", std::string("got string \"") + text + "\"");
+  }
+  // Finite but absurd: bounded where they are read.
+  Json j = validScenario();
+  j["vehicle_types"]["aircraft"]["length"] = 1e300;
+  expectError(j, "vehicle_types.aircraft.length");
+  j = validScenario();
+  j["vehicle_types"]["aircraft"]["u_max"] = 1e300;
+  expectError(j, "vehicle_types.aircraft.u_max");
+  j = validScenario();
+  j["leader"]["pose"][0] = -1.7e308;
+  expectError(j, "leader.pose[0]");
+  j = validScenario();
+  j["dt"] = 1e-300;
+  expectError(j, "duration", "1e9 steps");
+}
+
+TEST(ScenarioErrors, DuplicateNames) {
+  // Vehicle types and formations are named by their keys: a repeated name is a duplicate key.
+  std::string text = validScenario().dump(2);
+  text.insert(text.find("\"line\""), "\"vee\": [[-1, 1], [-1, -1], [-2, 2], [-2, -2]],\n");
+  expectTextError(text, "formations.vee", "duplicate key");
+  text = validScenario().dump(2);
+  text.insert(text.find("\"aircraft\": {"), "\"aircraft\": {\"u_min\": 1, \"u_max\": 2, \"K_max\": 1, \"length\": 1, \"width\": 1, \"radius\": 1},\n");
+  expectTextError(text, "vehicle_types.aircraft", "duplicate key");
+}
+
+TEST(ScenarioErrors, MeshPathsMustStayInTheAssetsFolder) {
+  for (const char* mesh : {"../aircraft.obj", "meshes/../../secret.obj", "/etc/passwd", "", ".."}) {
+    Json j = validScenario();
+    j["vehicle_types"]["aircraft"]["mesh"] = mesh;
+    expectError(j, "vehicle_types.aircraft.mesh", "relative to the assets folder");
+  }
+  for (const char* mesh : {"aircraft.obj", "meshes/car.obj", "a..b.obj"}) {
+    Json j = validScenario();
+    j["vehicle_types"]["aircraft"]["mesh"] = mesh;
+    EXPECT_EQ(parseScenario(j.dump(), kFile).team.vehicleTypes[0].mesh, mesh);
+  }
+}
+
 TEST(ScenarioErrors, DuplicateKey) {
   std::string text = validScenario().dump(2);
   text.insert(text.find("\"duration\""), "\"dt\": 0.01,\n");

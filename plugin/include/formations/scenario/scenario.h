@@ -12,7 +12,7 @@
 ///     pieces_per_step? integer in [1, 1024], sub-pieces per step where controls vary (switching)
 ///     history_margin?  number > 0, leader history kept beyond the farthest follower, m
 ///     vehicle_types    {"NAME": {u_min > 0, u_max > u_min, K_max > 0, length, width, radius > 0,
-///                                height? > 0, mesh? (string, relative to the assets folder)}}
+///                                height? > 0, mesh? (string, relative to the assets folder, no "..")}}
 ///     leader           {type: NAME, pose: [x, y, heading], virtual?: bool (no body),
 ///                       controller: {kind: "script", segments: [[duration > 0, u > 0, K], ...]}
 ///                                or {kind: "waypoints", targets: [[x, y], ...], loop?: bool,
