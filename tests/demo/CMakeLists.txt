@@ -16,3 +16,8 @@ add_dependencies(formations_demo_render_tests formations_demo)
 formations_add_test(formations_demo_telemetry_tests SOURCES test_telemetry_flags.cpp LIBS nlohmann_json::nlohmann_json)
 target_compile_definitions(formations_demo_telemetry_tests PRIVATE FORMATIONS_DEMO_EXE="$<TARGET_FILE:formations_demo>")
 add_dependencies(formations_demo_telemetry_tests formations_demo)
+# formations_soak (scripts/soak): a 24-hour simulated run without rendering, reporting resident
+# memory every simulated hour and the static formation error. Not a ctest test (minutes of CPU).
+add_executable(formations_soak soak.cpp)
+target_link_libraries(formations_soak PRIVATE Formations::bullet Formations::scenario formations_warnings)
+target_compile_definitions(formations_soak PRIVATE FORMATIONS_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")

@@ -153,7 +153,7 @@ INSTANTIATE_TEST_SUITE_P(
                       CountCase{2.0, {"--every", "30"}, 4},    // steps 0, 30, 60, 90 of 120
                       CountCase{2.0, {"--every", "7"}, 18}));  // ceil(120 / 7)
 
-TEST(DemoRender, SameScenarioTwiceGivesIdenticalFrameBytes) {
+TEST(DemoRender, SameScenarioTwiceGivesIdenticalFrameAndTelemetryBytes) {
   TempDir dir;
   writeFile(dir.path() / "small.json", carScenario(1.5));
   const DemoResult a = runDemo(args({"small.json", "--out", "a", "--frames-only"}), dir.path());
@@ -169,6 +169,10 @@ TEST(DemoRender, SameScenarioTwiceGivesIdenticalFrameBytes) {
   }
   // Frames do change as the team moves.
   EXPECT_FALSE(readFile(fa.front()) == readFile(fa.back()));
+  // And the same run's telemetry is byte-identical too.
+  const std::string ta = readFile(dir.path() / "a" / "telemetry.csv"), tb = readFile(dir.path() / "b" / "telemetry.csv");
+  EXPECT_GT(ta.size(), 1000u);
+  EXPECT_TRUE(ta == tb) << "telemetry differs between two rendered runs";
 }
 
 TEST(DemoRender, BadRenderFlagsExitWith2NamingFlagAndValidValues) {
