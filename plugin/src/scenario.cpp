@@ -29,6 +29,7 @@ namespace {
 using Json = nlohmann::ordered_json;
 
 constexpr double kMaxSteps = 1e9;  // duration/dt beyond this is a typo, not a run
+constexpr double kMaxStepsOverride = 1e12;  // the most "max_steps" may allow
 constexpr const char* kRootPath = "(root)";
 
 std::string join(const std::string& path, const std::string& key) { return path.empty() ? key : path + "." + key; }
@@ -393,15 +394,27 @@ ScheduleEntry Reader::scheduleEntry(const Json& j, const std::string& path, bool
 Scenario Reader::read(const Json& root) {
   keys(root, "", {"name", "dt", "duration", "vehicle_types", "leader", "formations", "followers", "schedule"},
        {"seed", "pieces_per_step", "history_margin", "disturbances", "collision_checking", "reacquire",
-        "assign_slots"});
+        "assign_slots", "max_steps"});
   Scenario sc;
   sc.file = file_;
   sc.name = string(root["name"], "name", "scenario name");
   sc.dt = positive(root["dt"], "dt", "fixed step, s");
   sc.duration = positive(root["duration"], "duration", "simulated time, s");
   const double steps = sc.duration / sc.dt;
-  if (!(steps <= kMaxSteps))
-    fail("duration", "needs " + num(steps) + " steps of dt = " + num(sc.dt) + " s; at most 1e9 steps are allowed");
+  // The step limit catches a duration or dt off by orders of magnitude; "max_steps" moves it.
+  double maxSteps = kMaxSteps;
+  if (root.contains("max_steps")) {
+    const Json& m = root["max_steps"];
+    const double v = m.is_number() ? m.get<double>() : 0.0;
+    if (!m.is_number() || !(v >= 1.0 && v <= kMaxStepsOverride) || v != std::floor(v))
+      fail("max_steps", "must be a whole number of steps from 1 to 1e12 (the default limit is 1e9), got " + describe(m));
+    maxSteps = v;
+  }
+  if (!(steps <= maxSteps))
+    fail("duration", "needs " + num(steps) + " steps of dt = " + num(sc.dt) + " s; at most " +
+                         (root.contains("max_steps") ? num(maxSteps) + " steps (\"max_steps\")"
+                                                     : std::string("1e9 steps (\"max_steps\" up to 1e12 allows more)")) +
+                         " are allowed");
   if (std::llround(steps) < 1) fail("duration", "must cover at least one step of dt = " + num(sc.dt) + " s, got " + num(sc.duration));
   if (root.contains("seed")) {
     const Json& s = root["seed"];

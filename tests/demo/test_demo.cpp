@@ -157,6 +157,8 @@ INSTANTIATE_TEST_SUITE_P(
         BadInput{"HugeCoordinate", "leader.pose[1]", [](Json& j) { j["leader"]["pose"][1] = 1e300; }},
         BadInput{"NegativeDt", "dt", [](Json& j) { j["dt"] = -0.01; }},
         BadInput{"BillionsOfSteps", "duration", [](Json& j) { j["duration"] = 3.2e7; }},  // 1.9e9 steps of 1/60 s
+        BadInput{"BeyondItsOwnStepLimit", "duration", [](Json& j) { j["max_steps"] = 30; }},  // 60 steps
+        BadInput{"BadStepLimit", "max_steps", [](Json& j) { j["max_steps"] = 1e13; }},
         BadInput{"MeshEscapesAssets", "vehicle_types.car.mesh", [](Json& j) { j["vehicle_types"]["car"]["mesh"] = "../../etc/passwd"; }},
         BadInput{"AbsoluteMesh", "vehicle_types.car.mesh", [](Json& j) { j["vehicle_types"]["car"]["mesh"] = "/etc/passwd"; }}),
     [](const ::testing::TestParamInfo<BadInput>& info) { return std::string(info.param.name); });

@@ -264,6 +264,19 @@ TEST(ScenarioErrors, HugeDuration) {
   expectError(j, "duration", "1e9 steps");
   j["duration"] = 0.001;  // less than one step
   expectError(j, "duration", "at least one step");
+  // "max_steps" moves the limit either way.
+  j = validScenario();
+  j["duration"] = 3.2e7;  // 1.92e9 steps of 1/60 s
+  expectError(j, "duration", "\"max_steps\" up to 1e12 allows more");
+  j["max_steps"] = 2000000000;
+  EXPECT_EQ(parseScenario(j.dump(), kFile).steps(), 1920000000);
+  j = validScenario();
+  j["max_steps"] = 100;  // 5 s of 1/60 s are 300 steps
+  expectError(j, "duration", "at most 100 steps (\"max_steps\")");
+  for (const Json& bad : {Json(0), Json(2.5), Json(1e13), Json("1e10"), Json(-5)}) {
+    j["max_steps"] = bad;
+    expectError(j, "max_steps", "from 1 to 1e12");
+  }
 }
 
 TEST(ScenarioErrors, UMinNotPositive) {

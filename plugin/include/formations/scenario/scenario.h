@@ -6,7 +6,8 @@
 /// key given twice; "?" marks optional keys):
 ///
 ///     name             string
-///     dt               number > 0, fixed step, s (Bullet's fixedTimeStep); duration/dt <= 1e9
+///     dt               number > 0, fixed step, s (Bullet's fixedTimeStep); duration/dt <= max_steps
+///     max_steps?       whole number in [1, 1e12], default 1e9: the most steps the run may take
 ///     duration         number > 0, simulated time, s; the run takes round(duration/dt) >= 1 steps
 ///     seed?            integer >= 0
 ///     pieces_per_step? integer in [1, 1024], sub-pieces per step where controls vary (switching)
