@@ -257,6 +257,11 @@ TEST(Demo, UnusableOutputFolderExitsWith2) {
   const DemoResult r2 = runDemo({"small.json", "--out", "a_file"}, dir.path());
   EXPECT_EQ(r2.exitCode, 2);
   EXPECT_NE(r2.err.find("a_file"), std::string::npos) << r2.err;
+  // A folder nobody can write, root included (procfs takes no new entries).
+  const DemoResult r3 = runDemo({"small.json", "--out", "/proc/self/formations_out"}, dir.path());
+  EXPECT_EQ(r3.exitCode, 2);
+  EXPECT_NE(r3.err.find("/proc/self/formations_out"), std::string::npos) << r3.err;
+  EXPECT_EQ(countLines(r3.err), 1u) << r3.err;
 }
 
 TEST(Demo, BuiltInDefaultScenarioRuns) {
