@@ -1,12 +1,14 @@
-# Formations::core: the pure math (simple-car arcs, LeaderPath, control laws, Team). Links Eigen only.
+# Formations::core: the pure math (simple-car arcs, LeaderPath, control laws, Team). Links Eigen
+# and the system's threads (Team's parallel follower updates).
+find_package(Threads REQUIRED)
 add_library(formations_core
   src/arc.cpp src/leader_path.cpp src/admissible.cpp src/leader_controller.cpp
-  src/switching.cpp src/hermite.cpp src/assignment.cpp src/team.cpp)
+  src/switching.cpp src/hermite.cpp src/assignment.cpp src/team.cpp src/worker_pool.cpp)
 add_library(Formations::core ALIAS formations_core)
 set_target_properties(formations_core PROPERTIES EXPORT_NAME core OUTPUT_NAME formations_core)
 target_include_directories(formations_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(formations_core PUBLIC Eigen3::Eigen PRIVATE $<BUILD_INTERFACE:formations_warnings>)
+target_link_libraries(formations_core PUBLIC Eigen3::Eigen Threads::Threads PRIVATE $<BUILD_INTERFACE:formations_warnings>)
 target_compile_features(formations_core PUBLIC cxx_std_17)
 install(TARGETS formations_core EXPORT FormationsTargets)
 install(DIRECTORY include/formations DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -9,6 +9,7 @@
 #include <map>
 #include <cstdio>
 #include <limits>
+#include <thread>
 
 namespace formations {
 namespace {
@@ -47,6 +48,15 @@ void requireCoordinate(double v, const std::string& path, const char* what) {
 // Gauss–Legendre nodes and weights on [0, 1], 3 points (exact for degree 5).
 constexpr double kGaussX[3] = {0.5 - 0.3872983346207417, 0.5, 0.5 + 0.3872983346207417};
 constexpr double kGaussW[3] = {5.0 / 18.0, 8.0 / 18.0, 5.0 / 18.0};
+
+// Chunks per thread of the parallel advance: more than one, so that a thread that starts late
+// (a loaded machine) leaves its share to the others.
+constexpr std::size_t kChunksPerThread = 4;
+constexpr int kMaxThreads = 256;
+
+// Where report() puts the events of the chunk this thread is advancing (nullptr: straight into
+// the team's store). Set only around a chunk of Team::advanceChunk.
+thread_local void* tlsChunkEvents = nullptr;
 
 control::SwitchProfile profileOf(double d0, double d1, const Slot& a, const Slot& b, PProfile pr) {
   return {a.p, a.q, b.p, b.q, d0, d1 - d0, pr == PProfile::kCubic};
@@ -132,6 +142,9 @@ Team::Team(TeamSpec spec) : spec_(std::move(spec)) {
   if (spec_.piecesPerStep < 1 || spec_.piecesPerStep > 1024)
     throw ConfigError("pieces_per_step", "must be an integer in [1, 1024], got " + std::to_string(spec_.piecesPerStep));
   requirePositive(spec_.maxPieceLength, "max_piece_length", "m of leader distance", 1e6, 1e-6);
+  if (spec_.threads < 0 || spec_.threads > kMaxThreads)
+    throw ConfigError("threads", "must be an integer in [0, " + std::to_string(kMaxThreads) +
+                                     "] (0: one per hardware core), got " + std::to_string(spec_.threads));
 
   // --- formations
   const std::size_t n = spec_.followers.size();
@@ -260,9 +273,38 @@ Team::Team(TeamSpec spec) : spec_(std::move(spec)) {
     internal_[i].acquiring = true;
   }
   events_.reserve(kEventCapacity);
+  for (std::size_t i = 0; i < n; ++i) nonStatic_ += internal_[i].acquiring ? 1 : 0;
+  typeOffsets_.resize(spec_.vehicleTypes.size());
+
+  // Threads for the follower advance, only where a step has enough followers to share out.
+  int threads = spec_.threads;
+  if (threads == 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  if (threads > 1 && n >= std::max<std::size_t>(spec_.parallelMinFollowers, 2)) {
+    pool_ = detail::WorkerPool(threads);
+    const std::size_t chunks = std::min(n, kChunksPerThread * static_cast<std::size_t>(pool_.threads()));
+    chunkEvents_.resize(pool_.threads() > 1 ? chunks : 0);
+    for (ChunkEvents& ce : chunkEvents_) ce.events.reserve(256);  // grows (to kEventCapacity at most) only in steps with many events
+  }
 }
 
 void Team::report(EventKind kind, int follower, double a, double b) noexcept {
+  if (tlsChunkEvents) {
+    // Inside a chunk of the parallel advance: kept aside, merged in follower order after the join.
+    ChunkEvents& ce = *static_cast<ChunkEvents*>(tlsChunkEvents);
+    if (ce.events.size() >= kEventCapacity) {
+      ++ce.overflow[static_cast<int>(kind)];
+      return;
+    }
+    Event e;
+    e.kind = kind;
+    e.step = step_;
+    e.t = t_;
+    e.follower = follower;
+    e.value[0] = a;
+    e.value[1] = b;
+    ce.events.push_back(e);
+    return;
+  }
   ++totals_[static_cast<int>(kind)];
   if (events_.size() >= kEventCapacity) {
     ++dropped_;
@@ -444,6 +486,51 @@ void Team::restrictStatic(control::SpeedInterval& iv, std::size_t i, const Slot&
   iv.restrictBy(spec_.vehicleTypes[followers_[i].type].limits, std::min(n1, n2), std::max(n1, n2));
 }
 
+bool Team::clampStaticFast(control::SpeedInterval& iv, double d, double K) noexcept {
+  // Every follower static (none acquiring, none switching, no switch begun this step) and the
+  // curvature the same K under every projection point this step can reach: restrictStatic()
+  // then sees N = 1 − q·K for each follower, and the interval it leaves depends only on the
+  // extreme q of each vehicle type (u_min/N and u_max/N are monotone in q), so O(types).
+  const bool allStatic = nonStatic_ == 0 && acquiringOrder_.empty() && !switchRunning_;
+  if (!allStatic) {
+    offsetsValid_ = false;
+    return false;
+  }
+  if (followers_.empty()) return true;
+  if (!offsetsValid_) {
+    // Recomputed once per stretch of all-static steps: slots change only by a switch or an
+    // acquisition, and either ends the stretch.
+    for (TypeOffsets& t : typeOffsets_) t = TypeOffsets{};
+    staticPMin_ = std::numeric_limits<double>::infinity();
+    staticPMax_ = -staticPMin_;
+    for (std::size_t i = 0; i < followers_.size(); ++i) {
+      const Slot& slot = internal_[i].slot;
+      TypeOffsets& t = typeOffsets_[followers_[i].type];
+      t.qMin = t.any ? std::min(t.qMin, slot.q) : slot.q;
+      t.qMax = t.any ? std::max(t.qMax, slot.q) : slot.q;
+      t.any = true;
+      staticPMin_ = std::min(staticPMin_, slot.p);
+      staticPMax_ = std::max(staticPMax_, slot.p);
+    }
+    offsetsValid_ = true;
+  }
+  // The window [d + min p, dMax + max p) lies on segments of curvature runK_ (appended since
+  // runStart_; before the retained path the prehistory is straight) and on the new segment (K).
+  const double sa = d + staticPMin_;
+  if (K != runK_ || !(sa >= runStart_) || !(sa >= path_.beginS() || runK_ == 0.0)) return false;
+  control::SpeedInterval out = iv;
+  for (std::size_t k = 0; k < typeOffsets_.size(); ++k) {
+    const TypeOffsets& t = typeOffsets_[k];
+    if (!t.any) continue;
+    const double n1 = 1.0 - t.qMin * K, n2 = 1.0 - t.qMax * K;
+    const double nLo = std::min(n1, n2), nHi = std::max(n1, n2);
+    if (!(nLo > 0.0)) return false;  // N <= 0 somewhere: the per-follower path decides
+    out.restrictBy(spec_.vehicleTypes[k].limits, nLo, nHi);
+  }
+  iv = out;
+  return true;
+}
+
 Controls Team::clampLeader(Controls req, double dt) noexcept {
   const control::VehicleLimits& leaderLimits = spec_.vehicleTypes[leaderType_].limits;
   Controls c = req;
@@ -463,7 +550,8 @@ Controls Team::clampLeader(Controls req, double dt) noexcept {
   // this step, whatever the step's length up to the leader's top speed.
   const double d = path_.endS(), dMax = d + leaderLimits.u_max * dt;
   control::SpeedInterval iv{leaderLimits.u_min, leaderLimits.u_max};
-  for (std::size_t i = 0; i < followers_.size(); ++i) {
+  const bool fast = clampStaticFast(iv, d, c.K);
+  for (std::size_t i = 0; i < followers_.size() && !fast; ++i) {
     const Internal& in = internal_[i];
     if (in.acquiring) {
       // A committed curve needs u_L·|H'| inside the limits; the plan sampled |H'| with a
@@ -583,6 +671,56 @@ void Team::advancePieces(std::size_t i, double a, double b, double uL, Fn&& unit
     f.pose = geometry::advanceArc(f.pose, c.K, length);
     f.controls = c;
     if (!lim.admits(c, kLimitSlack)) report(EventKind::kLimitViolation, static_cast<int>(i), c.u, c.K);
+  }
+}
+
+void Team::advanceChunk(void* team, std::size_t chunk) noexcept {
+  Team& t = *static_cast<Team*>(team);
+  ChunkEvents& ce = t.chunkEvents_[chunk];
+  ce.events.clear();
+  ce.overflow.fill(0);
+  ce.nonStatic = 0;
+  const std::size_t n = t.followers_.size(), chunks = t.chunkEvents_.size();
+  const std::size_t begin = chunk * n / chunks, end = (chunk + 1) * n / chunks;
+  tlsChunkEvents = &ce;
+  for (std::size_t i = begin; i < end; ++i) {
+    t.advanceFollower(i, t.job_.dBegin, t.job_.L, t.job_.uL, t.job_.dt);
+    ce.nonStatic += t.internal_[i].acquiring || t.internal_[i].sw.active ? 1 : 0;
+  }
+  tlsChunkEvents = nullptr;
+}
+
+void Team::advanceAll(double dBegin, double L, double uL, double dt) noexcept {
+  // Followers are independent given the leader's path: each advance reads the path, the spec
+  // and its own state and writes only its own state (and events). Chunks run on the pool; their
+  // events are merged in follower order, so the result is the same for any thread count.
+  const std::size_t n = followers_.size();
+  if (chunkEvents_.empty()) {
+    nonStatic_ = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      advanceFollower(i, dBegin, L, uL, dt);
+      nonStatic_ += internal_[i].acquiring || internal_[i].sw.active ? 1 : 0;
+    }
+    return;
+  }
+  job_ = {dBegin, L, uL, dt};
+  pool_.run(&Team::advanceChunk, this, chunkEvents_.size());
+  nonStatic_ = 0;
+  for (const ChunkEvents& ce : chunkEvents_) {
+    for (const Event& e : ce.events) {
+      ++totals_[static_cast<int>(e.kind)];
+      if (events_.size() >= kEventCapacity) {
+        ++dropped_;
+      } else {
+        events_.push_back(e);
+      }
+    }
+    // A chunk overflowed only after kEventCapacity events of its own: the store is full by now.
+    for (std::size_t k = 0; k < ce.overflow.size(); ++k) {
+      totals_[k] += ce.overflow[k];
+      dropped_ += ce.overflow[k];
+    }
+    nonStatic_ += ce.nonStatic;
   }
 }
 
@@ -887,11 +1025,12 @@ Team::PlanResult Team::tryPlan(std::size_t i, bool replan) noexcept {
 
 void Team::updateAcquisitions() noexcept {
   const double d = path_.endS();
+  const bool reacquire = spec_.reacquireDistance > 0.0 || spec_.reacquireHeading > 0.0;
   acquiringOrder_.clear();
   for (std::size_t i = 0; i < followers_.size(); ++i) {
     Internal& in = internal_[i];
     FollowerState& f = followers_[i];
-    if (!in.acquiring && !in.sw.active) {
+    if (reacquire && !in.acquiring && !in.sw.active) {
       const auto [ep, et] = slotError(i);
       if ((spec_.reacquireDistance > 0.0 && ep > spec_.reacquireDistance) ||
           (spec_.reacquireHeading > 0.0 && std::abs(et) > spec_.reacquireHeading)) {
@@ -1006,7 +1145,11 @@ void Team::step(double dt) noexcept {
   }
   const double dBegin = path_.endS(), L = c.u * dt;
   path_.append(c.K, L, c.u);
-  for (std::size_t i = 0; i < followers_.size(); ++i) advanceFollower(i, dBegin, L, c.u, dt);
+  if (c.K != runK_) {
+    runK_ = c.K;
+    runStart_ = dBegin;
+  }
+  advanceAll(dBegin, L, c.u, dt);
 
   if (switchRunning_ && path_.endS() >= switchEnd_) {
     switchRunning_ = false;

@@ -10,6 +10,7 @@
 
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <stdexcept>
@@ -77,6 +78,11 @@ struct TeamSpec {
   double acquireSpeedHeadroom = 0.2;    ///< while a follower waits for a curve the leader keeps below (1 − this)·its u_max, so it can catch up
   double reacquireDistance = 1.0;       ///< a static follower farther than this from its slot re-acquires it, m (<= 0: never)
   double reacquireHeading = 0.1;        ///< ... or whose heading differs by more than this, rad (<= 0: never)
+  /// Threads that advance the followers in parallel each step (0: one per hardware core, 1: none
+  /// besides the caller); the result is bit-identical for every value.
+  int threads = 0;
+  /// Fewest followers for which a step uses those threads; smaller teams run on the calling thread.
+  std::size_t parallelMinFollowers = 512;
 };
 
 /// Bad configuration: names the field (JSON-style path, e.g. `formations.vee[3][1]`) and what
@@ -98,6 +104,43 @@ enum class FollowerMode : std::uint8_t { kStatic, kSwitching, kAcquiring };
 const char* toString(FollowerMode mode) noexcept;
 
 class Team;
+
+namespace detail {
+
+/// A small persistent pool of worker threads that runs the chunks of one job at a time (Team's
+/// parallel follower updates). Copying makes a new pool with as many threads; the destructor
+/// joins them.
+class WorkerPool {
+ public:
+  /// A job: called once for every chunk index in [0, chunks), on any of the threads.
+  using Job = void (*)(void* context, std::size_t chunk) noexcept;
+  /// A pool of `threads` threads in all, the caller of run() included (threads - 1 workers).
+  explicit WorkerPool(int threads = 1);
+  /// A new pool with as many threads as `other`.
+  WorkerPool(const WorkerPool& other);
+  /// Replaces this pool by one with as many threads as `other`.
+  WorkerPool& operator=(const WorkerPool& other);
+  /// Takes over the threads of `other` (which is left with none besides the caller).
+  WorkerPool(WorkerPool&& other) noexcept;
+  /// Takes over the threads of `other`.
+  WorkerPool& operator=(WorkerPool&& other) noexcept;
+  /// Stops and joins the workers.
+  ~WorkerPool();
+  /// Threads that run(), the caller included, spreads chunks over (>= 1).
+  int threads() const noexcept { return threads_; }
+  /// Runs job(context, c) for every chunk c in [0, chunks) and returns when all have finished;
+  /// the caller takes chunks too. Allocates nothing.
+  void run(Job job, void* context, std::size_t chunks) noexcept;
+
+ private:
+  struct State;
+  void start(int threads);
+  void stop() noexcept;
+  std::unique_ptr<State> state_;
+  int threads_ = 1;
+};
+
+}  // namespace detail
 
 /// Checks candidate acquisition curves against the rest of the team before a follower commits
 /// to one (the Bullet adapter implements it with Bullet's collision world).
@@ -199,6 +242,8 @@ class Team {
   std::int64_t clampedSteps() const noexcept { return clampedSteps_; }
   /// Steps in which a curvature lock overrode the leader's requested curvature.
   std::int64_t lockHeldSteps() const noexcept { return lockHeldSteps_; }
+  /// Threads a step spreads the followers over (the caller included; see TeamSpec::threads).
+  int threads() const noexcept { return pool_.threads(); }
   /// Follower control pieces that left their limits (must stay 0).
   std::int64_t limitViolations() const noexcept { return totals_[static_cast<int>(EventKind::kLimitViolation)]; }
 
@@ -239,6 +284,24 @@ class Team {
   };
 
   void report(EventKind kind, int follower, double a = 0.0, double b = 0.0) noexcept;
+  /// Events of one chunk of followers advanced in parallel, merged in follower order after the join.
+  struct ChunkEvents {
+    std::vector<Event> events;                                           ///< the first kEventCapacity
+    std::array<std::int64_t, static_cast<int>(EventKind::kCount)> overflow{};  ///< the rest, by kind
+    std::size_t nonStatic = 0;                                           ///< followers left acquiring or switching
+  };
+  /// Arguments of the step's follower advance, for the chunks run by the pool.
+  struct AdvanceJob {
+    double dBegin = 0.0, L = 0.0, uL = 0.0, dt = 0.0;
+  };
+  /// Smallest and largest static offset q of the followers of one vehicle type, m.
+  struct TypeOffsets {
+    double qMin = 0.0, qMax = 0.0;
+    bool any = false;
+  };
+  static void advanceChunk(void* team, std::size_t chunk) noexcept;
+  void advanceAll(double dBegin, double L, double uL, double dt) noexcept;
+  bool clampStaticFast(control::SpeedInterval& iv, double d, double K) noexcept;
   control::Controls clampLeader(control::Controls request, double dt) noexcept;
   void advanceFollower(std::size_t i, double dBegin, double L, double uL, double dt) noexcept;
   void updateSchedule(double dt) noexcept;
@@ -287,6 +350,15 @@ class Team {
   std::vector<Event> events_;
   std::int64_t dropped_ = 0;
   std::array<std::int64_t, static_cast<int>(EventKind::kCount)> totals_{};
+  detail::WorkerPool pool_;                 ///< threads of the parallel follower advance
+  std::vector<ChunkEvents> chunkEvents_;    ///< one per chunk of the parallel advance
+  AdvanceJob job_;                          ///< arguments of the running parallel advance
+  std::size_t nonStatic_ = 0;               ///< followers acquiring or switching after the last advance
+  double runStart_ = -std::numeric_limits<double>::infinity();  ///< leader arc length (m) since which every appended segment has curvature runK_
+  double runK_ = 0.0;                       ///< curvature of the newest segments, 1/m
+  bool offsetsValid_ = false;               ///< typeOffsets_ describe the current static slots
+  std::vector<TypeOffsets> typeOffsets_;    ///< per vehicle type, over the static followers
+  double staticPMin_ = 0.0, staticPMax_ = 0.0;  ///< range of the static followers' p, m
 };
 
 }  // namespace formations
