@@ -64,6 +64,8 @@ struct Options {
   std::optional<fs::path> out;       ///< none: out/<scenario name>
   formations::demo::RenderSettings render;  ///< frames, plots, video (demo/render_output.h)
   formations::demo::TelemetrySettings telemetry;  ///< --telemetry-every, --telemetry-vehicles (demo/telemetry_output.h)
+  std::optional<int> threads;        ///< --threads: overrides the scenario's "threads"
+  std::string threadsError;          ///< a bad --threads value, reported after parsing
   bool help = false;
 };
 
@@ -82,6 +84,16 @@ const std::vector<Flag>& flags() {
        [](Options& o, const std::string& v) { o.out = fs::path(v); }},
       {"--no-render", nullptr, "no frames and no video: telemetry and summary only (plots with --plots)",
        [](Options& o, const std::string&) { o.render.enabled = false; }},
+      {"--threads", "N", "threads that advance the followers, 0 to 256 (0: one per core; default: the scenario's "
+                         "\"threads\", else 0); telemetry and summary are identical for every N",
+       [](Options& o, const std::string& v) {
+         const bool digits = !v.empty() && v.size() <= 3 && std::all_of(v.begin(), v.end(), [](char c) { return c >= '0' && c <= '9'; });
+         if (!digits || std::stoi(v) > 256) {
+           if (o.threadsError.empty()) o.threadsError = "--threads: must be a whole number from 0 to 256, got '" + v + "'";
+           return;
+         }
+         o.threads = std::stoi(v);
+       }},
       {"--help", nullptr, "print this help and exit", [](Options& o, const std::string&) { o.help = true; }},
     };
     // The render flags (demo/render_output.h), before --help.
@@ -151,6 +163,7 @@ std::optional<std::string> parseArgs(int argc, char** argv, Options& o) {
     }
     flag->apply(o, value);
   }
+  if (!o.threadsError.empty()) return o.threadsError;
   return formations::demo::validate(o.render);
 }
 
@@ -254,6 +267,7 @@ int run(const Options& options) {
     std::fprintf(stderr, "%s: %s\n", kProgram, e.what());
     return kExitUsage;
   }
+  if (options.threads) sc.team.threads = *options.threads;
   if (const auto error = formations::demo::checkSelection(options.telemetry.vehicles, sc.team.followers.size())) {
     std::fprintf(stderr, "%s: %s\n", kProgram, error->c_str());
     return kExitUsage;

@@ -384,7 +384,7 @@ ScheduleEntry Reader::scheduleEntry(const Json& j, const std::string& path, bool
 Scenario Reader::read(const Json& root) {
   keys(root, "", {"name", "dt", "duration", "vehicle_types", "leader", "formations", "followers", "schedule"},
        {"seed", "pieces_per_step", "history_margin", "disturbances", "collision_checking", "reacquire",
-        "assign_slots"});
+        "assign_slots", "threads", "parallel_min_followers"});
   Scenario sc;
   sc.file = file_;
   sc.name = string(root["name"], "name", "scenario name");
@@ -405,6 +405,18 @@ Scenario Reader::read(const Json& root) {
     if (!s.is_number_integer() || s.get<std::int64_t>() < 1 || s.get<std::int64_t>() > 1024)
       fail("pieces_per_step", "must be an integer in [1, 1024] (sub-pieces per step while switching), got " + describe(s));
     team.piecesPerStep = static_cast<int>(s.get<std::int64_t>());
+  }
+  if (root.contains("threads")) {
+    const Json& s = root["threads"];
+    if (!s.is_number_integer() || s.get<std::int64_t>() < 0 || s.get<std::int64_t>() > 256)
+      fail("threads", "must be an integer in [0, 256] (threads that advance the followers; 0: one per hardware core), got " + describe(s));
+    team.threads = static_cast<int>(s.get<std::int64_t>());
+  }
+  if (root.contains("parallel_min_followers")) {
+    const Json& s = root["parallel_min_followers"];
+    if (!s.is_number_unsigned() || s.get<std::uint64_t>() < 1 || s.get<std::uint64_t>() > 1000000000)
+      fail("parallel_min_followers", "must be an integer in [1, 1e9] (fewest followers for which a step uses the threads), got " + describe(s));
+    team.parallelMinFollowers = static_cast<std::size_t>(s.get<std::uint64_t>());
   }
   if (root.contains("history_margin"))
     team.historyMargin = positive(root["history_margin"], "history_margin", "leader history kept beyond the farthest follower, m");

@@ -16,3 +16,7 @@ add_dependencies(formations_demo_render_tests formations_demo)
 formations_add_test(formations_demo_telemetry_tests SOURCES test_telemetry_flags.cpp LIBS nlohmann_json::nlohmann_json)
 target_compile_definitions(formations_demo_telemetry_tests PRIVATE FORMATIONS_DEMO_EXE="$<TARGET_FILE:formations_demo>")
 add_dependencies(formations_demo_telemetry_tests formations_demo)
+# --threads through the real binary: identical output for every thread count.
+formations_add_test(formations_demo_threads_tests SOURCES test_threads.cpp LIBS nlohmann_json::nlohmann_json)
+target_compile_definitions(formations_demo_threads_tests PRIVATE FORMATIONS_DEMO_EXE="$<TARGET_FILE:formations_demo>")
+add_dependencies(formations_demo_threads_tests formations_demo)

@@ -11,6 +11,10 @@
 ///     seed?            integer >= 0
 ///     pieces_per_step? integer in [1, 1024], sub-pieces per step where controls vary (switching)
 ///     history_margin?  number > 0, leader history kept beyond the farthest follower, m
+///     threads?         integer in [0, 256], threads that advance the followers (0, the default: one
+///                      per hardware core); results are bit-identical for every value
+///     parallel_min_followers? integer in [1, 1e9], fewest followers for which a step uses those
+///                      threads (default 512; smaller teams run on the calling thread)
 ///     vehicle_types    {"NAME": {u_min > 0, u_max > u_min, K_max > 0, length, width, radius > 0,
 ///                                height? > 0, mesh? (string, relative to the assets folder)}}
 ///     leader           {type: NAME, pose: [x, y, heading], virtual?: bool (no body),
