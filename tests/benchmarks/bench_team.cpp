@@ -44,6 +44,27 @@ void BM_FollowerStatic(benchmark::State& state) {
 }
 BENCHMARK(BM_FollowerStatic)->Arg(100)->Arg(1000)->Arg(10000)->Arg(100000)->Unit(benchmark::kMicrosecond);
 
+// BM_FollowerStatic with the followers advanced on `threads` threads (Team::setThreads; teams
+// under 512 followers run on one whatever is asked), timed by the wall clock: the speed-up of 2
+// threads over 1 at each n, meaningful on an otherwise idle machine only.
+void BM_FollowerStaticThreads(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  Team team(warmStaticTeam(n, Layout::kTiled));
+  team.setThreads(static_cast<int>(state.range(1)));
+  const std::int64_t allocs = allocations();
+  for (auto _ : state) team.step(kDt);
+  state.counters["allocs_per_step"] = static_cast<double>(allocations() - allocs) / static_cast<double>(state.iterations());
+  checkClean(state, team);
+  state.SetItemsProcessed(state.iterations() * n);
+  state.counters["per_follower"] = perItem(n);
+  state.counters["threads_used"] = team.threads();
+}
+BENCHMARK(BM_FollowerStaticThreads)
+    ->ArgsProduct({{1000, 10000, 100000}, {1, 2}})
+    ->ArgNames({"n", "threads"})
+    ->UseRealTime()
+    ->Unit(benchmark::kMicrosecond);
+
 // ------------------------------------------------------------------------------ switching
 
 // A warmed team of n followers switching from the grid to its mirror image over 1000 km of

@@ -52,7 +52,7 @@ void reportWorld(benchmark::State& state, World& w) {
   state.counters["contact_pairs_total"] = static_cast<double>(contacts);
 }
 
-enum class Mode { kBare, kFormation, kBareTeams, kTeams, kBarePredict, kFormationPredict };
+enum class Mode { kBare, kFormation, kBareTeams, kTeams, kBarePredict, kFormationPredict, kFormationThreads2 };
 
 std::unique_ptr<World> makeWorld(Mode mode, int n) {
   switch (mode) {
@@ -70,6 +70,7 @@ std::unique_ptr<World> makeWorld(Mode mode, int n) {
       return bareWorld(n, o);
     }
     case Mode::kFormationPredict: return formationWorld(n, Broadphase::kDbvtPredict);
+    case Mode::kFormationThreads2: return formationWorld(n, Broadphase::kDbvt, 2);
   }
   return nullptr;
 }
@@ -92,6 +93,10 @@ BENCHMARK_CAPTURE(BM_WorldStep, teams, Mode::kTeams)->FORMATIONS_WORLD_SIZES;
 // The same two worlds with the dbvt's velocity prediction (the best broadphase setting below).
 BENCHMARK_CAPTURE(BM_WorldStep, bare_predict, Mode::kBarePredict)->FORMATIONS_WORLD_SIZES;
 BENCHMARK_CAPTURE(BM_WorldStep, formation_predict, Mode::kFormationPredict)->FORMATIONS_WORLD_SIZES;
+// formation/N with the team's followers advanced on 2 threads. Timed by the wall clock (the
+// other thread's CPU time is not this thread's): compare with the real_time of bare/N and of
+// formation/N in the JSON, and only on an otherwise idle machine.
+BENCHMARK_CAPTURE(BM_WorldStep, formation_threads2, Mode::kFormationThreads2)->FORMATIONS_WORLD_SIZES->UseRealTime();
 
 // ------------------------------------------------------------------------------ interleaved
 

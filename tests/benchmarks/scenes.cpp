@@ -168,6 +168,7 @@ TeamSpec staticSpec(int n, Layout layout, const geometry::Pose2& leader) {
   s.formations = {grid("grid", n, layout)};
   s.followers.assign(static_cast<std::size_t>(n), FollowerSpec{"car", std::nullopt});
   s.schedule = {{0.0, "grid", 0.0, PProfile::kCubic}};
+  s.threads = 1;  // benchmarks that use more say so (Team::setThreads)
   return s;
 }
 
@@ -231,9 +232,11 @@ std::unique_ptr<World> bareWorld(int n, const BareOptions& options) {
   return w;
 }
 
-std::unique_ptr<World> formationWorld(int n, Broadphase broadphase) {
+std::unique_ptr<World> formationWorld(int n, Broadphase broadphase, int threads) {
   std::unique_ptr<World> w = emptyWorld(broadphase, n);
-  auto action = std::make_unique<bullet::FormationAction>(*w->world, std::make_unique<Team>(warmStaticTeam(n - 1, Layout::kGrid)));
+  auto team = std::make_unique<Team>(warmStaticTeam(n - 1, Layout::kGrid));
+  team->setThreads(threads);
+  auto action = std::make_unique<bullet::FormationAction>(*w->world, std::move(team));
   w->world->addAction(action.get());
   w->actions.push_back(std::move(action));
   w->vehicles = static_cast<std::size_t>(n);

@@ -53,7 +53,7 @@ VehicleType fastCar();
 /// A leader that drives straight at 11 m/s.
 std::shared_ptr<control::LeaderController> straightLeader();
 
-/// A team of n static followers in grid(n, layout), the leader at `leader`, weaving.
+/// A team of n static followers in grid(n, layout), the leader at `leader`, weaving; one thread.
 TeamSpec staticSpec(int n, Layout layout, const geometry::Pose2& leader = {});
 /// A copy of `team` stepped until its leader history reaches its steady length (every follower
 /// on recorded path, the oldest segments being trimmed), so that lookups cost what they cost in
@@ -112,8 +112,9 @@ struct BareOptions {
 /// n kinematic 4 m x 2 m boxes in group kVehicleGroup, moved at 11 m/s along their start heading
 /// by a trivial action that writes what FormationAction writes (both transforms, both velocities).
 std::unique_ptr<World> bareWorld(int n, const BareOptions& options = {});
-/// One FormationAction driving a warmed-up team of n − 1 followers (n bodies with the leader).
-std::unique_ptr<World> formationWorld(int n, Broadphase broadphase = Broadphase::kDbvt);
+/// One FormationAction driving a warmed-up team of n − 1 followers (n bodies with the leader),
+/// whose steps use `threads` threads (Team::setThreads).
+std::unique_ptr<World> formationWorld(int n, Broadphase broadphase = Broadphase::kDbvt, int threads = 1);
 /// n / 50 FormationActions, each a warmed-up team of 49 followers, teams side by side.
 std::unique_ptr<World> formationTeamsWorld(int n);
 

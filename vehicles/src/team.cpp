@@ -142,9 +142,7 @@ Team::Team(TeamSpec spec) : spec_(std::move(spec)) {
   if (spec_.piecesPerStep < 1 || spec_.piecesPerStep > 1024)
     throw ConfigError("pieces_per_step", "must be an integer in [1, 1024], got " + std::to_string(spec_.piecesPerStep));
   requirePositive(spec_.maxPieceLength, "max_piece_length", "m of leader distance", 1e6, 1e-6);
-  if (spec_.threads < 0 || spec_.threads > kMaxThreads)
-    throw ConfigError("threads", "must be an integer in [0, " + std::to_string(kMaxThreads) +
-                                     "] (0: one per hardware core), got " + std::to_string(spec_.threads));
+  if (spec_.threads < 0 || spec_.threads > kMaxThreads) setThreads(spec_.threads);  // throws, naming the field
 
   // --- formations
   const std::size_t n = spec_.followers.size();
@@ -276,15 +274,22 @@ Team::Team(TeamSpec spec) : spec_(std::move(spec)) {
   for (std::size_t i = 0; i < n; ++i) nonStatic_ += internal_[i].acquiring ? 1 : 0;
   typeOffsets_.resize(spec_.vehicleTypes.size());
 
-  // Threads for the follower advance, only where a step has enough followers to share out.
-  int threads = spec_.threads;
+  setThreads(spec_.threads);
+}
+
+void Team::setThreads(int threads) {
+  if (threads < 0 || threads > kMaxThreads)
+    throw ConfigError("threads", "must be an integer in [0, " + std::to_string(kMaxThreads) +
+                                     "] (0: one per hardware core), got " + std::to_string(threads));
+  spec_.threads = threads;
   if (threads == 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  if (threads > 1 && n >= std::max<std::size_t>(spec_.parallelMinFollowers, 2)) {
-    pool_ = detail::WorkerPool(threads);
-    const std::size_t chunks = std::min(n, kChunksPerThread * static_cast<std::size_t>(pool_.threads()));
-    chunkEvents_.resize(pool_.threads() > 1 ? chunks : 0);
-    for (ChunkEvents& ce : chunkEvents_) ce.events.reserve(256);  // grows (to kEventCapacity at most) only in steps with many events
-  }
+  // Threads only where a step has enough followers to share out.
+  const std::size_t n = followers_.size();
+  if (threads <= 1 || n < std::max<std::size_t>(spec_.parallelMinFollowers, 2)) threads = 1;
+  if (threads != pool_.threads()) pool_ = detail::WorkerPool(threads);
+  const std::size_t chunks = std::min(n, kChunksPerThread * static_cast<std::size_t>(pool_.threads()));
+  chunkEvents_.resize(pool_.threads() > 1 ? chunks : 0);
+  for (ChunkEvents& ce : chunkEvents_) ce.events.reserve(256);  // grows (to kEventCapacity at most) only in steps with many events
 }
 
 void Team::report(EventKind kind, int follower, double a, double b) noexcept {

@@ -244,6 +244,10 @@ class Team {
   std::int64_t lockHeldSteps() const noexcept { return lockHeldSteps_; }
   /// Threads a step spreads the followers over (the caller included; see TeamSpec::threads).
   int threads() const noexcept { return pool_.threads(); }
+  /// Sets the threads a step spreads the followers over (0: one per hardware core; teams smaller
+  /// than TeamSpec::parallelMinFollowers use one); results do not change. Throws ConfigError
+  /// outside [0, 256].
+  void setThreads(int threads);
   /// Follower control pieces that left their limits (must stay 0).
   std::int64_t limitViolations() const noexcept { return totals_[static_cast<int>(EventKind::kLimitViolation)]; }
 
