@@ -69,6 +69,22 @@ TEST(Arc, SincIsSmoothThroughZero) {
   EXPECT_NEAR(fg::sinc(1e-300), 1.0, 0.0);
 }
 
+TEST(Arc, SincIsWithinAnUlpOfExtendedPrecision) {
+  // sin(x)/x in long double (64-bit mantissa) as the truth, over the range where sinc uses its
+  // series, across the switch to sin(x)/x and beyond.
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> small(-0.1, 0.1), wide(-3.0, 3.0);
+  auto check = [](double x) {
+    const long double xl = x;
+    const double truth = static_cast<double>(std::sin(xl) / xl);
+    ASSERT_LE(std::abs(fg::sinc(x) - truth), 1.2e-16) << "x = " << x;  // one ulp of values near 1
+  };
+  for (int k = 0; k < 100000; ++k) check(small(rng));
+  for (int k = 0; k < 10000; ++k) check(wide(rng));
+  for (double x : {0.0999999999, 0.1, 0.1000000001, -0.1, 1e-4, 9.99e-5})
+    if (x != 0.0) check(x);
+}
+
 TEST(Angle, WrapIntoHalfOpenInterval) {
   const double pi = 3.14159265358979323846;
   EXPECT_DOUBLE_EQ(fg::wrapAngle(pi), pi);

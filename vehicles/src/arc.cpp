@@ -5,11 +5,12 @@
 namespace formations::geometry {
 
 double sinc(double x) noexcept {
-  // Taylor series below the point where sin(x)/x loses digits; 1 − x²/6 + x⁴/120 is exact to
-  // double precision for |x| < 1e-4 (the next term is below 1e-22).
-  if (std::abs(x) < 1e-4) {
+  // Below 0.1 (every arc a step drives: |K·L| is a few hundredths) its Taylor series to x⁸,
+  // whose next term is below 2.5e-18: as exact as sin(x)/x, at a fraction of a sin call, and
+  // without sin(x)/x's loss of digits near 0.
+  if (std::abs(x) < 0.1) {
     const double x2 = x * x;
-    return 1.0 - x2 / 6.0 + x2 * x2 / 120.0;
+    return 1.0 + x2 * (-1.0 / 6.0 + x2 * (1.0 / 120.0 + x2 * (-1.0 / 5040.0 + x2 * (1.0 / 362880.0))));
   }
   return std::sin(x) / x;
 }

@@ -269,6 +269,7 @@ Team::Team(TeamSpec spec) : spec_(std::move(spec)) {
     followers_[i].controls = {std::clamp(leaderControls_.u, lim.u_min, lim.u_max), 0.0};
     followers_[i].mode = FollowerMode::kAcquiring;
     internal_[i].acquiring = true;
+    internal_[i].exact = false;
   }
   events_.reserve(kEventCapacity);
   for (std::size_t i = 0; i < n; ++i) nonStatic_ += internal_[i].acquiring ? 1 : 0;
@@ -491,11 +492,14 @@ void Team::restrictStatic(control::SpeedInterval& iv, std::size_t i, const Slot&
   iv.restrictBy(spec_.vehicleTypes[followers_[i].type].limits, std::min(n1, n2), std::max(n1, n2));
 }
 
-bool Team::clampStaticFast(control::SpeedInterval& iv, double d, double K) noexcept {
-  // Every follower static (none acquiring, none switching, no switch begun this step) and the
-  // curvature the same K under every projection point this step can reach: restrictStatic()
-  // then sees N = 1 − q·K for each follower, and the interval it leaves depends only on the
-  // extreme q of each vehicle type (u_min/N and u_max/N are monotone in q), so O(types).
+bool Team::clampStaticFast(control::SpeedInterval& iv, double d, double dMax, double K) noexcept {
+  // Every follower static (none acquiring, none switching, no switch begun this step): the
+  // interval restrictStatic() leaves for one follower depends on its vehicle type, its q and
+  // the curvatures under [d + p, dMax + p]. For followers that share p and type (a row) the
+  // curvatures are the same, and the interval depends only on the row's extreme q (u_min/N and
+  // u_max/N are monotone in q for each curvature, and N = 1 − q·K is), so the bound is found
+  // per row, bit for bit as the per-follower loop would find it. Where the curvature is the
+  // same K under the whole formation, per vehicle type.
   const bool allStatic = nonStatic_ == 0 && acquiringOrder_.empty() && !switchRunning_;
   if (!allStatic) {
     offsetsValid_ = false;
@@ -508,6 +512,7 @@ bool Team::clampStaticFast(control::SpeedInterval& iv, double d, double K) noexc
     for (TypeOffsets& t : typeOffsets_) t = TypeOffsets{};
     staticPMin_ = std::numeric_limits<double>::infinity();
     staticPMax_ = -staticPMin_;
+    rowOffsets_.clear();
     for (std::size_t i = 0; i < followers_.size(); ++i) {
       const Slot& slot = internal_[i].slot;
       TypeOffsets& t = typeOffsets_[followers_[i].type];
@@ -516,21 +521,55 @@ bool Team::clampStaticFast(control::SpeedInterval& iv, double d, double K) noexc
       t.any = true;
       staticPMin_ = std::min(staticPMin_, slot.p);
       staticPMax_ = std::max(staticPMax_, slot.p);
+      rowOffsets_.push_back({slot.p, followers_[i].type, slot.q, slot.q, std::numeric_limits<geometry::LeaderPath::Index>::min()});
     }
+    std::sort(rowOffsets_.begin(), rowOffsets_.end(), [](const RowOffsets& a, const RowOffsets& b) {
+      return a.p != b.p ? a.p < b.p : a.type != b.type ? a.type < b.type : a.qMin < b.qMin;
+    });
+    std::size_t rows = 0;
+    for (const RowOffsets& r : rowOffsets_) {
+      if (rows > 0 && rowOffsets_[rows - 1].p == r.p && rowOffsets_[rows - 1].type == r.type) {
+        rowOffsets_[rows - 1].qMax = r.qMax;  // sorted by q within the row
+      } else {
+        rowOffsets_[rows++] = r;
+      }
+    }
+    rowOffsets_.resize(rows);
     offsetsValid_ = true;
   }
+  control::SpeedInterval out = iv;
   // The window [d + min p, dMax + max p) lies on segments of curvature runK_ (appended since
   // runStart_; before the retained path the prehistory is straight) and on the new segment (K).
   const double sa = d + staticPMin_;
-  if (K != runK_ || !(sa >= runStart_) || !(sa >= path_.beginS() || runK_ == 0.0)) return false;
-  control::SpeedInterval out = iv;
-  for (std::size_t k = 0; k < typeOffsets_.size(); ++k) {
-    const TypeOffsets& t = typeOffsets_[k];
-    if (!t.any) continue;
-    const double n1 = 1.0 - t.qMin * K, n2 = 1.0 - t.qMax * K;
-    const double nLo = std::min(n1, n2), nHi = std::max(n1, n2);
-    if (!(nLo > 0.0)) return false;  // N <= 0 somewhere: the per-follower path decides
-    out.restrictBy(spec_.vehicleTypes[k].limits, nLo, nHi);
+  if (K == runK_ && sa >= runStart_ && (sa >= path_.beginS() || runK_ == 0.0)) {
+    for (std::size_t k = 0; k < typeOffsets_.size(); ++k) {
+      const TypeOffsets& t = typeOffsets_[k];
+      if (!t.any) continue;
+      const double n1 = 1.0 - t.qMin * K, n2 = 1.0 - t.qMax * K;
+      const double nLo = std::min(n1, n2), nHi = std::max(n1, n2);
+      if (!(nLo > 0.0)) return false;  // N <= 0 somewhere: the per-follower path decides
+      out.restrictBy(spec_.vehicleTypes[k].limits, nLo, nHi);
+    }
+    iv = out;
+    return true;
+  }
+  for (RowOffsets& r : rowOffsets_) {
+    // As restrictStatic(), once per row.
+    const double ra = d + r.p, rb = dMax + r.p;
+    double kLo = std::numeric_limits<double>::infinity(), kHi = -kLo;
+    if (rb > d) kLo = kHi = K;
+    r.cursor = path_.find(ra, r.cursor);
+    for (auto j = r.cursor; j < path_.endIndex(); ++j) {
+      const geometry::PathSegment seg = path_.segment(j);
+      if (j >= path_.firstIndex() && seg.s0 >= rb) break;
+      kLo = std::min(kLo, seg.K);
+      kHi = std::max(kHi, seg.K);
+    }
+    const double a1 = 1.0 - r.qMin * kLo, a2 = 1.0 - r.qMin * kHi;
+    const double b1 = 1.0 - r.qMax * kLo, b2 = 1.0 - r.qMax * kHi;
+    const double nLo = std::min(std::min(a1, a2), std::min(b1, b2)), nHi = std::max(std::max(a1, a2), std::max(b1, b2));
+    if (!(nLo > 0.0)) return false;
+    out.restrictBy(spec_.vehicleTypes[r.type].limits, nLo, nHi);
   }
   iv = out;
   return true;
@@ -555,7 +594,7 @@ Controls Team::clampLeader(Controls req, double dt) noexcept {
   // this step, whatever the step's length up to the leader's top speed.
   const double d = path_.endS(), dMax = d + leaderLimits.u_max * dt;
   control::SpeedInterval iv{leaderLimits.u_min, leaderLimits.u_max};
-  const bool fast = clampStaticFast(iv, d, c.K);
+  const bool fast = clampStaticFast(iv, d, dMax, c.K);
   for (std::size_t i = 0; i < followers_.size() && !fast; ++i) {
     const Internal& in = internal_[i];
     if (in.acquiring) {
@@ -636,6 +675,7 @@ void Team::advanceStaticRange(std::size_t i, const Slot& slot, double da, double
         // Safe command: keep the previous controls rather than stop or reverse.
         report(EventKind::kSpeedRatioNonPositive, static_cast<int>(i), seg.K, slot.q);
         f.pose = geometry::advanceArc(f.pose, f.controls.K, f.controls.u * len / uL);
+        in.exact = false;
       }
     }
     s = e;
@@ -733,6 +773,9 @@ void Team::advanceFollower(std::size_t i, double dBegin, double L, double uL, do
   Internal& in = internal_[i];
   FollowerState& f = followers_[i];
   const double dEnd = dBegin + L;
+  // Curves and switches are followed to second order, not exactly: from then on the
+  // reacquire check watches this follower.
+  if (in.acquiring || in.sw.active) in.exact = false;
   if (in.acquiring) {
     advanceAcquiring(i, dBegin, L, uL, dt);
     return;
@@ -939,6 +982,7 @@ void Team::disturb(std::size_t i, double dx, double dy, double dtheta) noexcept 
   followers_[i].pose.x += dx;
   followers_[i].pose.y += dy;
   followers_[i].pose.theta += dtheta;
+  internal_[i].exact = false;
   report(EventKind::kDisturbed, static_cast<int>(i), dx, dy);
 }
 
@@ -1035,7 +1079,8 @@ void Team::updateAcquisitions() noexcept {
   for (std::size_t i = 0; i < followers_.size(); ++i) {
     Internal& in = internal_[i];
     FollowerState& f = followers_[i];
-    if (reacquire && !in.acquiring && !in.sw.active) {
+    // A follower that has driven only exact Eq. 9 arcs from its slot is in it (to rounding).
+    if (reacquire && !in.exact && !in.acquiring && !in.sw.active) {
       const auto [ep, et] = slotError(i);
       if ((spec_.reacquireDistance > 0.0 && ep > spec_.reacquireDistance) ||
           (spec_.reacquireHeading > 0.0 && std::abs(et) > spec_.reacquireHeading)) {

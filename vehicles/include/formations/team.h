@@ -264,6 +264,7 @@ class Team {
     Switch sw;       // switch plan, when switching
     double qMin = 1.0, qMax = 1.0;  // range of Q (Eq. 6) over the switch
     bool acquiring = false;         // on a Hermite curve, approaching, or waiting for one
+    bool exact = true;              // static in its slot since the start, never disturbed: it cannot be off its slot
     bool planned = false;           // `plan` is committed
     bool episodeReported = false;   // no-projection / infeasible already reported
     bool conflictReported = false;  // an unresolved conflict already reported
@@ -303,9 +304,17 @@ class Team {
     double qMin = 0.0, qMax = 0.0;
     bool any = false;
   };
+  /// Static followers of one vehicle type at one p (a row): their q range, m, and a cursor into
+  /// the leader's path at the row's projection point.
+  struct RowOffsets {
+    double p = 0.0;
+    int type = 0;
+    double qMin = 0.0, qMax = 0.0;
+    geometry::LeaderPath::Index cursor = 0;
+  };
   static void advanceChunk(void* team, std::size_t chunk) noexcept;
   void advanceAll(double dBegin, double L, double uL, double dt) noexcept;
-  bool clampStaticFast(control::SpeedInterval& iv, double d, double K) noexcept;
+  bool clampStaticFast(control::SpeedInterval& iv, double d, double dMax, double K) noexcept;
   control::Controls clampLeader(control::Controls request, double dt) noexcept;
   void advanceFollower(std::size_t i, double dBegin, double L, double uL, double dt) noexcept;
   void updateSchedule(double dt) noexcept;
@@ -362,6 +371,7 @@ class Team {
   double runK_ = 0.0;                       ///< curvature of the newest segments, 1/m
   bool offsetsValid_ = false;               ///< typeOffsets_ describe the current static slots
   std::vector<TypeOffsets> typeOffsets_;    ///< per vehicle type, over the static followers
+  std::vector<RowOffsets> rowOffsets_;      ///< per (p, vehicle type), over the static followers, by p
   double staticPMin_ = 0.0, staticPMax_ = 0.0;  ///< range of the static followers' p, m
 };
 
