@@ -8,6 +8,7 @@
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <map>
 #include <random>
@@ -64,6 +65,37 @@ BENCHMARK(BM_FollowerStaticThreads)
     ->ArgNames({"n", "threads"})
     ->UseRealTime()
     ->Unit(benchmark::kMicrosecond);
+
+// Two copies of the warmed team, one stepped on 1 thread and one on 2, alternately, each step
+// timed by the wall clock: the speed-up of the second thread under the same machine load.
+void BM_FollowerStaticThreadsInterleaved(benchmark::State& state) {
+  using Clock = std::chrono::steady_clock;
+  const int n = static_cast<int>(state.range(0));
+  Team one(warmStaticTeam(n, Layout::kTiled)), two(one);
+  one.setThreads(1);
+  two.setThreads(2);
+  double tOne = 0.0, tTwo = 0.0;
+  for (auto _ : state) {
+    const Clock::time_point t0 = Clock::now();
+    one.step(kDt);
+    const Clock::time_point t1 = Clock::now();
+    two.step(kDt);
+    tTwo += std::chrono::duration<double>(Clock::now() - t1).count();
+    tOne += std::chrono::duration<double>(t1 - t0).count();
+  }
+  checkClean(state, one);
+  checkClean(state, two);
+  // The two copies drive the same steps: their followers must agree bit for bit.
+  for (std::size_t i = 0; i < one.followers().size(); ++i)
+    if (one.followers()[i].pose.x != two.followers()[i].pose.x || one.followers()[i].pose.y != two.followers()[i].pose.y)
+      state.SkipWithError("1 and 2 threads disagree");
+  const double steps = static_cast<double>(state.iterations());
+  state.counters["wall_per_follower_1"] = tOne / steps / n;
+  state.counters["wall_per_follower_2"] = tTwo / steps / n;
+  state.counters["speedup"] = tOne / tTwo;
+  state.counters["threads_used"] = two.threads();
+}
+BENCHMARK(BM_FollowerStaticThreadsInterleaved)->Arg(1000)->Arg(10000)->Arg(100000)->Unit(benchmark::kMicrosecond);
 
 // ------------------------------------------------------------------------------ switching
 

@@ -7,6 +7,7 @@
 
 #include <benchmark/benchmark.h>
 
+#include <chrono>
 #include <ctime>
 #include <functional>
 #include <string>
@@ -137,6 +138,38 @@ void BM_WorldStepInterleaved(benchmark::State& state) {
   state.counters["formation_Hz"] = steps / tFormation;
 }
 BENCHMARK(BM_WorldStepInterleaved)->FORMATIONS_WORLD_SIZES;
+
+// formation/N with the team on 1 thread and on 2 threads, stepped alternately, each step timed
+// by the wall clock (both see the same machine load): the speed-up of the whole world step.
+void BM_WorldStepThreadsInterleaved(benchmark::State& state) {
+  using Clock = std::chrono::steady_clock;
+  const int n = static_cast<int>(state.range(0));
+  static int builtFor = -1;
+  static std::unique_ptr<World> one, two;
+  if (builtFor != n) {
+    one.reset();
+    two.reset();
+    one = formationWorld(n, Broadphase::kDbvt, 1);
+    two = formationWorld(n, Broadphase::kDbvt, 2);
+    settle(*one);
+    settle(*two);
+    builtFor = n;
+  }
+  double tOne = 0.0, tTwo = 0.0;
+  for (auto _ : state) {
+    const Clock::time_point t0 = Clock::now();
+    one->step();
+    const Clock::time_point t1 = Clock::now();
+    two->step();
+    tTwo += std::chrono::duration<double>(Clock::now() - t1).count();
+    tOne += std::chrono::duration<double>(t1 - t0).count();
+  }
+  const double steps = static_cast<double>(state.iterations());
+  state.counters["wall_Hz_1"] = steps / tOne;
+  state.counters["wall_Hz_2"] = steps / tTwo;
+  state.counters["speedup"] = tOne / tTwo;
+}
+BENCHMARK(BM_WorldStepThreadsInterleaved)->Arg(10000)->Arg(100000)->Unit(benchmark::kMillisecond);
 
 // ------------------------------------------------------------------------------ broadphase
 

@@ -79,6 +79,41 @@ def main():
         print("| " + " | ".join(row) + " |")
     print()
 
+    threaded = [(m, b) for name, b in runs.items()
+                for m in [re.match(r"BM_FollowerStaticThreads/n:(\d+)/threads:(\d+)/real_time$", name)] if m and b]
+    if threaded:
+        print("| static followers, wall clock | followers | threads | wall ns per follower | M updates/s | speed-up over 1 thread |")
+        print("| --- | ---: | ---: | ---: | ---: | ---: |")
+        for m, b in threaded:
+            one = get(f"BM_FollowerStaticThreads/n:{m.group(1)}/threads:1/real_time")
+            t = b["per_follower"]
+            up = f"{one['per_follower'] / t:.2f}" if one else "–"
+            print(f"| static | {m.group(1)} | {m.group(2)} | {ns(t)} | {1e-6 / t:.2f} | {up} |")
+        print()
+    for name, b in runs.items():
+        m = re.match(r"BM_(FollowerStatic|WorldStep)ThreadsInterleaved/(\d+)$", name)
+        if m and b:
+            if m.group(1) == "FollowerStatic":
+                print(f"| static followers, 1 vs 2 threads interleaved | {m.group(2)} | wall ns per follower "
+                      f"{ns(b['wall_per_follower_1'])} vs {ns(b['wall_per_follower_2'])} | speed-up {b['speedup']:.2f} |")
+            else:
+                print(f"| world step, 1 vs 2 threads interleaved | {m.group(2)} | wall Hz "
+                      f"{b['wall_Hz_1']:.1f} vs {b['wall_Hz_2']:.1f} | speed-up {b['speedup']:.2f} |")
+    print()
+    wall = [n for n in sizes if get(f"BM_WorldStep/formation_threads2/{n}/real_time")]
+    if wall:
+        print("| world step, wall clock, N | bare ms | formation ms (1 thread) | formation ms (2 threads) | ratio 1 thread | ratio 2 threads | Hz 2 threads |")
+        print("| ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
+        for n in wall:
+            b, f1, f2 = get(f"BM_WorldStep/bare/{n}"), get(f"BM_WorldStep/formation/{n}"), get(f"BM_WorldStep/formation_threads2/{n}/real_time")
+            def ms(x):
+                return x["real_time"] * {"ns": 1e-6, "us": 1e-3, "ms": 1.0, "s": 1e3}[x["time_unit"]] if x else None
+            tb, t1, t2 = ms(b), ms(f1), ms(f2)
+            cell = lambda v: f"{v:.3g}" if v is not None else "–"
+            print(f"| {n} | {cell(tb)} | {cell(t1)} | {cell(t2)} | {cell(t1 / tb if tb and t1 else None)} | "
+                  f"{cell(t2 / tb if tb and t2 else None)} | {cell(1e3 / t2 if t2 else None)} |")
+        print()
+
     print("| world step with dbvt prediction 0.5, N | bare_predict ns/vehicle | formation_predict ns/vehicle | ratio | formation Hz |")
     print("| ---: | ---: | ---: | ---: | ---: |")
     for n in sizes:

@@ -1,12 +1,26 @@
 #include <formations/team.h>
 
 #include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <mutex>
 #include <system_error>
 #include <thread>
 
 namespace formations::detail {
+namespace {
+
+// How long run() spins for the workers' last chunks before it sleeps: it has just been
+// running, and on a loaded machine a thread that sleeps may wait a whole time slice to run again.
+constexpr std::chrono::microseconds kSpin{200};
+
+inline void relax() noexcept {
+#if defined(__x86_64__) || defined(__i386__)
+  __builtin_ia32_pause();
+#endif
+}
+
+}  // namespace
 
 // One job at a time: run() publishes it under the mutex with a new generation and wakes the
 // workers; every thread, the caller included, claims chunks from an atomic counter until none
@@ -23,7 +37,7 @@ struct WorkerPool::State {
   Job job = nullptr;
   void* context = nullptr;
   std::size_t chunks = 0;
-  int busy = 0;  // workers inside the job
+  std::atomic<int> busy{0};  // workers inside the job (changed under the mutex or after it)
   std::atomic<std::size_t> next{0};
   std::atomic<std::size_t> done{0};
 
@@ -41,11 +55,25 @@ struct WorkerPool::State {
       wake.wait(lock, [&] { return stopping || generation != seen; });
       if (stopping) return;
       seen = generation;
-      ++busy;
+      busy.fetch_add(1, std::memory_order_relaxed);
       lock.unlock();
       work();
       lock.lock();
-      if (--busy == 0) idle.notify_all();
+      if (busy.fetch_sub(1, std::memory_order_release) == 1) idle.notify_all();
+    }
+  }
+
+  // Until `ready()` holds: spinning first, then asleep on `idle`.
+  template <class Ready>
+  void await(Ready ready) noexcept {
+    const auto until = std::chrono::steady_clock::now() + kSpin;
+    for (int k = 1; !ready(); ++k) {
+      relax();
+      if (k % 64 == 0 && std::chrono::steady_clock::now() > until) {
+        std::unique_lock<std::mutex> lock(mutex);
+        idle.wait(lock, ready);
+        return;
+      }
     }
   }
 };
@@ -110,11 +138,13 @@ void WorkerPool::run(Job job, void* context, std::size_t chunks) noexcept {
     return;
   }
   State& s = *state_;
+  // A worker that woke only after the last job had finished may still be looking for chunks of
+  // it: let it leave before the job's fields change.
+  s.await([&] { return s.busy.load(std::memory_order_acquire) == 0; });
   {
     std::unique_lock<std::mutex> lock(s.mutex);
-    // A worker that woke only after the last job had finished may still be looking for chunks
-    // of it: let it leave before the job's fields change.
-    s.idle.wait(lock, [&] { return s.busy == 0; });
+    // Workers enter a job only under the mutex: checked again here, none can slip in.
+    s.idle.wait(lock, [&] { return s.busy.load(std::memory_order_relaxed) == 0; });
     s.job = job;
     s.context = context;
     s.chunks = chunks;
@@ -124,8 +154,7 @@ void WorkerPool::run(Job job, void* context, std::size_t chunks) noexcept {
   }
   s.wake.notify_all();
   s.work();
-  std::unique_lock<std::mutex> lock(s.mutex);
-  s.idle.wait(lock, [&] { return s.busy == 0 && s.done.load(std::memory_order_acquire) >= chunks; });
+  s.await([&] { return s.done.load(std::memory_order_acquire) >= chunks && s.busy.load(std::memory_order_acquire) == 0; });
 }
 
 }  // namespace formations::detail
