@@ -54,7 +54,7 @@ def main():
     print("| --- | ---: | ---: | ---: | ---: |")
     for name, b in runs.items():
         m = re.match(r"BM_Follower(\w+)/(\d+)$", name)
-        if m and b:
+        if m and b and "per_follower" in b:
             t = b["per_follower"]
             print(f"| {m.group(1).lower()} | {m.group(2)} | {ns(t)} | {1e-6 / t:.2f} | {b['allocs_per_step']:.2g} |")
     for name, b in runs.items():
