@@ -7,6 +7,7 @@
 
 #include <benchmark/benchmark.h>
 
+#include <chrono>
 #include <ctime>
 #include <functional>
 #include <string>
@@ -52,7 +53,7 @@ void reportWorld(benchmark::State& state, World& w) {
   state.counters["contact_pairs_total"] = static_cast<double>(contacts);
 }
 
-enum class Mode { kBare, kFormation, kBareTeams, kTeams, kBarePredict, kFormationPredict };
+enum class Mode { kBare, kFormation, kBareTeams, kTeams, kBarePredict, kFormationPredict, kFormationThreads2 };
 
 std::unique_ptr<World> makeWorld(Mode mode, int n) {
   switch (mode) {
@@ -70,6 +71,7 @@ std::unique_ptr<World> makeWorld(Mode mode, int n) {
       return bareWorld(n, o);
     }
     case Mode::kFormationPredict: return formationWorld(n, Broadphase::kDbvtPredict);
+    case Mode::kFormationThreads2: return formationWorld(n, Broadphase::kDbvt, 2);
   }
   return nullptr;
 }
@@ -92,6 +94,10 @@ BENCHMARK_CAPTURE(BM_WorldStep, teams, Mode::kTeams)->FORMATIONS_WORLD_SIZES;
 // The same two worlds with the dbvt's velocity prediction (the best broadphase setting below).
 BENCHMARK_CAPTURE(BM_WorldStep, bare_predict, Mode::kBarePredict)->FORMATIONS_WORLD_SIZES;
 BENCHMARK_CAPTURE(BM_WorldStep, formation_predict, Mode::kFormationPredict)->FORMATIONS_WORLD_SIZES;
+// formation/N with the team's followers advanced on 2 threads. Timed by the wall clock (the
+// other thread's CPU time is not this thread's): compare with the real_time of bare/N and of
+// formation/N in the JSON, and only on an otherwise idle machine.
+BENCHMARK_CAPTURE(BM_WorldStep, formation_threads2, Mode::kFormationThreads2)->FORMATIONS_WORLD_SIZES->UseRealTime();
 
 // ------------------------------------------------------------------------------ interleaved
 
@@ -132,6 +138,38 @@ void BM_WorldStepInterleaved(benchmark::State& state) {
   state.counters["formation_Hz"] = steps / tFormation;
 }
 BENCHMARK(BM_WorldStepInterleaved)->FORMATIONS_WORLD_SIZES;
+
+// formation/N with the team on 1 thread and on 2 threads, stepped alternately, each step timed
+// by the wall clock (both see the same machine load): the speed-up of the whole world step.
+void BM_WorldStepThreadsInterleaved(benchmark::State& state) {
+  using Clock = std::chrono::steady_clock;
+  const int n = static_cast<int>(state.range(0));
+  static int builtFor = -1;
+  static std::unique_ptr<World> one, two;
+  if (builtFor != n) {
+    one.reset();
+    two.reset();
+    one = formationWorld(n, Broadphase::kDbvt, 1);
+    two = formationWorld(n, Broadphase::kDbvt, 2);
+    settle(*one);
+    settle(*two);
+    builtFor = n;
+  }
+  double tOne = 0.0, tTwo = 0.0;
+  for (auto _ : state) {
+    const Clock::time_point t0 = Clock::now();
+    one->step();
+    const Clock::time_point t1 = Clock::now();
+    two->step();
+    tTwo += std::chrono::duration<double>(Clock::now() - t1).count();
+    tOne += std::chrono::duration<double>(t1 - t0).count();
+  }
+  const double steps = static_cast<double>(state.iterations());
+  state.counters["wall_Hz_1"] = steps / tOne;
+  state.counters["wall_Hz_2"] = steps / tTwo;
+  state.counters["speedup"] = tOne / tTwo;
+}
+BENCHMARK(BM_WorldStepThreadsInterleaved)->Arg(10000)->Arg(100000)->Unit(benchmark::kMillisecond);
 
 // ------------------------------------------------------------------------------ broadphase
 

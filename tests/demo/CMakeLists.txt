@@ -21,3 +21,7 @@ add_dependencies(formations_demo_telemetry_tests formations_demo)
 add_executable(formations_soak soak.cpp)
 target_link_libraries(formations_soak PRIVATE Formations::bullet Formations::scenario formations_warnings)
 target_compile_definitions(formations_soak PRIVATE FORMATIONS_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
+# --threads through the real binary: identical output for every thread count.
+formations_add_test(formations_demo_threads_tests SOURCES test_threads.cpp LIBS nlohmann_json::nlohmann_json)
+target_compile_definitions(formations_demo_threads_tests PRIVATE FORMATIONS_DEMO_EXE="$<TARGET_FILE:formations_demo>")
+add_dependencies(formations_demo_threads_tests formations_demo)

@@ -9,6 +9,7 @@
 #include <map>
 #include <cstdio>
 #include <limits>
+#include <thread>
 
 namespace formations {
 namespace {
@@ -47,6 +48,15 @@ void requireCoordinate(double v, const std::string& path, const char* what) {
 // Gauss–Legendre nodes and weights on [0, 1], 3 points (exact for degree 5).
 constexpr double kGaussX[3] = {0.5 - 0.3872983346207417, 0.5, 0.5 + 0.3872983346207417};
 constexpr double kGaussW[3] = {5.0 / 18.0, 8.0 / 18.0, 5.0 / 18.0};
+
+// Chunks per thread of the parallel advance: more than one, so that a thread that starts late
+// (a loaded machine) leaves its share to the others.
+constexpr std::size_t kChunksPerThread = 4;
+constexpr int kMaxThreads = 256;
+
+// Where report() puts the events of the chunk this thread is advancing (nullptr: straight into
+// the team's store). Set only around a chunk of Team::advanceChunk.
+thread_local void* tlsChunkEvents = nullptr;
 
 control::SwitchProfile profileOf(double d0, double d1, const Slot& a, const Slot& b, PProfile pr) {
   return {a.p, a.q, b.p, b.q, d0, d1 - d0, pr == PProfile::kCubic};
@@ -132,6 +142,7 @@ Team::Team(TeamSpec spec) : spec_(std::move(spec)) {
   if (spec_.piecesPerStep < 1 || spec_.piecesPerStep > 1024)
     throw ConfigError("pieces_per_step", "must be an integer in [1, 1024], got " + std::to_string(spec_.piecesPerStep));
   requirePositive(spec_.maxPieceLength, "max_piece_length", "m of leader distance", 1e6, 1e-6);
+  if (spec_.threads < 0 || spec_.threads > kMaxThreads) setThreads(spec_.threads);  // throws, naming the field
 
   // --- formations
   const std::size_t n = spec_.followers.size();
@@ -258,11 +269,48 @@ Team::Team(TeamSpec spec) : spec_(std::move(spec)) {
     followers_[i].controls = {std::clamp(leaderControls_.u, lim.u_min, lim.u_max), 0.0};
     followers_[i].mode = FollowerMode::kAcquiring;
     internal_[i].acquiring = true;
+    internal_[i].exact = false;
   }
   events_.reserve(kEventCapacity);
+  for (std::size_t i = 0; i < n; ++i) nonStatic_ += internal_[i].acquiring ? 1 : 0;
+  typeOffsets_.resize(spec_.vehicleTypes.size());
+
+  setThreads(spec_.threads);
+}
+
+void Team::setThreads(int threads) {
+  if (threads < 0 || threads > kMaxThreads)
+    throw ConfigError("threads", "must be an integer in [0, " + std::to_string(kMaxThreads) +
+                                     "] (0: one per hardware core), got " + std::to_string(threads));
+  spec_.threads = threads;
+  if (threads == 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  // Threads only where a step has enough followers to share out.
+  const std::size_t n = followers_.size();
+  if (threads <= 1 || n < std::max<std::size_t>(spec_.parallelMinFollowers, 2)) threads = 1;
+  if (threads != pool_.threads()) pool_ = detail::WorkerPool(threads);
+  const std::size_t chunks = std::min(n, kChunksPerThread * static_cast<std::size_t>(pool_.threads()));
+  chunkEvents_.resize(pool_.threads() > 1 ? chunks : 0);
+  for (ChunkEvents& ce : chunkEvents_) ce.events.reserve(256);  // grows (to kEventCapacity at most) only in steps with many events
 }
 
 void Team::report(EventKind kind, int follower, double a, double b) noexcept {
+  if (tlsChunkEvents) {
+    // Inside a chunk of the parallel advance: kept aside, merged in follower order after the join.
+    ChunkEvents& ce = *static_cast<ChunkEvents*>(tlsChunkEvents);
+    if (ce.events.size() >= kEventCapacity) {
+      ++ce.overflow[static_cast<int>(kind)];
+      return;
+    }
+    Event e;
+    e.kind = kind;
+    e.step = step_;
+    e.t = t_;
+    e.follower = follower;
+    e.value[0] = a;
+    e.value[1] = b;
+    ce.events.push_back(e);
+    return;
+  }
   ++totals_[static_cast<int>(kind)];
   if (events_.size() >= kEventCapacity) {
     ++dropped_;
@@ -444,6 +492,89 @@ void Team::restrictStatic(control::SpeedInterval& iv, std::size_t i, const Slot&
   iv.restrictBy(spec_.vehicleTypes[followers_[i].type].limits, std::min(n1, n2), std::max(n1, n2));
 }
 
+bool Team::clampStaticFast(control::SpeedInterval& iv, double d, double dMax, double K) noexcept {
+  // Every follower static (none acquiring, none switching, no switch begun this step): the
+  // interval restrictStatic() leaves for one follower depends on its vehicle type, its q and
+  // the curvatures under [d + p, dMax + p]. For followers that share p and type (a row) the
+  // curvatures are the same, and the interval depends only on the row's extreme q (u_min/N and
+  // u_max/N are monotone in q for each curvature, and N = 1 − q·K is), so the bound is found
+  // per row, bit for bit as the per-follower loop would find it. Where the curvature is the
+  // same K under the whole formation, per vehicle type.
+  const bool allStatic = nonStatic_ == 0 && acquiringOrder_.empty() && !switchRunning_;
+  if (!allStatic) {
+    offsetsValid_ = false;
+    return false;
+  }
+  if (followers_.empty()) return true;
+  if (!offsetsValid_) {
+    // Recomputed once per stretch of all-static steps: slots change only by a switch or an
+    // acquisition, and either ends the stretch.
+    for (TypeOffsets& t : typeOffsets_) t = TypeOffsets{};
+    staticPMin_ = std::numeric_limits<double>::infinity();
+    staticPMax_ = -staticPMin_;
+    rowOffsets_.clear();
+    for (std::size_t i = 0; i < followers_.size(); ++i) {
+      const Slot& slot = internal_[i].slot;
+      TypeOffsets& t = typeOffsets_[followers_[i].type];
+      t.qMin = t.any ? std::min(t.qMin, slot.q) : slot.q;
+      t.qMax = t.any ? std::max(t.qMax, slot.q) : slot.q;
+      t.any = true;
+      staticPMin_ = std::min(staticPMin_, slot.p);
+      staticPMax_ = std::max(staticPMax_, slot.p);
+      rowOffsets_.push_back({slot.p, followers_[i].type, slot.q, slot.q, std::numeric_limits<geometry::LeaderPath::Index>::min()});
+    }
+    std::sort(rowOffsets_.begin(), rowOffsets_.end(), [](const RowOffsets& a, const RowOffsets& b) {
+      return a.p != b.p ? a.p < b.p : a.type != b.type ? a.type < b.type : a.qMin < b.qMin;
+    });
+    std::size_t rows = 0;
+    for (const RowOffsets& r : rowOffsets_) {
+      if (rows > 0 && rowOffsets_[rows - 1].p == r.p && rowOffsets_[rows - 1].type == r.type) {
+        rowOffsets_[rows - 1].qMax = r.qMax;  // sorted by q within the row
+      } else {
+        rowOffsets_[rows++] = r;
+      }
+    }
+    rowOffsets_.resize(rows);
+    offsetsValid_ = true;
+  }
+  control::SpeedInterval out = iv;
+  // The window [d + min p, dMax + max p) lies on segments of curvature runK_ (appended since
+  // runStart_; before the retained path the prehistory is straight) and on the new segment (K).
+  const double sa = d + staticPMin_;
+  if (K == runK_ && sa >= runStart_ && (sa >= path_.beginS() || runK_ == 0.0)) {
+    for (std::size_t k = 0; k < typeOffsets_.size(); ++k) {
+      const TypeOffsets& t = typeOffsets_[k];
+      if (!t.any) continue;
+      const double n1 = 1.0 - t.qMin * K, n2 = 1.0 - t.qMax * K;
+      const double nLo = std::min(n1, n2), nHi = std::max(n1, n2);
+      if (!(nLo > 0.0)) return false;  // N <= 0 somewhere: the per-follower path decides
+      out.restrictBy(spec_.vehicleTypes[k].limits, nLo, nHi);
+    }
+    iv = out;
+    return true;
+  }
+  for (RowOffsets& r : rowOffsets_) {
+    // As restrictStatic(), once per row.
+    const double ra = d + r.p, rb = dMax + r.p;
+    double kLo = std::numeric_limits<double>::infinity(), kHi = -kLo;
+    if (rb > d) kLo = kHi = K;
+    r.cursor = path_.find(ra, r.cursor);
+    for (auto j = r.cursor; j < path_.endIndex(); ++j) {
+      const geometry::PathSegment seg = path_.segment(j);
+      if (j >= path_.firstIndex() && seg.s0 >= rb) break;
+      kLo = std::min(kLo, seg.K);
+      kHi = std::max(kHi, seg.K);
+    }
+    const double a1 = 1.0 - r.qMin * kLo, a2 = 1.0 - r.qMin * kHi;
+    const double b1 = 1.0 - r.qMax * kLo, b2 = 1.0 - r.qMax * kHi;
+    const double nLo = std::min(std::min(a1, a2), std::min(b1, b2)), nHi = std::max(std::max(a1, a2), std::max(b1, b2));
+    if (!(nLo > 0.0)) return false;
+    out.restrictBy(spec_.vehicleTypes[r.type].limits, nLo, nHi);
+  }
+  iv = out;
+  return true;
+}
+
 Controls Team::clampLeader(Controls req, double dt) noexcept {
   const control::VehicleLimits& leaderLimits = spec_.vehicleTypes[leaderType_].limits;
   Controls c = req;
@@ -463,7 +594,8 @@ Controls Team::clampLeader(Controls req, double dt) noexcept {
   // this step, whatever the step's length up to the leader's top speed.
   const double d = path_.endS(), dMax = d + leaderLimits.u_max * dt;
   control::SpeedInterval iv{leaderLimits.u_min, leaderLimits.u_max};
-  for (std::size_t i = 0; i < followers_.size(); ++i) {
+  const bool fast = clampStaticFast(iv, d, dMax, c.K);
+  for (std::size_t i = 0; i < followers_.size() && !fast; ++i) {
     const Internal& in = internal_[i];
     if (in.acquiring) {
       // A committed curve needs u_L·|H'| inside the limits; the plan sampled |H'| with a
@@ -543,6 +675,7 @@ void Team::advanceStaticRange(std::size_t i, const Slot& slot, double da, double
         // Safe command: keep the previous controls rather than stop or reverse.
         report(EventKind::kSpeedRatioNonPositive, static_cast<int>(i), seg.K, slot.q);
         f.pose = geometry::advanceArc(f.pose, f.controls.K, f.controls.u * len / uL);
+        in.exact = false;
       }
     }
     s = e;
@@ -586,10 +719,63 @@ void Team::advancePieces(std::size_t i, double a, double b, double uL, Fn&& unit
   }
 }
 
+void Team::advanceChunk(void* team, std::size_t chunk) noexcept {
+  Team& t = *static_cast<Team*>(team);
+  ChunkEvents& ce = t.chunkEvents_[chunk];
+  ce.events.clear();
+  ce.overflow.fill(0);
+  ce.nonStatic = 0;
+  const std::size_t n = t.followers_.size(), chunks = t.chunkEvents_.size();
+  const std::size_t begin = chunk * n / chunks, end = (chunk + 1) * n / chunks;
+  tlsChunkEvents = &ce;
+  for (std::size_t i = begin; i < end; ++i) {
+    t.advanceFollower(i, t.job_.dBegin, t.job_.L, t.job_.uL, t.job_.dt);
+    ce.nonStatic += t.internal_[i].acquiring || t.internal_[i].sw.active ? 1 : 0;
+  }
+  tlsChunkEvents = nullptr;
+}
+
+void Team::advanceAll(double dBegin, double L, double uL, double dt) noexcept {
+  // Followers are independent given the leader's path: each advance reads the path, the spec
+  // and its own state and writes only its own state (and events). Chunks run on the pool; their
+  // events are merged in follower order, so the result is the same for any thread count.
+  const std::size_t n = followers_.size();
+  if (chunkEvents_.empty()) {
+    nonStatic_ = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      advanceFollower(i, dBegin, L, uL, dt);
+      nonStatic_ += internal_[i].acquiring || internal_[i].sw.active ? 1 : 0;
+    }
+    return;
+  }
+  job_ = {dBegin, L, uL, dt};
+  pool_.run(&Team::advanceChunk, this, chunkEvents_.size());
+  nonStatic_ = 0;
+  for (const ChunkEvents& ce : chunkEvents_) {
+    for (const Event& e : ce.events) {
+      ++totals_[static_cast<int>(e.kind)];
+      if (events_.size() >= kEventCapacity) {
+        ++dropped_;
+      } else {
+        events_.push_back(e);
+      }
+    }
+    // A chunk overflowed only after kEventCapacity events of its own: the store is full by now.
+    for (std::size_t k = 0; k < ce.overflow.size(); ++k) {
+      totals_[k] += ce.overflow[k];
+      dropped_ += ce.overflow[k];
+    }
+    nonStatic_ += ce.nonStatic;
+  }
+}
+
 void Team::advanceFollower(std::size_t i, double dBegin, double L, double uL, double dt) noexcept {
   Internal& in = internal_[i];
   FollowerState& f = followers_[i];
   const double dEnd = dBegin + L;
+  // Curves and switches are followed to second order, not exactly: from then on the
+  // reacquire check watches this follower.
+  if (in.acquiring || in.sw.active) in.exact = false;
   if (in.acquiring) {
     advanceAcquiring(i, dBegin, L, uL, dt);
     return;
@@ -796,6 +982,7 @@ void Team::disturb(std::size_t i, double dx, double dy, double dtheta) noexcept 
   followers_[i].pose.x += dx;
   followers_[i].pose.y += dy;
   followers_[i].pose.theta += dtheta;
+  internal_[i].exact = false;
   report(EventKind::kDisturbed, static_cast<int>(i), dx, dy);
 }
 
@@ -887,11 +1074,13 @@ Team::PlanResult Team::tryPlan(std::size_t i, bool replan) noexcept {
 
 void Team::updateAcquisitions() noexcept {
   const double d = path_.endS();
+  const bool reacquire = spec_.reacquireDistance > 0.0 || spec_.reacquireHeading > 0.0;
   acquiringOrder_.clear();
   for (std::size_t i = 0; i < followers_.size(); ++i) {
     Internal& in = internal_[i];
     FollowerState& f = followers_[i];
-    if (!in.acquiring && !in.sw.active) {
+    // A follower that has driven only exact Eq. 9 arcs from its slot is in it (to rounding).
+    if (reacquire && !in.exact && !in.acquiring && !in.sw.active) {
       const auto [ep, et] = slotError(i);
       if ((spec_.reacquireDistance > 0.0 && ep > spec_.reacquireDistance) ||
           (spec_.reacquireHeading > 0.0 && std::abs(et) > spec_.reacquireHeading)) {
@@ -1006,7 +1195,11 @@ void Team::step(double dt) noexcept {
   }
   const double dBegin = path_.endS(), L = c.u * dt;
   path_.append(c.K, L, c.u);
-  for (std::size_t i = 0; i < followers_.size(); ++i) advanceFollower(i, dBegin, L, c.u, dt);
+  if (c.K != runK_) {
+    runK_ = c.K;
+    runStart_ = dBegin;
+  }
+  advanceAll(dBegin, L, c.u, dt);
 
   if (switchRunning_ && path_.endS() >= switchEnd_) {
     switchRunning_ = false;
