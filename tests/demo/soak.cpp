@@ -5,6 +5,8 @@
 // --hours simulated hours, whatever the scenario's own duration, and prints after every
 // simulated hour the process's resident memory (VmRSS of /proc/self/status) and the largest
 // ground-truth position error (paper IV.A, scenario::groundTruth) of followers in static mode.
+// --start-distance D starts the leader's arc length at D m (the schedule moved with it), as if
+// the run had already gone that far: the motion is the same, only the arc-length values grow.
 //
 // Exit 0 when RSS at the end <= RSS at 1 h + --rss-slack-kib (default 1024) and the largest
 // static error <= --max-error m (default 1e-6), and no follower control left its limits;
@@ -47,8 +49,8 @@ bool parseNumber(const char* text, double& out) {
 
 int usage(const std::string& why) {
   std::fprintf(stderr,
-               "%s: %s\nusage: %s [--scenario FILE] [--hours H] [--rss-slack-kib N] [--max-error M]\n"
-               "  defaults: assets/scenarios/paper_fig4.json, 24 h, 1024 KiB, 1e-6 m\n",
+               "%s: %s\nusage: %s [--scenario FILE] [--hours H] [--rss-slack-kib N] [--max-error M] [--start-distance D]\n"
+               "  defaults: assets/scenarios/paper_fig4.json, 24 h, 1024 KiB, 1e-6 m, 0 m\n",
                kProgram, why.c_str(), kProgram);
   return 2;
 }
@@ -57,7 +59,7 @@ int usage(const std::string& why) {
 
 int main(int argc, char** argv) {
   std::string file = std::string(FORMATIONS_ASSETS_DIR) + "/scenarios/paper_fig4.json";
-  double hours = 24.0, slackKiB = 1024.0, maxError = 1e-6;
+  double hours = 24.0, slackKiB = 1024.0, maxError = 1e-6, startDistance = 0.0;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (i + 1 >= argc) return usage("unknown flag or missing value: " + a);
@@ -70,6 +72,8 @@ int main(int argc, char** argv) {
       if (!parseNumber(v, slackKiB) || slackKiB < 0.0) return usage("--rss-slack-kib: a number >= 0");
     } else if (a == "--max-error") {
       if (!parseNumber(v, maxError) || maxError < 0.0) return usage("--max-error: a number >= 0, m");
+    } else if (a == "--start-distance") {
+      if (!parseNumber(v, startDistance) || std::abs(startDistance) > 1e9) return usage("--start-distance: a number in [-1e9, 1e9], m");
     } else {
       return usage("unknown flag: " + a);
     }
@@ -82,6 +86,8 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "%s: %s\n", kProgram, e.what());
     return 2;
   }
+  sc.team.leaderDistance = startDistance;
+  for (std::size_t k = 1; k < sc.team.schedule.size(); ++k) sc.team.schedule[k].at += startDistance;
   const auto stepsPerHour = static_cast<std::int64_t>(std::llround(3600.0 / sc.dt));
   const auto hoursRun = static_cast<std::int64_t>(std::llround(hours));
 

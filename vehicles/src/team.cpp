@@ -137,6 +137,7 @@ Team::Team(TeamSpec spec) : spec_(std::move(spec)) {
   requireCoordinate(lp.x, "leader.pose[0]", "x, m");
   requireCoordinate(lp.y, "leader.pose[1]", "y, m");
   requireCoordinate(lp.theta, "leader.pose[2]", "heading, rad");
+  requireCoordinate(spec_.leaderDistance, "leader.distance", "leader arc length at t = 0, m");
   if (!spec_.controller) throw ConfigError("leader.controller", "a leader controller is required");
   requirePositive(spec_.historyMargin, "history_margin", "m", 1e7);
   if (spec_.piecesPerStep < 1 || spec_.piecesPerStep > 1024)
@@ -228,7 +229,8 @@ Team::Team(TeamSpec spec) : spec_(std::move(spec)) {
     for (std::size_t i = 0; i < n; ++i) minP_ = std::min(minP_, f.slots[i].p);
 
   // --- initial state: the leader drove straight before t = 0, every follower sits in its slot
-  path_ = geometry::LeaderPath(lp, 0.0);
+  const double dStart = spec_.leaderDistance;
+  path_ = geometry::LeaderPath(lp, dStart);
   const Formation& f0 = spec_.formations[formation_];
   for (std::size_t i = 0; i < n; ++i) followers_[i].slot = static_cast<int>(i);
   if (spec_.assignSlots) {
@@ -243,7 +245,7 @@ Team::Team(TeamSpec spec) : spec_(std::move(spec)) {
       for (std::size_t r = 0; r < group.size(); ++r)
         for (std::size_t c = 0; c < group.size(); ++c) {
           const Slot& s = f0.slots[group[c]];
-          cost[r][c] = (path_.pointAt(s.p, s.q) - spec_.followers[group[r]].pose->position()).norm();
+          cost[r][c] = (path_.pointAt(dStart + s.p, s.q) - spec_.followers[group[r]].pose->position()).norm();
         }
       const std::vector<int> assigned = control::minimumCostAssignment(cost);
       for (std::size_t r = 0; r < group.size(); ++r) followers_[group[r]].slot = static_cast<int>(group[assigned[r]]);
@@ -252,8 +254,8 @@ Team::Team(TeamSpec spec) : spec_(std::move(spec)) {
   for (std::size_t i = 0; i < n; ++i) {
     const Slot s = f0.slots[followers_[i].slot];
     internal_[i].slot = s;
-    const Eigen::Vector2d x = path_.pointAt(s.p, s.q);
-    followers_[i].pose = {x.x(), x.y(), path_.poseAt(s.p).theta};
+    const Eigen::Vector2d x = path_.pointAt(dStart + s.p, s.q);
+    followers_[i].pose = {x.x(), x.y(), path_.poseAt(dStart + s.p).theta};
     followers_[i].reference = s;
     followers_[i].mode = FollowerMode::kStatic;
     internal_[i].cursor = path_.firstIndex() - 1;
@@ -651,6 +653,20 @@ Controls Team::clampLeader(Controls req, double dt) noexcept {
 }
 
 void Team::advanceStaticRange(std::size_t i, const Slot& slot, double da, double db, double uL) noexcept {
+  // Eq. 9 makes a follower in its slot move exactly along the slot curve of the leader's
+  // recorded path, which pointAt()/poseAt() evaluate in closed form per segment: from the
+  // segment's start pose and the arc length s − s0 into it. The follower's pose is integrated
+  // (arcs), so three roundings of the recorded path must enter it as they enter that closed
+  // form, or they accumulate over a long run (a 24 h soak drifted by 5.8e-4 m):
+  //  - arc length: the next segment starts at s0 + length rounded to the grid of s0 (an ulp is
+  //    1e-9 m at 8e6 m), so pieces are measured inside the segment and a segment is left at
+  //    its own length, not at the rounded s0 + length;
+  //  - heading: the path's heading at σ into a segment is θ0 + K·σ rounded (θ is not wrapped,
+  //    its ulp grows with every turn of a loop), so the follower turns by the difference of
+  //    those rounded values, which keeps an exact follower's heading bit-equal to the path's;
+  //  - the heading's rounding at a segment end turns the next segment (and with it the slot at
+  //    offset q) about the path point: the follower turns by the same angle about that point.
+  // (This relies on a·b + c being rounded twice, as in arc.cpp: no FMA contraction, no -ffast-math.)
   FollowerState& f = followers_[i];
   Internal& in = internal_[i];
   const control::VehicleLimits& lim = spec_.vehicleTypes[f.type].limits;
@@ -660,15 +676,22 @@ void Team::advanceStaticRange(std::size_t i, const Slot& slot, double da, double
   while (s < sb) {
     const geometry::PathSegment seg = path_.segment(j);
     const bool last = j + 1 >= path_.endIndex();
+    // Arc length where the next segment begins (the prehistory ends where the retained path begins).
     const double segEnd = j < path_.firstIndex() ? path_.beginS() : seg.endS();
-    const double e = last ? sb : std::min(sb, segEnd);
-    const double len = e - s;
-    if (len > 0.0) {
+    const bool leaves = !last && sb >= segEnd;
+    // Arc lengths into the segment (exact differences, Sterbenz); inside one segment
+    // b − a equals sb − s.
+    const double a = s - seg.s0, b = leaves ? seg.length : sb - seg.s0;
+    const double len = b - a;
+    if (len != 0.0) {
       // Eq. 9 over one piece of constant leader curvature: an exact arc of curvature K/N and
-      // length N·ℓ, which keeps the follower at (p, q) for any past path.
+      // length N·ℓ, which keeps the follower at (p, q) for any past path. (ℓ < 0 by at most
+      // half an ulp of s when the previous step ended past the segment's exact end.)
       const auto c = control::staticControls(uL, seg.K, slot.q);
       if (c) {
+        const double theta = f.pose.theta;
         f.pose = geometry::advanceArc(f.pose, c->K, len * c->u / uL);
+        f.pose.theta = theta + ((seg.start.theta + seg.K * b) - (seg.start.theta + seg.K * a));
         f.controls = *c;
         if (!lim.admits(*c, kLimitSlack)) report(EventKind::kLimitViolation, static_cast<int>(i), c->u, c->K);
       } else {
@@ -678,8 +701,23 @@ void Team::advanceStaticRange(std::size_t i, const Slot& slot, double da, double
         in.exact = false;
       }
     }
-    s = e;
-    if (s < sb) ++j;
+    if (!leaves) break;
+    if (seg.K != 0.0) {
+      // The next segment's heading θ0 + K·L as rounded, minus its exact value (TwoSum, fma):
+      // a turn of some 1e-13 rad about the next segment's start, applied to first order.
+      const double turn = seg.K * seg.length, turnError = std::fma(seg.K, seg.length, -turn);
+      const double next = seg.start.theta + turn, back = next - seg.start.theta;
+      const double sumError = (seg.start.theta - (next - back)) + (turn - back);
+      const double kink = -(sumError + turnError);
+      if (kink != 0.0) {
+        const Pose2 pivot = path_.segment(j + 1).start;
+        const double rx = f.pose.x - pivot.x, ry = f.pose.y - pivot.y;
+        f.pose.x -= kink * ry;
+        f.pose.y += kink * rx;
+      }
+    }
+    s = segEnd;
+    ++j;
   }
   in.cursor = j;
 }

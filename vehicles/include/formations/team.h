@@ -71,6 +71,10 @@ struct TeamSpec {
   std::vector<VehicleType> vehicleTypes;
   std::string leaderType;                                ///< a VehicleType name
   geometry::Pose2 leaderPose;                            ///< world frame
+  /// The leader's arc length at t = 0, m (|value| <= 1e9): where Team::leaderDistance() starts
+  /// counting; the schedule's distances (ScheduleEntry::at, after the first entry) are on the
+  /// same scale. The motion does not depend on it.
+  double leaderDistance = 0.0;
   std::shared_ptr<control::LeaderController> controller; ///< must be set
   /// The formations the schedule may name, each with one slot per follower (m, curvilinear).
   std::vector<Formation> formations;
@@ -213,7 +217,7 @@ class Team {
   std::int64_t stepCount() const noexcept { return step_; }
   /// Simulated time, s.
   double time() const noexcept { return t_; }
-  /// The leader's arc length, m.
+  /// The leader's arc length, m (TeamSpec::leaderDistance at t = 0).
   double leaderDistance() const noexcept { return path_.endS(); }
   /// The leader's pose, world frame.
   const geometry::Pose2& leaderPose() const noexcept { return path_.endPose(); }
