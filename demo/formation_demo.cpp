@@ -305,6 +305,9 @@ int run(const Options& options) {
 
   formations::bullet::ActionOptions actionOptions;
   actionOptions.virtualLeader = sc.virtualLeader;
+  actionOptions.onMisuse = [](formations::bullet::Misuse kind, formations::bullet::VehicleId vehicle) {
+    std::fprintf(stderr, "%s: misuse: %s (vehicle %d)\n", kProgram, formations::bullet::toString(kind), vehicle);
+  };
   formations::bullet::FormationAction action(world, std::make_unique<formations::Team>(sc.team), actionOptions);
   const formations::Team& team = action.team();
   // Acquisition curves are checked against the other vehicles with Bullet before a follower

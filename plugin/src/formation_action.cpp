@@ -12,7 +12,6 @@
 #include <cassert>
 #include <cmath>
 #include <cstddef>
-#include <cstdio>
 
 namespace formations::bullet {
 namespace {
@@ -122,27 +121,9 @@ std::size_t FormationAction::bodiesInWorld() const noexcept {
 }
 
 void FormationAction::report(Misuse kind, VehicleId vehicle) {
+  // The library prints nothing: misuses are counted (misuseCount) and passed to onMisuse.
   ++misuses_[static_cast<std::size_t>(kind)];
-  if (options_.onMisuse) {
-    options_.onMisuse(kind, vehicle);
-    return;
-  }
-  switch (kind) {
-    case Misuse::kBodyRemoved:
-      if (vehicle < 0)
-        std::fprintf(stderr, "formations: FormationAction: the leader's body was removed from the world; it no longer collides\n");
-      else
-        std::fprintf(stderr, "formations: FormationAction: follower %d's body was removed from the world; it no longer collides\n",
-                     vehicle);
-      break;
-    case Misuse::kWrongWorld:
-      std::fprintf(stderr, "formations: FormationAction: updateAction called with another world than its own; ignored\n");
-      break;
-    case Misuse::kWorldGone:
-      std::fprintf(stderr, "formations: FormationAction: its btDiscreteDynamicsWorld was destroyed first; the world is left alone\n");
-      break;
-    case Misuse::kCount: break;
-  }
+  if (options_.onMisuse) options_.onMisuse(kind, vehicle);
 }
 
 void FormationAction::checkBodies() {

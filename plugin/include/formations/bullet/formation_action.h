@@ -73,7 +73,7 @@ struct ActionOptions {
   double bodyZ = 0.0;          ///< height of the bodies' centres above the plane z = 0, m
   int group = kVehicleGroup;   ///< collision group of the vehicle bodies
   int mask = kVehicleMask;     ///< collision mask of the vehicle bodies
-  /// Called once for each misuse detected; empty: one line on stderr per misuse.
+  /// Called once for each misuse detected (the library prints nothing; misuseCount() counts them too).
   MisuseHandler onMisuse;
 };
 
