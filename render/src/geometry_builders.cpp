@@ -56,9 +56,9 @@ std::vector<Point2> decimate(const std::vector<Point2>& points, double tolerance
   return out;
 }
 
-std::uint32_t OverlayBuilder::vertex(double x, double y, const Rgba& c) {
+std::uint32_t OverlayBuilder::vertex(double x, double y, const Rgba& c, float t, float k) {
   const auto index = static_cast<std::uint32_t>(v_.size() / kFloatsPerVertex);
-  v_.insert(v_.end(), {static_cast<float>(x), static_cast<float>(y), 0.0f, c.r, c.g, c.b, c.a});
+  v_.insert(v_.end(), {static_cast<float>(x), static_cast<float>(y), 0.0f, c.r, c.g, c.b, c.a, t, k});
   return index;
 }
 
@@ -77,6 +77,13 @@ Band band(double hw, double feather) {
   return {0.0, hw + 0.5 * feather, static_cast<float>(2.0 * hw / feather)};
 }
 
+// The shader's fade parameter k of a band: opacity clamp(k − |t|, 0, 1) with t = ±k at the outer
+// edges reaches 1 at the inner edges. A band without fade is opaque throughout.
+float fadeK(const Band& b) {
+  const double fade = b.outer - b.inner;
+  return fade > 0.0 ? static_cast<float>(b.outer / fade) : 2.0f;
+}
+
 Rgba scaled(Rgba c, float k) {
   c.a *= k;
   return c;
@@ -89,6 +96,7 @@ void OverlayBuilder::ribbon(const std::vector<Point2>& p, double hw, const Rgb& 
   const std::size_t n = p.size();
   if (n < 2) return;
   const Band b = band(hw, feather_);
+  const float k = fadeK(b);
   const auto first = static_cast<std::uint32_t>(v_.size() / kFloatsPerVertex);
   // Opacity runs with arc length, so it does not depend on how densely the line is sampled.
   double total = 0.0;
@@ -112,17 +120,14 @@ void OverlayBuilder::ribbon(const std::vector<Point2>& p, double hw, const Rgb& 
     }
     const double nx = -t.y * scale, ny = t.x * scale;
     const Rgba c = scaled(withAlpha(colour, a0 + (a1 - a0) * fraction), b.peak);
-    const Rgba clear = scaled(c, 0.0f);
-    // Four vertices across: outer left (clear), inner left, inner right, outer right (clear).
-    vertex(p[i].x + nx * b.outer, p[i].y + ny * b.outer, clear);
-    vertex(p[i].x + nx * b.inner, p[i].y + ny * b.inner, c);
-    vertex(p[i].x - nx * b.inner, p[i].y - ny * b.inner, c);
-    vertex(p[i].x - nx * b.outer, p[i].y - ny * b.outer, clear);
+    // Two vertices across, at the outer edges; the shader fades the last `feather` to each.
+    vertex(p[i].x + nx * b.outer, p[i].y + ny * b.outer, c, k, k);
+    vertex(p[i].x - nx * b.outer, p[i].y - ny * b.outer, c, -k, k);
   }
   const std::size_t segments = closed ? n : n - 1;
   for (std::size_t i = 0; i < segments; ++i) {
-    const auto a = first + static_cast<std::uint32_t>(4 * i), c = first + static_cast<std::uint32_t>(4 * ((i + 1) % n));
-    for (std::uint32_t k = 0; k < 3; ++k) quad(a + k, a + k + 1, c + k + 1, c + k);
+    const auto a = first + static_cast<std::uint32_t>(2 * i), c = first + static_cast<std::uint32_t>(2 * ((i + 1) % n));
+    quad(a, a + 1, c + 1, c);
   }
 }
 
@@ -172,18 +177,81 @@ void OverlayBuilder::disc(double cx, double cy, double r, const Rgba& centre, co
 
 void OverlayBuilder::ring(double cx, double cy, double r, double hw, const Rgba& colour) {
   const Band b = band(hw, feather_);
-  const Rgba c = scaled(colour, b.peak), clear = scaled(colour, 0.0f);
-  const double radii[4] = {std::max(0.0, r - b.outer), std::max(0.0, r - b.inner), r + b.inner, r + b.outer};
-  const Rgba colours[4] = {clear, c, c, clear};
+  const Rgba c = scaled(colour, b.peak);
+  const float k = fadeK(b);
+  // t runs with the radius: ±k at r ± outer (the inner edge may stop at the centre).
+  const double inner = std::max(0.0, r - b.outer), outer = r + b.outer;
+  const auto tInner = static_cast<float>((inner - r) / b.outer * k);
   const auto first = static_cast<std::uint32_t>(v_.size() / kFloatsPerVertex);
-  for (int k = 0; k < kCircleSegments; ++k) {
-    const double a = 2.0 * kPi * k / kCircleSegments, ca = std::cos(a), sa = std::sin(a);
-    for (int j = 0; j < 4; ++j) vertex(cx + radii[j] * ca, cy + radii[j] * sa, colours[j]);
+  for (int s = 0; s < kCircleSegments; ++s) {
+    const double a = 2.0 * kPi * s / kCircleSegments, ca = std::cos(a), sa = std::sin(a);
+    vertex(cx + inner * ca, cy + inner * sa, c, tInner, k);
+    vertex(cx + outer * ca, cy + outer * sa, c, k, k);
   }
-  for (std::uint32_t k = 0; k < kCircleSegments; ++k) {
-    const std::uint32_t i = first + 4 * k, j = first + 4 * ((k + 1) % kCircleSegments);
-    for (std::uint32_t m = 0; m < 3; ++m) quad(i + m, i + m + 1, j + m + 1, j + m);
+  for (std::uint32_t s = 0; s < kCircleSegments; ++s) {
+    const std::uint32_t i = first + 2 * s, j = first + 2 * ((s + 1) % kCircleSegments);
+    quad(i, i + 1, j + 1, j);
   }
+}
+
+void convexHull(std::vector<Point2>& points, std::vector<Point2>& hull) {
+  // Andrew's monotone chain; `points` is sorted in place.
+  hull.clear();
+  std::sort(points.begin(), points.end(), [](const Point2& a, const Point2& b) { return a.x < b.x || (a.x == b.x && a.y < b.y); });
+  const std::size_t n = points.size();
+  if (n < 3) return;
+  auto cross = [](const Point2& o, const Point2& a, const Point2& b) {
+    return (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x);
+  };
+  hull.resize(2 * n);
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < n; ++i) {  // lower chain
+    while (k >= 2 && cross(hull[k - 2], hull[k - 1], points[i]) <= 0.0) --k;
+    hull[k++] = points[i];
+  }
+  for (std::size_t i = n - 1, lower = k + 1; i-- > 0;) {  // upper chain
+    while (k >= lower && cross(hull[k - 2], hull[k - 1], points[i]) <= 0.0) --k;
+    hull[k++] = points[i];
+  }
+  hull.resize(k - 1);  // the last point repeats the first
+}
+
+std::vector<PixelBox> disjointBoxes(const std::vector<PixelBox>& boxes) {
+  std::vector<int> edges;
+  for (const PixelBox& b : boxes) {
+    if (b.x1 <= b.x0 || b.y1 <= b.y0) continue;
+    edges.push_back(b.y0);
+    edges.push_back(b.y1);
+  }
+  std::sort(edges.begin(), edges.end());
+  edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+  std::vector<PixelBox> out;
+  std::vector<std::pair<int, int>> spans;
+  std::vector<std::size_t> open, next;  // indices into `out` of the boxes ending at the band's top
+  for (std::size_t e = 0; e + 1 < edges.size(); ++e) {
+    const int y0 = edges[e], y1 = edges[e + 1];
+    spans.clear();
+    for (const PixelBox& b : boxes)
+      if (b.x1 > b.x0 && b.y0 <= y0 && b.y1 >= y1) spans.emplace_back(b.x0, b.x1);
+    std::sort(spans.begin(), spans.end());
+    next.clear();
+    std::size_t k = 0;
+    while (k < spans.size()) {
+      int x0 = spans[k].first, x1 = spans[k].second;
+      for (++k; k < spans.size() && spans[k].first <= x1; ++k) x1 = std::max(x1, spans[k].second);
+      std::size_t index = out.size();
+      for (std::size_t o : open)
+        if (out[o].x0 == x0 && out[o].x1 == x1 && out[o].y1 == y0) index = o;
+      if (index == out.size()) {
+        out.push_back({x0, y0, x1, y1});
+      } else {
+        out[index].y1 = y1;
+      }
+      next.push_back(index);
+    }
+    open.swap(next);
+  }
+  return out;
 }
 
 void HudBuilder::vertex(float x, float y, float u, float v, const Rgba& c) {

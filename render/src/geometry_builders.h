@@ -18,12 +18,15 @@ struct Rgba {
 
 inline Rgba withAlpha(const Rgb& c, float a) { return {c.r, c.g, c.b, a}; }
 
-/// Indexed triangles on the ground plane: x, y, z, r, g, b, a per vertex (drawn in order, blended).
-/// Edges are anti-aliased analytically: every shape fades to transparent over one pixel
-/// (setFeather()), so it needs no multisampling.
+/// Indexed triangles on the ground plane: x, y, z, r, g, b, a, t, k per vertex (drawn in order,
+/// blended). Edges are anti-aliased analytically: every shape fades to transparent over one pixel
+/// (setFeather()), so it needs no multisampling. Lines and rings are one quad per segment whose
+/// fragment opacity is scaled by clamp(k − |t|, 0, 1), t interpolated across the band (±k at its
+/// outer edges, |t| = k − 1 where the fade starts): the same profile as separate fade strips,
+/// with a third of the triangles (llvmpipe's cost grows with triangles × 4×4 blocks touched).
 class OverlayBuilder {
  public:
-  static constexpr int kFloatsPerVertex = 7;
+  static constexpr int kFloatsPerVertex = 9;
 
   void clear() {
     v_.clear();
@@ -47,7 +50,7 @@ class OverlayBuilder {
   void ring(double cx, double cy, double radius, double halfWidth, const Rgba& colour);
 
  private:
-  std::uint32_t vertex(double x, double y, const Rgba& c);
+  std::uint32_t vertex(double x, double y, const Rgba& c, float t = 0.0f, float k = 1.0f);
   void triangle(std::uint32_t a, std::uint32_t b, std::uint32_t c) { i_.insert(i_.end(), {a, b, c}); }
   void quad(std::uint32_t a, std::uint32_t b, std::uint32_t c, std::uint32_t d) {
     triangle(a, b, c);
@@ -61,6 +64,21 @@ class OverlayBuilder {
 /// `points` without non-finite ones, simplified (Douglas–Peucker) so that the polyline moves
 /// by at most `tolerance` m; the first and last points are kept.
 std::vector<Point2> decimate(const std::vector<Point2>& points, double tolerance);
+
+/// The convex hull of `points` into `hull`, counter-clockwise (y up), starting at the lowest-x
+/// point, without collinear points; fewer than 3 points when the input spans no area.
+void convexHull(std::vector<Point2>& points, std::vector<Point2>& hull);
+
+/// An axis-aligned pixel box [x0, x1) × [y0, y1).
+struct PixelBox {
+  int x0, y0, x1, y1;
+};
+
+/// Boxes that cover exactly the union of `boxes` (empty ones ignored) and do not overlap, so
+/// that drawing them touches each pixel once: horizontal bands between consecutive box edges,
+/// the overlapping spans of each band merged, and a band's span that continues the one above it
+/// extended instead of repeated.
+std::vector<PixelBox> disjointBoxes(const std::vector<PixelBox>& boxes);
 
 /// Pixel-space quads for the HUD: x, y, u, v, r, g, b, a per vertex (y down).
 class HudBuilder {

@@ -9,6 +9,7 @@ namespace formations::render::detail {
 
 #define FORMATIONS_GL_FUNCTIONS(X)                                         \
   X(PFNGLGETSTRINGPROC, GetString)                                         \
+  X(PFNGLGETSTRINGIPROC, GetStringi)                                       \
   X(PFNGLGETINTEGERVPROC, GetIntegerv)                                     \
   X(PFNGLGETERRORPROC, GetError)                                           \
   X(PFNGLVIEWPORTPROC, Viewport)                                           \
@@ -67,6 +68,7 @@ namespace formations::render::detail {
   X(PFNGLBINDTEXTUREPROC, BindTexture)                                     \
   X(PFNGLACTIVETEXTUREPROC, ActiveTexture)                                 \
   X(PFNGLTEXIMAGE2DPROC, TexImage2D)                                       \
+  X(PFNGLTEXSUBIMAGE2DPROC, TexSubImage2D)                                 \
   X(PFNGLTEXPARAMETERIPROC, TexParameteri)                                 \
   X(PFNGLGENFRAMEBUFFERSPROC, GenFramebuffers)                             \
   X(PFNGLDELETEFRAMEBUFFERSPROC, DeleteFramebuffers)                       \

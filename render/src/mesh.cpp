@@ -113,6 +113,26 @@ MeshData loadMesh(const std::string& path) {
     if (n[2] > 1e-3f) data.footprint.insert(data.footprint.end(), flat.begin(), flat.end());
   }
   if (data.indices.empty()) throw RenderError("vehicle mesh " + path + " has only degenerate triangles");
+  // Parts: union-find over the positions of the solid triangles.
+  std::vector<std::uint32_t> parent(data.positions.size() / 3);
+  for (std::uint32_t i = 0; i < parent.size(); ++i) parent[i] = i;
+  auto root = [&](std::uint32_t i) {
+    while (parent[i] != i) i = parent[i] = parent[parent[i]];
+    return i;
+  };
+  std::vector<char> used(parent.size(), 0);
+  for (std::size_t t = 0; t + 2 < data.solid.size(); t += 3) {
+    for (std::size_t k = 0; k < 3; ++k) used[data.solid[t + k]] = 1;
+    parent[root(data.solid[t + 1])] = root(data.solid[t]);
+    parent[root(data.solid[t + 2])] = root(data.solid[t]);
+  }
+  std::map<std::uint32_t, std::size_t> partOf;
+  for (std::uint32_t i = 0; i < parent.size(); ++i) {
+    if (!used[i]) continue;
+    auto [it, added] = partOf.emplace(root(i), data.parts.size());
+    if (added) data.parts.emplace_back();
+    data.parts[it->second].push_back(i);
+  }
   return data;
 }
 

@@ -13,8 +13,12 @@ struct MeshData {
   std::vector<float> vertices;          ///< position (3), flat normal (3), colour (3), tint weight (1)
   std::vector<std::uint32_t> indices;   ///< triangles into `vertices`
   std::vector<float> positions;         ///< unique positions (3 floats each)
-  std::vector<std::uint32_t> solid;     ///< every triangle, into `positions` (planar shadows)
-  std::vector<std::uint32_t> footprint; ///< upward-facing triangles only: they cover the top view
+  std::vector<std::uint32_t> solid;     ///< every non-detail triangle, into `positions`
+  std::vector<std::uint32_t> footprint; ///< upward-facing non-detail triangles only: they cover the top view
+  /// The connected parts of `solid` (triangles sharing positions), each as its indices into
+  /// `positions`. Each part is meant to be convex: the flattened passes draw the convex hull of
+  /// each part's projection, which is its exact shadow or top view when it is.
+  std::vector<std::vector<std::uint32_t>> parts;
   float length = 1.0f;  ///< extent along +x after centring, mesh units
   float width = 1.0f;   ///< extent along +y after centring, mesh units
   float height = 1.0f;  ///< extent along +z (the mesh is shifted so that it starts at z = 0)

@@ -7,9 +7,20 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <filesystem>
 
 namespace formations::render {
+namespace {
+
+// CPU time of the calling thread, s.
+double threadCpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+}  // namespace
 
 std::vector<std::uint8_t> encodePng(const Image& image, const PngOptions& options) {
   if (image.width <= 0 || image.height <= 0 ||
@@ -112,6 +123,7 @@ void PngSequenceWriter::work() {
       ++busy_;
     }
     const auto start = std::chrono::steady_clock::now();
+    const double cpuStart = threadCpuSeconds();
     std::exception_ptr failure;
     std::size_t bytes = 0;
     try {
@@ -126,6 +138,7 @@ void PngSequenceWriter::work() {
       failure = std::current_exception();
     }
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double cpuSeconds = threadCpuSeconds() - cpuStart;
     {
       std::lock_guard lock(mutex_);
       --busy_;
@@ -135,6 +148,7 @@ void PngSequenceWriter::work() {
         stats_.bytes += bytes;
       }
       stats_.encodeSeconds += seconds;
+      stats_.encodeCpuSeconds += cpuSeconds;
       if (recycled_.size() < static_cast<std::size_t>(options_.queueDepth + options_.threads)) {
         recycled_.push_back(std::move(job.image));
       }

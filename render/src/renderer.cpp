@@ -47,6 +47,7 @@ using detail::Rgba;
 using detail::withAlpha;
 
 constexpr int kFontBody = 0, kFontTitle = 1, kFontSmall = 2;
+constexpr GLenum kPackInvertMesa = 0x8758;  // GL_PACK_INVERT_MESA (GL_MESA_pack_invert)
 
 // Key light from the north-west, high: shadows fall to the south-east (down-right top-down).
 const detail::Vec3 kLightDir = detail::normalize({-0.42, 0.50, 0.86});
@@ -95,10 +96,11 @@ std::string formatMetres(double metres) {
 }  // namespace
 
 struct Renderer::Impl {
+  // A vehicle mesh, kept on the CPU: every frame's vehicles are transformed into one vertex
+  // stream per frame and drawn with one call per pass (instanced draws cost llvmpipe's vertex
+  // stage a pipeline run per instance).
   struct MeshGpu {
-    GLuint shadedVao = 0, flatVao = 0, footprintVao = 0;
-    GLuint vertices = 0, indices = 0, positions = 0, solid = 0, footprint = 0;
-    int indexCount = 0, solidCount = 0, footprintCount = 0;
+    detail::MeshData data;
     float length = 1.0f, width = 1.0f, height = 1.0f;
   };
   // A GL buffer refilled every frame; it only grows, so steady state allocates nothing.
@@ -106,7 +108,12 @@ struct Renderer::Impl {
     GLuint buffer = 0;
     std::size_t capacity = 0;
   };
-  static constexpr int kInstanceFloats = 16;  // pose (4), scale (4), colour (4), emissive (4)
+  // Vehicle vertices: world position (3, m), normal (3, world frame, not normalised), colour
+  // with opacity (4), emissive red (1).
+  static constexpr int kMeshFloats = 11;
+  struct IndexRange {
+    std::size_t first = 0, count = 0;
+  };
 
   RendererOptions options;
   std::unique_ptr<GlContext> context;
@@ -117,26 +124,39 @@ struct Renderer::Impl {
   int ss = 1;         // supersampling factor of the whole frame
   int samples = 0;    // MSAA samples of the drawing framebuffer (0: single-sampled)
   bool layered = false;  // meshes go through the 2×2 supersampled layer
+  bool packInvert = false;  // GL_MESA_pack_invert: glReadPixels returns rows top to bottom
   int fbWidth = 0, fbHeight = 0;
 
   GLuint drawFbo = 0, drawColour = 0, drawDepth = 0;
+  // The top-down ground image: the single-sampled drawing colour buffer itself, or (MSAA)
+  // a texture copied into the multisampled one by a full-frame quad.
+  GLuint drawTexture = 0;
   GLuint resolveFbo = 0, resolveColour = 0;
   GLuint layerFbo = 0, layerColour = 0, layerDepth = 0;
   GLuint meshProgram = 0, groundProgram = 0, overlayProgram = 0, hudProgram = 0, compositeProgram = 0;
+  GLuint layerClearProgram = 0;
   MeshGpu meshes[2];
-  Stream vehicleInstances[2], ghostInstances[2];
+  Stream meshVertices, meshIndices;
   Stream overlayVertices, overlayIndices, hudVertices;
   Stream compositeVertices;
-  GLuint groundVao = 0, groundVbo = 0, overlayVao = 0, hudVao = 0, compositeVao = 0, atlas = 0;
-  std::vector<float> instanceScratch[2], ghostScratch[2], compositeScratch;
-  struct PixelBox {
-    int x0, y0, x1, y1;  // GL pixel coordinates of the final image (y up), half-open
-  };
-  std::vector<PixelBox> layerBoxes;
+  GLuint groundVao = 0, groundVbo = 0, overlayVao = 0, hudVao = 0, compositeVao = 0, meshVao = 0, atlas = 0;
+  std::vector<float> meshScratch, compositeScratch;
+  std::vector<std::uint32_t> meshIndexScratch;
+  std::vector<Point2> hullInput, hull;
+  using PixelBox = detail::PixelBox;
+  std::vector<PixelBox> layerBoxes;  // GL pixel coordinates of the final image (y up), disjoint
 
   detail::OverlayBuilder overlay;
   std::unique_ptr<detail::HudBuilder> hud;
   std::vector<std::uint8_t> readback;
+  // Top-down ground with its grid, drawn on the CPU (framebuffer size, GL row order) and uploaded
+  // into drawTexture; rebuilt only when the view or the grid spacing changes.
+  std::vector<std::uint32_t> groundImage;  // RGBA bytes in memory order
+  std::array<double, 4> groundKey{};
+  bool groundValid = false;
+  std::vector<float> columnCover, rowCover;
+  std::vector<char> columnMajor, rowMajor;
+  std::vector<std::size_t> lineColumns;
 
   struct Scope {
     explicit Scope(GlContext& c) : context(c) { context.makeCurrent(); }
@@ -170,6 +190,12 @@ struct Renderer::Impl {
     Scope scope(*context);
     gl.load(*context);
     rendererName = reinterpret_cast<const char*>(gl.GetString(GL_RENDERER));
+    GLint extensions = 0;
+    gl.GetIntegerv(GL_NUM_EXTENSIONS, &extensions);
+    for (GLint i = 0; i < extensions; ++i) {
+      const auto* name = reinterpret_cast<const char*>(gl.GetStringi(GL_EXTENSIONS, static_cast<GLuint>(i)));
+      if (name != nullptr && std::strcmp(name, "GL_MESA_pack_invert") == 0) packInvert = true;
+    }
     GLint maxSamples = 0;
     gl.GetIntegerv(GL_MAX_SAMPLES, &maxSamples);
     if (options.antiAliasing == AntiAliasing::kMsaa) {
@@ -196,6 +222,7 @@ struct Renderer::Impl {
     overlayProgram = link(detail::kOverlayVertex, detail::kOverlayFragment, "overlay");
     hudProgram = link(detail::kHudVertex, detail::kHudFragment, "hud");
     compositeProgram = link(detail::kCompositeVertex, detail::kCompositeFragment, "composite");
+    layerClearProgram = link(detail::kLayerClearVertex, detail::kLayerClearFragment, "layer clear");
     upload(0, aircraft);
     upload(1, car);
     createStreams();
@@ -206,22 +233,18 @@ struct Renderer::Impl {
     if (!context) return;
     try {
       Scope scope(*context);
-      for (MeshGpu& m : meshes) {
-        const GLuint buffers[] = {m.vertices, m.indices, m.positions, m.solid, m.footprint};
-        gl.DeleteBuffers(5, buffers);
-        const GLuint arrays[] = {m.shadedVao, m.flatVao, m.footprintVao};
-        gl.DeleteVertexArrays(3, arrays);
-      }
-      for (Stream* st : {&vehicleInstances[0], &vehicleInstances[1], &ghostInstances[0], &ghostInstances[1],
-                         &overlayVertices, &overlayIndices, &hudVertices, &compositeVertices}) {
+      for (Stream* st : {&meshVertices, &meshIndices, &overlayVertices, &overlayIndices, &hudVertices,
+                         &compositeVertices}) {
         gl.DeleteBuffers(1, &st->buffer);
       }
       gl.DeleteBuffers(1, &groundVbo);
-      const GLuint arrays[] = {groundVao, overlayVao, hudVao, compositeVao};
-      gl.DeleteVertexArrays(4, arrays);
-      const GLuint textures[] = {atlas, layerColour};
-      gl.DeleteTextures(2, textures);
-      for (GLuint p : {meshProgram, groundProgram, overlayProgram, hudProgram, compositeProgram}) gl.DeleteProgram(p);
+      const GLuint arrays[] = {groundVao, overlayVao, hudVao, compositeVao, meshVao};
+      gl.DeleteVertexArrays(5, arrays);
+      const GLuint textures[] = {atlas, layerColour, drawTexture};
+      gl.DeleteTextures(3, textures);
+      for (GLuint p : {meshProgram, groundProgram, overlayProgram, hudProgram, compositeProgram, layerClearProgram}) {
+        gl.DeleteProgram(p);
+      }
       const GLuint fbos[] = {drawFbo, resolveFbo, layerFbo};
       gl.DeleteFramebuffers(3, fbos);
       const GLuint rbs[] = {drawColour, drawDepth, resolveColour, layerDepth};
@@ -280,13 +303,18 @@ struct Renderer::Impl {
     gl.GenRenderbuffers(1, &drawColour);
     gl.GenRenderbuffers(1, &drawDepth);
     gl.BindFramebuffer(GL_FRAMEBUFFER, drawFbo);
-    gl.BindRenderbuffer(GL_RENDERBUFFER, drawColour);
+    gl.GenTextures(1, &drawTexture);
+    gl.BindTexture(GL_TEXTURE_2D, drawTexture);
+    gl.TexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, fbWidth, fbHeight, 0, GL_RGBA, GL_UNSIGNED_BYTE, nullptr);
+    gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
     if (samples > 0) {
+      gl.BindRenderbuffer(GL_RENDERBUFFER, drawColour);
       gl.RenderbufferStorageMultisample(GL_RENDERBUFFER, samples, GL_RGBA8, fbWidth, fbHeight);
+      gl.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, drawColour);
     } else {
-      gl.RenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, fbWidth, fbHeight);
+      gl.FramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, drawTexture, 0);
     }
-    gl.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, drawColour);
     gl.BindRenderbuffer(GL_RENDERBUFFER, drawDepth);
     if (samples > 0) {
       gl.RenderbufferStorageMultisample(GL_RENDERBUFFER, samples, GL_DEPTH24_STENCIL8, fbWidth, fbHeight);
@@ -336,66 +364,12 @@ struct Renderer::Impl {
     gl.BindFramebuffer(GL_FRAMEBUFFER, 0);
   }
 
-  GLuint staticBuffer(GLenum target, const void* data, std::size_t bytes) {
-    GLuint buffer = 0;
-    gl.GenBuffers(1, &buffer);
-    gl.BindBuffer(target, buffer);
-    gl.BufferData(target, static_cast<GLsizeiptr>(bytes), data, GL_STATIC_DRAW);
-    return buffer;
-  }
-
-  // Per-instance attributes 4…7 from `instances` (bound to the current vertex array).
-  void instanceAttributes(GLuint instances) {
-    gl.BindBuffer(GL_ARRAY_BUFFER, instances);
-    for (GLuint i = 0; i < 4; ++i) {
-      gl.EnableVertexAttribArray(4 + i);
-      gl.VertexAttribPointer(4 + i, 4, GL_FLOAT, GL_FALSE, kInstanceFloats * sizeof(float),
-                             reinterpret_cast<const void*>(4 * i * sizeof(float)));
-      gl.VertexAttribDivisor(4 + i, 1);
-    }
-  }
-
   void upload(int kind, const detail::MeshData& mesh) {
-    MeshGpu& gpu = meshes[kind];
-    for (Stream* st : {&vehicleInstances[kind], &ghostInstances[kind]}) gl.GenBuffers(1, &st->buffer);
-    // Lit mesh: interleaved position, normal, colour, tint.
-    gl.GenVertexArrays(1, &gpu.shadedVao);
-    gl.BindVertexArray(gpu.shadedVao);
-    gpu.vertices = staticBuffer(GL_ARRAY_BUFFER, mesh.vertices.data(), mesh.vertices.size() * sizeof(float));
-    const GLsizei stride = detail::MeshData::kFloatsPerVertex * sizeof(float);
-    const int sizes[] = {3, 3, 3, 1};
-    std::size_t offset = 0;
-    for (GLuint i = 0; i < 4; ++i) {
-      gl.EnableVertexAttribArray(i);
-      gl.VertexAttribPointer(i, sizes[i], GL_FLOAT, GL_FALSE, stride, reinterpret_cast<const void*>(offset));
-      offset += static_cast<std::size_t>(sizes[i]) * sizeof(float);
-    }
-    gpu.indices = staticBuffer(GL_ELEMENT_ARRAY_BUFFER, mesh.indices.data(), mesh.indices.size() * sizeof(std::uint32_t));
-    instanceAttributes(vehicleInstances[kind].buffer);
-    // Flattened passes need positions only: far fewer vertices to shade.
-    gpu.positions = staticBuffer(GL_ARRAY_BUFFER, mesh.positions.data(), mesh.positions.size() * sizeof(float));
-    gl.GenVertexArrays(1, &gpu.flatVao);
-    gl.BindVertexArray(gpu.flatVao);
-    gl.BindBuffer(GL_ARRAY_BUFFER, gpu.positions);
-    gl.EnableVertexAttribArray(0);
-    gl.VertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 3 * sizeof(float), nullptr);
-    gpu.solid = staticBuffer(GL_ELEMENT_ARRAY_BUFFER, mesh.solid.data(), mesh.solid.size() * sizeof(std::uint32_t));
-    instanceAttributes(vehicleInstances[kind].buffer);
-    gl.GenVertexArrays(1, &gpu.footprintVao);
-    gl.BindVertexArray(gpu.footprintVao);
-    gl.BindBuffer(GL_ARRAY_BUFFER, gpu.positions);
-    gl.EnableVertexAttribArray(0);
-    gl.VertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 3 * sizeof(float), nullptr);
-    gpu.footprint =
-        staticBuffer(GL_ELEMENT_ARRAY_BUFFER, mesh.footprint.data(), mesh.footprint.size() * sizeof(std::uint32_t));
-    instanceAttributes(ghostInstances[kind].buffer);
-    gl.BindVertexArray(0);
-    gpu.indexCount = static_cast<int>(mesh.indices.size());
-    gpu.solidCount = static_cast<int>(mesh.solid.size());
-    gpu.footprintCount = static_cast<int>(mesh.footprint.size());
-    gpu.length = mesh.length;
-    gpu.width = mesh.width;
-    gpu.height = mesh.height;
+    MeshGpu& m = meshes[kind];
+    m.data = mesh;
+    m.length = mesh.length;
+    m.width = mesh.width;
+    m.height = mesh.height;
   }
 
   // Refills `stream` (bound to `target`) with `bytes` of `data`, growing it only when needed.
@@ -430,6 +404,8 @@ struct Renderer::Impl {
     gl.VertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, os, nullptr);
     gl.EnableVertexAttribArray(1);
     gl.VertexAttribPointer(1, 4, GL_FLOAT, GL_FALSE, os, reinterpret_cast<const void*>(3 * sizeof(float)));
+    gl.EnableVertexAttribArray(2);
+    gl.VertexAttribPointer(2, 2, GL_FLOAT, GL_FALSE, os, reinterpret_cast<const void*>(7 * sizeof(float)));
 
     gl.GenVertexArrays(1, &hudVao);
     gl.GenBuffers(1, &hudVertices.buffer);
@@ -442,6 +418,22 @@ struct Renderer::Impl {
     gl.VertexAttribPointer(1, 2, GL_FLOAT, GL_FALSE, hs, reinterpret_cast<const void*>(2 * sizeof(float)));
     gl.EnableVertexAttribArray(2);
     gl.VertexAttribPointer(2, 4, GL_FLOAT, GL_FALSE, hs, reinterpret_cast<const void*>(4 * sizeof(float)));
+    gl.GenVertexArrays(1, &meshVao);
+    gl.GenBuffers(1, &meshVertices.buffer);
+    gl.GenBuffers(1, &meshIndices.buffer);
+    gl.BindVertexArray(meshVao);
+    gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, meshIndices.buffer);
+    gl.BindBuffer(GL_ARRAY_BUFFER, meshVertices.buffer);
+    {
+      const GLsizei stride = kMeshFloats * sizeof(float);
+      const int sizes[] = {3, 3, 4, 1};
+      std::size_t offset = 0;
+      for (GLuint i = 0; i < 4; ++i) {
+        gl.EnableVertexAttribArray(i);
+        gl.VertexAttribPointer(i, sizes[i], GL_FLOAT, GL_FALSE, stride, reinterpret_cast<const void*>(offset));
+        offset += static_cast<std::size_t>(sizes[i]) * sizeof(float);
+      }
+    }
     gl.GenVertexArrays(1, &compositeVao);
     gl.GenBuffers(1, &compositeVertices.buffer);
     gl.BindVertexArray(compositeVao);
@@ -475,17 +467,118 @@ struct Renderer::Impl {
     return std::max(1.0, options.minVehiclePixels * ui * metresPerPixel / v.length);
   }
 
-  // Instance attributes of a vehicle mesh at (x, y, θ) with drawn size length × width.
-  void appendInstance(std::vector<float>& out, VehicleKind kind, double x, double y, double theta, double length,
-                      double width, double scale, const Rgb& colour, float alpha, bool contact) const {
+  // Where mesh coordinates go: (x, y, z) ↦ (px + c·sx·x − s·sy·y, py + s·sx·x + c·sy·y, pz + sx·z).
+  struct Placement {
+    double px, py, pz, c, s, sx, sy;
+  };
+
+  // A vehicle mesh at (x, y, θ) with drawn size length × width; aircraft fly above the ground.
+  Placement place(VehicleKind kind, double x, double y, double theta, double length, double width,
+                  double scale) const {
     const MeshGpu& m = meshes[kind == VehicleKind::kAircraft ? 0 : 1];
-    const double sx = length * scale / m.length, sy = width * scale / m.width;
     const double z = kind == VehicleKind::kAircraft ? options.aircraftAltitude * length * scale : 0.0;
+    return {x, y, z, std::cos(theta), std::sin(theta), length * scale / m.length, width * scale / m.width};
+  }
+
+  // Appends a mesh flattened onto the ground, straight down (slot ghosts) or along the key light
+  // (planar shadows), in `colour`: for each convex part, the convex hull of its projected
+  // positions as a fan. That is the part's exact silhouette, in a few large triangles instead of
+  // its many small faces (llvmpipe's cost goes with triangles and the 4×4 blocks each touches).
+  void appendFlat(const detail::MeshData& mesh, const Placement& p, bool alongLight, const Rgba& colour) {
+    const double kx = alongLight ? kLightDir[0] / kLightDir[2] : 0.0, ky = alongLight ? kLightDir[1] / kLightDir[2] : 0.0;
+    for (const std::vector<std::uint32_t>& part : mesh.parts) {
+      hullInput.clear();
+      for (std::uint32_t i : part) {
+        const float* in = mesh.positions.data() + 3 * static_cast<std::size_t>(i);
+        const double lx = p.sx * in[0], ly = p.sy * in[1], z = p.pz + p.sx * in[2];
+        hullInput.push_back({p.px + p.c * lx - p.s * ly - kx * z, p.py + p.s * lx + p.c * ly - ky * z});
+      }
+      detail::convexHull(hullInput, hull);
+      if (hull.size() < 3) continue;
+      const auto base = static_cast<std::uint32_t>(meshScratch.size() / kMeshFloats);
+      for (const Point2& q : hull) {
+        meshScratch.insert(meshScratch.end(), {static_cast<float>(q.x), static_cast<float>(q.y), 0.0f, 0.0f, 0.0f,
+                                               1.0f, colour.r, colour.g, colour.b, colour.a, 0.0f});
+      }
+      for (std::uint32_t k = 1; k + 1 < hull.size(); ++k) meshIndexScratch.insert(meshIndexScratch.end(), {base, base + k, base + k + 1});
+    }
+  }
+
+  // Appends a lit mesh: tinted faces take the vehicle colour, contact adds a red glow.
+  void appendLit(const detail::MeshData& mesh, const Placement& p, const Rgb& colour, bool contact) {
+    constexpr int F = detail::MeshData::kFloatsPerVertex;
+    const std::size_t first = meshScratch.size(), n = mesh.vertices.size() / F;
+    const auto base = static_cast<std::uint32_t>(first / kMeshFloats);
+    meshScratch.resize(first + n * kMeshFloats);
+    float* out = meshScratch.data() + first;
     const float emissive = contact ? 0.30f : 0.0f;
-    out.insert(out.end(), {static_cast<float>(x), static_cast<float>(y), static_cast<float>(z),
-                           static_cast<float>(theta), static_cast<float>(sx), static_cast<float>(sy),
-                           static_cast<float>(sx), 1.0f, colour.r, colour.g, colour.b, alpha, emissive, 0.0f, 0.0f,
-                           0.0f});
+    // Normals of a scaled mesh transform by the inverse scale, then the yaw.
+    const double isx = 1.0 / p.sx, isy = 1.0 / p.sy;
+    const float* v = mesh.vertices.data();
+    for (std::size_t i = 0; i < n; ++i, v += F, out += kMeshFloats) {
+      const double lx = p.sx * v[0], ly = p.sy * v[1];
+      const double nx = v[3] * isx, ny = v[4] * isy;
+      const float tint = v[9];
+      out[0] = static_cast<float>(p.px + p.c * lx - p.s * ly);
+      out[1] = static_cast<float>(p.py + p.s * lx + p.c * ly);
+      out[2] = static_cast<float>(p.pz + p.sx * v[2]);
+      out[3] = static_cast<float>(p.c * nx - p.s * ny);
+      out[4] = static_cast<float>(p.s * nx + p.c * ny);
+      out[5] = static_cast<float>(v[5] * isx);
+      out[6] = v[6] + (v[6] * colour.r - v[6]) * tint;
+      out[7] = v[7] + (v[7] * colour.g - v[7]) * tint;
+      out[8] = v[8] + (v[8] * colour.b - v[8]) * tint;
+      out[9] = 1.0f;
+      out[10] = emissive;
+    }
+    const std::size_t at = meshIndexScratch.size();
+    meshIndexScratch.resize(at + mesh.indices.size());
+    for (std::size_t i = 0; i < mesh.indices.size(); ++i) meshIndexScratch[at + i] = base + mesh.indices[i];
+  }
+
+  // This frame's vehicle geometry, aircraft before cars in each pass: slot ghosts, shadows,
+  // lit meshes (index ranges into meshIndexScratch).
+  void buildVehicles(const SceneSnapshot& scene, double mpp, IndexRange& ghosts, IndexRange& shadows,
+                     IndexRange& lit) {
+    meshScratch.clear();
+    meshIndexScratch.clear();
+    auto kindIndex = [](VehicleKind kind) { return kind == VehicleKind::kAircraft ? 0 : 1; };
+    ghosts.first = meshIndexScratch.size();
+    for (int k = 0; k < 2; ++k) {
+      for (const SlotGhost& g : scene.slots) {
+        if (kindIndex(g.kind) != k || !finitePose(g.x, g.y, g.theta)) continue;
+        VehicleDraw sized;
+        sized.length = g.length;
+        appendFlat(meshes[k].data, place(g.kind, g.x, g.y, g.theta, g.length, g.width, vehicleScale(sized, mpp)),
+                   false, withAlpha(g.colour, 0.30f));
+      }
+    }
+    ghosts.count = meshIndexScratch.size() - ghosts.first;
+    shadows.first = meshIndexScratch.size();
+    if (options.drawShadows) {
+      for (int k = 0; k < 2; ++k) {
+        for (const VehicleDraw& v : scene.vehicles) {
+          if (kindIndex(v.kind) != k || !finitePose(v.x, v.y, v.theta)) continue;
+          appendFlat(meshes[k].data, place(v.kind, v.x, v.y, v.theta, v.length, v.width, vehicleScale(v, mpp)), true,
+                     {0.10f, 0.11f, 0.12f, 0.26f});
+        }
+      }
+    }
+    shadows.count = meshIndexScratch.size() - shadows.first;
+    lit.first = meshIndexScratch.size();
+    for (int k = 0; k < 2; ++k) {
+      for (const VehicleDraw& v : scene.vehicles) {
+        if (kindIndex(v.kind) != k || !finitePose(v.x, v.y, v.theta)) continue;
+        appendLit(meshes[k].data, place(v.kind, v.x, v.y, v.theta, v.length, v.width, vehicleScale(v, mpp)), v.colour,
+                  v.inContact);
+      }
+    }
+    lit.count = meshIndexScratch.size() - lit.first;
+  }
+
+  void drawRange(const IndexRange& r) {
+    gl.DrawElements(GL_TRIANGLES, static_cast<GLsizei>(r.count), GL_UNSIGNED_INT,
+                    reinterpret_cast<const void*>(r.first * sizeof(std::uint32_t)));
   }
 
   void drawGround(const CameraView& view, const std::array<float, 16>& vp) {
@@ -523,38 +616,118 @@ struct Renderer::Impl {
     gl.DrawArrays(GL_TRIANGLE_STRIP, 0, 4);
   }
 
-  // Top-down grid as thin rectangles: only line pixels are shaded (a full-screen grid shader
-  // costs more than the whole scene under llvmpipe).
-  void buildGrid(const CameraView& view, double mpp) {
-    const double spacing = gridSpacingFor(view);
-    const double hh = view.halfHeight + 2.0 * mpp;
-    const double hw = view.halfHeight * options.width / options.height + 2.0 * mpp;
-    const auto k0x = static_cast<long long>(std::floor((view.centerX - hw) / spacing));
-    const auto k1x = static_cast<long long>(std::ceil((view.centerX + hw) / spacing));
-    const auto k0y = static_cast<long long>(std::floor((view.centerY - hh) / spacing));
-    const auto k1y = static_cast<long long>(std::ceil((view.centerY + hh) / spacing));
-    if (k1x - k0x > 4000 || k1y - k0y > 4000) return;  // a spacing this fine is invisible anyway
-    for (int major = 0; major < 2; ++major) {
-      // At least a pixel wide: thinner anti-aliased lines fade out on small images.
-      const double hwLine = 0.5 * std::max(1.0, (major ? 1.6 : 1.0) * ui) * mpp;
-      const Rgb& colour = major ? options.gridMajor : options.gridMinor;
-      for (long long k = k0x; k <= k1x; ++k) {
-        if ((k % 5 == 0) != (major == 1)) continue;
-        const double x = static_cast<double>(k) * spacing;
-        overlay.ribbon({{x, view.centerY - hh}, {x, view.centerY + hh}}, hwLine, colour, 1.0f, 1.0f);
-      }
-      for (long long k = k0y; k <= k1y; ++k) {
-        if ((k % 5 == 0) != (major == 1)) continue;
-        const double y = static_cast<double>(k) * spacing;
-        overlay.ribbon({{view.centerX - hw, y}, {view.centerX + hw, y}}, hwLine, colour, 1.0f, 1.0f);
+  // Coverage of the grid lines of one axis over `n` framebuffer pixels: pixel i spans
+  // [i, i + 1], world coordinate w sits at pixel (w - origin) / fbMpp. A line of half width hw
+  // pixels covers pixel i by clamp(hw + 0.5 - |i + 0.5 - centre|, 0, 1): its exact box-filtered
+  // area for hw >= 0.5 (lines are at least one final pixel wide). Every 5th line is major.
+  void gridCoverage(double origin, double fbMpp, int n, double spacing, std::vector<float>& cover,
+                    std::vector<char>& major) const {
+    cover.assign(static_cast<std::size_t>(n), 0.0f);
+    major.assign(static_cast<std::size_t>(n), 0);
+    const double hwMinor = 0.5 * std::max(1.0, ui) * ss, hwMajor = 0.5 * std::max(1.0, 1.6 * ui) * ss;
+    const double reach = hwMajor + 1.0;
+    const auto k0 = static_cast<long long>(std::floor((origin - reach * fbMpp) / spacing));
+    const auto k1 = static_cast<long long>(std::ceil((origin + (n + reach) * fbMpp) / spacing));
+    for (long long k = k0; k <= k1; ++k) {
+      const bool isMajor = k % 5 == 0;
+      const double hw = isMajor ? hwMajor : hwMinor;
+      const double centre = (static_cast<double>(k) * spacing - origin) / fbMpp;
+      const int i0 = std::max(0, static_cast<int>(std::floor(centre - hw - 0.5)));
+      const int i1 = std::min(n - 1, static_cast<int>(std::ceil(centre + hw + 0.5)));
+      for (int i = i0; i <= i1; ++i) {
+        const double c = std::clamp(hw + 0.5 - std::abs(i + 0.5 - centre), 0.0, 1.0);
+        if (c <= 0.0) continue;
+        cover[static_cast<std::size_t>(i)] = static_cast<float>(c);
+        major[static_cast<std::size_t>(i)] = isMajor ? 1 : 0;
       }
     }
   }
 
-  void buildOverlays(const SceneSnapshot& scene, const CameraView& view, double mpp) {
+  // The top-down background, ground colour with the metric grid, into drawTexture. The same
+  // picture as drawing each line as an anti-aliased strip blended over the ground (minor
+  // vertical, minor horizontal, major vertical, major horizontal), but the CPU writes each pixel
+  // once: under llvmpipe thin screen-long strips cost milliseconds (every strip triangle shades
+  // every 4×4 block it touches).
+  void uploadTopDownGround(const CameraView& view, double mpp) {
+    const double spacing = gridSpacingFor(view);
+    const std::array<double, 4> key{view.centerX, view.centerY, view.halfHeight, spacing};
+    const auto W = static_cast<std::size_t>(fbWidth), H = static_cast<std::size_t>(fbHeight);
+    if (!groundValid || key != groundKey) {
+      const double fbMpp = mpp / ss;
+      const double left = view.centerX - 0.5 * fbWidth * fbMpp, bottom = view.centerY - 0.5 * fbHeight * fbMpp;
+      const double linesX = view.halfHeight * 2.0 * options.width / options.height / spacing;
+      const bool drawGrid = linesX <= 4000.0 && 2.0 * view.halfHeight / spacing <= 4000.0;
+      if (drawGrid) {
+        gridCoverage(left, fbMpp, fbWidth, spacing, columnCover, columnMajor);
+        gridCoverage(bottom, fbMpp, fbHeight, spacing, rowCover, rowMajor);
+      } else {  // a spacing this fine is invisible anyway
+        columnCover.assign(W, 0.0f);
+        rowCover.assign(H, 0.0f);
+        columnMajor.assign(W, 0);
+        rowMajor.assign(H, 0);
+      }
+      const Rgb& g = options.ground;
+      const Rgb& mi = options.gridMinor;
+      const Rgb& ma = options.gridMajor;
+      // One pixel: the ground, then blended over it minor vertical, minor horizontal, major
+      // vertical and major horizontal line coverage (the order strips would be drawn in).
+      auto shade = [&](float cx, bool mx, float cy, bool my) {
+        const float ground[3] = {g.r, g.g, g.b}, minor[3] = {mi.r, mi.g, mi.b}, majorC[3] = {ma.r, ma.g, ma.b};
+        std::uint8_t bytes[4] = {0, 0, 0, 255};
+        for (int j = 0; j < 3; ++j) {
+          float c = ground[j];
+          if (!mx) c += (minor[j] - c) * cx;
+          if (!my) c += (minor[j] - c) * cy;
+          if (mx) c += (majorC[j] - c) * cx;
+          if (my) c += (majorC[j] - c) * cy;
+          bytes[j] = static_cast<std::uint8_t>(std::clamp(c, 0.0f, 1.0f) * 255.0f + 0.5f);
+        }
+        std::uint32_t rgba = 0;
+        std::memcpy(&rgba, bytes, 4);
+        return rgba;
+      };
+      lineColumns.clear();
+      for (std::size_t x = 0; x < W; ++x)
+        if (columnCover[x] > 0.0f) lineColumns.push_back(x);
+      groundImage.resize(W * H);
+      std::uint32_t* plain = nullptr;  // rows without a horizontal line are all the same
+      for (std::size_t y = 0; y < H; ++y) {
+        std::uint32_t* row = groundImage.data() + y * W;
+        if (rowCover[y] == 0.0f && plain != nullptr) {
+          std::memcpy(row, plain, W * sizeof(std::uint32_t));
+          continue;
+        }
+        std::fill(row, row + W, shade(0.0f, false, rowCover[y], rowMajor[y] != 0));
+        for (std::size_t x : lineColumns) row[x] = shade(columnCover[x], columnMajor[x] != 0, rowCover[y], rowMajor[y] != 0);
+        if (rowCover[y] == 0.0f) plain = row;
+      }
+      groundKey = key;
+      groundValid = true;
+    }
+    gl.BindTexture(GL_TEXTURE_2D, drawTexture);
+    gl.PixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    gl.TexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, fbWidth, fbHeight, GL_RGBA, GL_UNSIGNED_BYTE, groundImage.data());
+  }
+
+  // MSAA: the uploaded ground replaces every sample of the multisampled frame (texel-exact copy).
+  void copyGroundIntoMultisampled() {
+    const auto w = static_cast<float>(fbWidth), h = static_cast<float>(fbHeight);
+    compositeScratch.assign({0.0f, 0.0f, w, 0.0f, w, h, 0.0f, 0.0f, w, h, 0.0f, h});
+    gl.UseProgram(compositeProgram);
+    gl.Uniform2f(loc(compositeProgram, "uSize"), w, h);
+    gl.Uniform1i(loc(compositeProgram, "uLayer"), 0);
+    gl.ActiveTexture(GL_TEXTURE0);
+    gl.BindTexture(GL_TEXTURE_2D, drawTexture);
+    gl.BindVertexArray(compositeVao);
+    refill(GL_ARRAY_BUFFER, compositeVertices, compositeScratch.data(), compositeScratch.size() * sizeof(float));
+    gl.Disable(GL_BLEND);
+    gl.DrawArrays(GL_TRIANGLES, 0, 6);
+    gl.Enable(GL_BLEND);
+  }
+
+  void buildOverlays(const SceneSnapshot& scene, double mpp) {
     overlay.clear();
     overlay.setFeather(mpp / ss);  // one framebuffer pixel
-    if (view.style == ViewStyle::kTopDown) buildGrid(view, mpp);
     const double px = mpp * ui;  // one layout pixel on the ground, m
     const double minStep = 0.25 * mpp;  // simplification tolerance: a quarter pixel
     if (scene.leaderPath.points.size() > 1) {
@@ -599,50 +772,47 @@ struct Renderer::Impl {
   void drawVehicles(const SceneSnapshot& scene, const CameraView& view, const std::array<float, 16>& vp,
                     double mpp) {
     if (scene.vehicles.empty() && scene.slots.empty()) return;
-    for (int k = 0; k < 2; ++k) {
-      instanceScratch[k].clear();
-      ghostScratch[k].clear();
-    }
-    for (const VehicleDraw& v : scene.vehicles) {
-      if (!finitePose(v.x, v.y, v.theta)) continue;
-      const int k = v.kind == VehicleKind::kAircraft ? 0 : 1;
-      appendInstance(instanceScratch[k], v.kind, v.x, v.y, v.theta, v.length, v.width, vehicleScale(v, mpp), v.colour,
-                     1.0f, v.inContact);
-    }
-    for (const SlotGhost& g : scene.slots) {
-      if (!finitePose(g.x, g.y, g.theta)) continue;
-      const int k = g.kind == VehicleKind::kAircraft ? 0 : 1;
-      VehicleDraw sized;
-      sized.length = g.length;
-      appendInstance(ghostScratch[k], g.kind, g.x, g.y, g.theta, g.length, g.width, vehicleScale(sized, mpp), g.colour,
-                     0.30f, false);
-    }
-    for (int k = 0; k < 2; ++k) {
-      refill(GL_ARRAY_BUFFER, vehicleInstances[k], instanceScratch[k].data(), instanceScratch[k].size() * sizeof(float));
-      refill(GL_ARRAY_BUFFER, ghostInstances[k], ghostScratch[k].data(), ghostScratch[k].size() * sizeof(float));
-    }
-    auto count = [](const std::vector<float>& v) { return static_cast<GLsizei>(v.size() / kInstanceFloats); };
+    IndexRange ghosts, shadows, lit;
+    buildVehicles(scene, mpp, ghosts, shadows, lit);
 
     auto vpLayer = vp;
     if (layered) {
       layerBoxesFor(scene, vp, mpp);
       if (layerBoxes.empty()) return;
+      compositeScratch.clear();
+      for (const PixelBox& b : layerBoxes) {
+        const auto x0 = static_cast<float>(b.x0), y0 = static_cast<float>(b.y0);
+        const auto x1 = static_cast<float>(b.x1), y1 = static_cast<float>(b.y1);
+        compositeScratch.insert(compositeScratch.end(), {x0, y0, x1, y0, x1, y1, x0, y0, x1, y1, x0, y1});
+      }
+      gl.BindVertexArray(compositeVao);
+      refill(GL_ARRAY_BUFFER, compositeVertices, compositeScratch.data(), compositeScratch.size() * sizeof(float));
       gl.BindFramebuffer(GL_FRAMEBUFFER, layerFbo);
       gl.Viewport(0, 0, 2 * options.width, 2 * options.height);
-      // Clear only the boxes that will be composited.
-      gl.Enable(GL_SCISSOR_TEST);
-      gl.ClearColor(0.0f, 0.0f, 0.0f, 0.0f);
-      gl.ClearStencil(0);
+      // Clear only the boxes that will be composited, with one draw: transparent colour, far
+      // depth, stencil 0 (a scissored glClear per box costs far more under llvmpipe).
+      gl.UseProgram(layerClearProgram);
+      gl.Uniform2f(loc(layerClearProgram, "uSize"), static_cast<float>(options.width),
+                   static_cast<float>(options.height));
+      gl.Disable(GL_BLEND);
+      gl.Enable(GL_DEPTH_TEST);
+      gl.DepthFunc(GL_ALWAYS);
       gl.DepthMask(GL_TRUE);
-      for (const PixelBox& b : layerBoxes) {
-        gl.Scissor(2 * b.x0, 2 * b.y0, 2 * (b.x1 - b.x0), 2 * (b.y1 - b.y0));
-        gl.Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT);
-      }
-      gl.Disable(GL_SCISSOR_TEST);
+      gl.Enable(GL_STENCIL_TEST);
+      gl.StencilMask(0xFF);
+      gl.StencilFunc(GL_ALWAYS, 0, 0xFF);
+      gl.StencilOp(GL_REPLACE, GL_REPLACE, GL_REPLACE);
+      gl.DrawArrays(GL_TRIANGLES, 0, static_cast<GLsizei>(compositeScratch.size() / 2));
+      gl.Disable(GL_STENCIL_TEST);
+      gl.Disable(GL_DEPTH_TEST);
       gl.DepthMask(GL_FALSE);
+      gl.Enable(GL_BLEND);
     }
 
     gl.UseProgram(meshProgram);
+    gl.BindVertexArray(meshVao);
+    refill(GL_ARRAY_BUFFER, meshVertices, meshScratch.data(), meshScratch.size() * sizeof(float));
+    refill(GL_ELEMENT_ARRAY_BUFFER, meshIndices, meshIndexScratch.data(), meshIndexScratch.size() * sizeof(std::uint32_t));
     gl.UniformMatrix4fv(loc(meshProgram, "uViewProj"), 1, GL_FALSE, vpLayer.data());
     gl.Uniform3f(loc(meshProgram, "uLightDir"), static_cast<float>(kLightDir[0]), static_cast<float>(kLightDir[1]),
                  static_cast<float>(kLightDir[2]));
@@ -654,26 +824,22 @@ struct Renderer::Impl {
     // Flattened passes on the ground. A stencil bit per pass lets each pixel be blended once,
     // however many faces of a silhouette overlap there. (Blending straight-alpha colours onto
     // the cleared layer leaves premultiplied colour in it, as the composite expects.)
+    // Meshes are closed with outward (counter-clockwise) faces, and every camera looks down on
+    // the ground. So the lit pass needs only the faces towards the camera, and the shadow pass
+    // only the faces towards the light: those project onto the ground counter-clockwise seen
+    // from above and cover the whole shadow. Culling the rest halves llvmpipe's triangle work.
+    gl.Enable(GL_CULL_FACE);
+    gl.CullFace(GL_BACK);
     gl.Enable(GL_STENCIL_TEST);
     gl.StencilOp(GL_KEEP, GL_KEEP, GL_REPLACE);
     gl.Uniform1i(uPass, 1);  // slot ghosts: each follower's silhouette, translucent
     gl.StencilMask(0x01);
     gl.StencilFunc(GL_NOTEQUAL, 0x01, 0x01);
-    for (int k = 0; k < 2; ++k) {
-      if (count(ghostScratch[k]) == 0) continue;
-      gl.BindVertexArray(meshes[k].footprintVao);
-      gl.DrawElementsInstanced(GL_TRIANGLES, meshes[k].footprintCount, GL_UNSIGNED_INT, nullptr, count(ghostScratch[k]));
-    }
-    if (options.drawShadows) {
-      gl.Uniform1i(uPass, 2);  // planar shadows along the key light
-      gl.Uniform4f(loc(meshProgram, "uShadowColour"), 0.10f, 0.11f, 0.12f, 0.26f);
-      gl.StencilMask(0x02);
+    if (ghosts.count > 0) drawRange(ghosts);
+    if (shadows.count > 0) {
+      gl.StencilMask(0x02);  // planar shadows along the key light (their colour is in the vertices)
       gl.StencilFunc(GL_NOTEQUAL, 0x02, 0x02);
-      for (int k = 0; k < 2; ++k) {
-        if (count(instanceScratch[k]) == 0) continue;
-        gl.BindVertexArray(meshes[k].flatVao);
-        gl.DrawElementsInstanced(GL_TRIANGLES, meshes[k].solidCount, GL_UNSIGNED_INT, nullptr, count(instanceScratch[k]));
-      }
+      drawRange(shadows);
     }
     gl.StencilMask(0xFF);  // glClear honours the mask: the next frame must clear every bit
     gl.Disable(GL_STENCIL_TEST);
@@ -683,13 +849,10 @@ struct Renderer::Impl {
     gl.DepthFunc(GL_LESS);
     gl.DepthMask(GL_TRUE);
     gl.Disable(GL_BLEND);
-    for (int k = 0; k < 2; ++k) {
-      if (count(instanceScratch[k]) == 0) continue;
-      gl.BindVertexArray(meshes[k].shadedVao);
-      gl.DrawElementsInstanced(GL_TRIANGLES, meshes[k].indexCount, GL_UNSIGNED_INT, nullptr, count(instanceScratch[k]));
-    }
+    if (lit.count > 0) drawRange(lit);
     gl.Disable(GL_DEPTH_TEST);
     gl.DepthMask(GL_FALSE);
+    gl.Disable(GL_CULL_FACE);
     gl.Enable(GL_BLEND);
     if (layered) composite();
   }
@@ -750,34 +913,23 @@ struct Renderer::Impl {
       sized.length = g.length;
       addBox(g.kind, g.x, g.y, g.theta, g.length, g.width, vehicleScale(sized, mpp), true, false);
     }
+    layerBoxes = detail::disjointBoxes(layerBoxes);
   }
 
-  // Blends the layer's boxes over the frame, each pixel once (stencil bit 4 of the frame).
+  // Blends the layer's boxes over the frame (they are disjoint: each pixel once). The box
+  // vertices are still in compositeVertices from the layer clear.
   void composite() {
     gl.BindFramebuffer(GL_FRAMEBUFFER, drawFbo);
     gl.Viewport(0, 0, fbWidth, fbHeight);
-    compositeScratch.clear();
-    for (const PixelBox& b : layerBoxes) {
-      const auto x0 = static_cast<float>(b.x0), y0 = static_cast<float>(b.y0);
-      const auto x1 = static_cast<float>(b.x1), y1 = static_cast<float>(b.y1);
-      compositeScratch.insert(compositeScratch.end(), {x0, y0, x1, y0, x1, y1, x0, y0, x1, y1, x0, y1});
-    }
     gl.UseProgram(compositeProgram);
     gl.Uniform2f(loc(compositeProgram, "uSize"), static_cast<float>(options.width), static_cast<float>(options.height));
     gl.Uniform1i(loc(compositeProgram, "uLayer"), 0);
     gl.ActiveTexture(GL_TEXTURE0);
     gl.BindTexture(GL_TEXTURE_2D, layerColour);
     gl.BindVertexArray(compositeVao);
-    refill(GL_ARRAY_BUFFER, compositeVertices, compositeScratch.data(), compositeScratch.size() * sizeof(float));
-    gl.Enable(GL_STENCIL_TEST);
-    gl.StencilMask(0x04);
-    gl.StencilFunc(GL_NOTEQUAL, 0x04, 0x04);
-    gl.StencilOp(GL_KEEP, GL_KEEP, GL_REPLACE);
     gl.BlendFuncSeparate(GL_ONE, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
     gl.DrawArrays(GL_TRIANGLES, 0, static_cast<GLsizei>(compositeScratch.size() / 2));
     gl.BlendFuncSeparate(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
-    gl.StencilMask(0xFF);
-    gl.Disable(GL_STENCIL_TEST);
   }
 
   void buildHud(const SceneSnapshot& scene, const CameraView& view, double mpp) {
@@ -900,11 +1052,19 @@ struct Renderer::Impl {
 
     gl.BindFramebuffer(GL_FRAMEBUFFER, drawFbo);
     gl.Viewport(0, 0, fbWidth, fbHeight);
-    const Rgb clear = view.style == ViewStyle::kTopDown ? options.ground : options.sky;
+    const bool topDown = view.style == ViewStyle::kTopDown;
+    // Depth and stencil of the frame serve meshes drawn into it (not the layered mode's).
+    GLbitfield clearBits = layered ? 0 : GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT;
+    if (topDown) {
+      uploadTopDownGround(view, mpp);
+    } else {
+      clearBits |= GL_COLOR_BUFFER_BIT;
+    }
+    const Rgb clear = topDown ? options.ground : options.sky;
     gl.ClearColor(clear.r, clear.g, clear.b, 1.0f);
     gl.ClearStencil(0);
     gl.DepthMask(GL_TRUE);
-    gl.Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT);
+    if (clearBits != 0) gl.Clear(clearBits);
     gl.DepthMask(GL_FALSE);
     gl.Disable(GL_DEPTH_TEST);
     gl.Disable(GL_CULL_FACE);
@@ -912,8 +1072,9 @@ struct Renderer::Impl {
     // Destination alpha stays 1 (opaque output) whatever is blended over it.
     gl.BlendFuncSeparate(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
 
-    if (view.style == ViewStyle::kOblique) drawGround(view, vp);
-    buildOverlays(scene, view, mpp);
+    if (!topDown) drawGround(view, vp);
+    if (topDown && samples > 0) copyGroundIntoMultisampled();
+    buildOverlays(scene, mpp);
     drawOverlays(vp);
     drawVehicles(scene, view, vp, mpp);
     buildHud(scene, view, mpp);
@@ -930,13 +1091,22 @@ struct Renderer::Impl {
     gl.BindFramebuffer(GL_READ_FRAMEBUFFER, readFbo);
     gl.ReadBuffer(GL_COLOR_ATTACHMENT0);
     gl.PixelStorei(GL_PACK_ALIGNMENT, 1);
+    out.resize(options.width, options.height);
+    // GL rows run bottom-up; images run top-down. RGBA bytes from an RGBA8 buffer are
+    // llvmpipe's plain-copy path; Mesa's pack-invert flips rows while copying them.
+    if (packInvert) {
+      gl.PixelStorei(kPackInvertMesa, GL_TRUE);
+      gl.ReadPixels(0, 0, options.width, options.height, GL_RGBA, GL_UNSIGNED_BYTE, out.rgba.data());
+      gl.PixelStorei(kPackInvertMesa, GL_FALSE);
+      gl.BindFramebuffer(GL_FRAMEBUFFER, 0);
+      checkError("rendering a frame");
+      return;
+    }
     const std::size_t rowBytes = static_cast<std::size_t>(options.width) * 4u;
     readback.resize(rowBytes * static_cast<std::size_t>(options.height));
     gl.ReadPixels(0, 0, options.width, options.height, GL_RGBA, GL_UNSIGNED_BYTE, readback.data());
     gl.BindFramebuffer(GL_FRAMEBUFFER, 0);
     checkError("rendering a frame");
-    // GL rows run bottom-up; images run top-down.
-    out.resize(options.width, options.height);
     for (int y = 0; y < options.height; ++y) {
       std::memcpy(out.rgba.data() + static_cast<std::size_t>(y) * rowBytes,
                   readback.data() + static_cast<std::size_t>(options.height - 1 - y) * rowBytes, rowBytes);

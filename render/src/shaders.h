@@ -1,79 +1,45 @@
 #pragma once
-// GLSL 3.30 core sources of the renderer's four programs.
+// GLSL 3.30 core sources of the renderer's programs.
 
 namespace formations::render::detail {
 
-// Vehicles, instanced: per instance pose (x, y, z, θ), scale, colour (tint, alpha) and emissive.
-// uPass 0 draws the lit mesh, 1 its silhouette flattened straight down (slot ghosts, in the
-// instance colour), 2 its planar shadow along the light (in uShadowColour).
+// Vehicles, already placed in the world on the CPU: position (m), normal (world frame), colour
+// with opacity, emissive red. uPass 0 lights the mesh, 1 keeps the vertex colour (slot ghosts and
+// planar shadows, flattened onto the ground already). The meshes are flat-shaded, so lighting
+// per vertex and a flat output (each face takes its provoking vertex) look the same as per
+// fragment, and leave llvmpipe one constant to set up per triangle and nothing to compute per
+// fragment.
 inline constexpr const char* kMeshVertex = R"(#version 330 core
 layout(location = 0) in vec3 aPos;
 layout(location = 1) in vec3 aNormal;
-layout(location = 2) in vec3 aColour;
-layout(location = 3) in float aTint;
-layout(location = 4) in vec4 iPose;
-layout(location = 5) in vec4 iScale;
-layout(location = 6) in vec4 iColour;
-layout(location = 7) in vec4 iEmissive;
+layout(location = 2) in vec4 aColour;
+layout(location = 3) in float aEmissive;
 uniform mat4 uViewProj;
 uniform int uPass;
 uniform vec3 uLightDir;
-out vec3 vNormal;
-out vec3 vColour;
-out vec3 vWorld;
-out vec4 vFlat;
-out vec3 vEmissive;
+uniform vec3 uEye;
+flat out vec4 vColour;
 void main() {
-  float c = cos(iPose.w), s = sin(iPose.w);
-  vec3 p = aPos * iScale.xyz;
-  vec3 world = vec3(iPose.x + c * p.x - s * p.y, iPose.y + s * p.x + c * p.y, iPose.z + p.z);
-  if (uPass == 1) {
-    world.z = 0.0;
-  } else if (uPass == 2) {
-    world.xy -= uLightDir.xy / uLightDir.z * world.z;
-    world.z = 0.0;
+  gl_Position = uViewProj * vec4(aPos, 1.0);
+  if (uPass != 0) {
+    vColour = aColour;
+    return;
   }
-  // Normals of a scaled mesh transform by the inverse scale, then the yaw.
-  vec3 n = aNormal / iScale.xyz;
-  vNormal = vec3(c * n.x - s * n.y, s * n.x + c * n.y, n.z);
-  vColour = mix(aColour, aColour * iColour.rgb, aTint);
-  vWorld = world;
-  vFlat = iColour;
-  vEmissive = iEmissive.rgb;
-  gl_Position = uViewProj * vec4(world, 1.0);
+  vec3 n = normalize(aNormal);
+  // Key light plus a sky/ground hemisphere ambient and a weak specular highlight.
+  float diffuse = max(dot(n, uLightDir), 0.0);
+  vec3 ambient = mix(vec3(0.26, 0.25, 0.24), vec3(0.47, 0.49, 0.53), 0.5 + 0.5 * n.z);
+  vec3 h = normalize(uLightDir + normalize(uEye - aPos));
+  float specular = 0.18 * pow(max(dot(n, h), 0.0), 40.0);
+  vec3 c = aColour.rgb * (ambient + 0.60 * diffuse) + vec3(specular) + vec3(aEmissive, 0.0, 0.0);
+  vColour = vec4(min(c, vec3(1.0)), 1.0);
 }
 )";
 
 inline constexpr const char* kMeshFragment = R"(#version 330 core
-in vec3 vNormal;
-in vec3 vColour;
-in vec3 vWorld;
-in vec4 vFlat;
-in vec3 vEmissive;
-uniform int uPass;
-uniform vec3 uLightDir;
-uniform vec3 uEye;
-uniform vec4 uShadowColour;
+flat in vec4 vColour;
 out vec4 fragColour;
-void main() {
-  if (uPass == 1) {
-    fragColour = vFlat;
-    return;
-  }
-  if (uPass == 2) {
-    fragColour = uShadowColour;
-    return;
-  }
-  vec3 n = normalize(vNormal);
-  if (!gl_FrontFacing) n = -n;
-  // Key light plus a sky/ground hemisphere ambient and a weak specular highlight.
-  float diffuse = max(dot(n, uLightDir), 0.0);
-  vec3 ambient = mix(vec3(0.26, 0.25, 0.24), vec3(0.47, 0.49, 0.53), 0.5 + 0.5 * n.z);
-  vec3 h = normalize(uLightDir + normalize(uEye - vWorld));
-  float specular = 0.18 * pow(max(dot(n, h), 0.0), 40.0);
-  vec3 c = vColour * (ambient + 0.60 * diffuse) + vec3(specular) + vEmissive;
-  fragColour = vec4(min(c, vec3(1.0)), 1.0);
-}
+void main() { fragColour = vColour; }
 )";
 
 // Ground: anti-aliased metric grid from screen-space derivatives, fading to the sky far away.
@@ -122,18 +88,23 @@ void main() {
 inline constexpr const char* kOverlayVertex = R"(#version 330 core
 layout(location = 0) in vec3 aPos;
 layout(location = 1) in vec4 aColour;
+layout(location = 2) in vec2 aFade;
 uniform mat4 uViewProj;
 out vec4 vColour;
+out vec2 vFade;
 void main() {
   vColour = aColour;
+  vFade = aFade;
   gl_Position = uViewProj * vec4(aPos, 1.0);
 }
 )";
 
+// Opacity times the band's edge fade: clamp(k - |t|, 0, 1) (see OverlayBuilder).
 inline constexpr const char* kOverlayFragment = R"(#version 330 core
 in vec4 vColour;
+in vec2 vFade;
 out vec4 fragColour;
-void main() { fragColour = vColour; }
+void main() { fragColour = vec4(vColour.rgb, vColour.a * clamp(vFade.y - abs(vFade.x), 0.0, 1.0)); }
 )";
 
 // HUD: pixel-space quads, alpha from the font atlas (solid shapes sample its white texels).
@@ -172,6 +143,19 @@ uniform sampler2D uLayer;
 uniform vec2 uSize;
 out vec4 fragColour;
 void main() { fragColour = texture(uLayer, gl_FragCoord.xy / uSize); }
+)";
+
+// Clear of the mesh layer's boxes (positions in final pixels like the composite): transparent
+// colour at the far plane; the stencil is replaced by the draw state.
+inline constexpr const char* kLayerClearVertex = R"(#version 330 core
+layout(location = 0) in vec2 aPos;
+uniform vec2 uSize;
+void main() { gl_Position = vec4(aPos / uSize * 2.0 - 1.0, 1.0, 1.0); }
+)";
+
+inline constexpr const char* kLayerClearFragment = R"(#version 330 core
+out vec4 fragColour;
+void main() { fragColour = vec4(0.0); }
 )";
 
 }  // namespace formations::render::detail

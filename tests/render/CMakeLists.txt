@@ -1,7 +1,9 @@
 # Render tests: OSMesa frames read back with stb_image; EGL compared where it initialises.
 formations_add_test(formations_render_test
-  SOURCES render_test.cpp camera_test.cpp png_writer_test.cpp tools_test.cpp
+  SOURCES render_test.cpp camera_test.cpp png_writer_test.cpp tools_test.cpp geometry_test.cpp
   LIBS Formations::render)
+# geometry_test.cpp checks the renderer's internal CPU geometry helpers.
+target_include_directories(formations_render_test PRIVATE ${PROJECT_SOURCE_DIR}/render/src)
 find_path(FORMATIONS_STB_IMAGE_DIR stb_image.h PATH_SUFFIXES stb REQUIRED DOC "libstb-dev (stb_image.h)")
 target_include_directories(formations_render_test SYSTEM PRIVATE ${FORMATIONS_STB_IMAGE_DIR})
 

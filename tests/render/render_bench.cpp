@@ -12,11 +12,14 @@
 
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cstdint>
 #include <ctime>
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <thread>
 
 namespace {
 
@@ -95,6 +98,45 @@ void BM_RenderOnly(benchmark::State& state) {
 }
 BENCHMARK(BM_RenderOnly)->Unit(benchmark::kMillisecond)->UseRealTime();
 
+// What the frame's parts cost: the default frame with one part left out (or another
+// anti-aliasing mode), same moving scene. 0 default, 1 no HUD/labels/scale bar, 2 no shadows,
+// 3 no anti-aliasing, 4 no trails/paths/ghosts/curves, 5 nothing but ground and grid,
+// 6 MSAA 4×, 7 2×2 supersampling of the whole frame.
+void BM_RenderCost(benchmark::State& state) {
+  const int variant = static_cast<int>(state.range(0));
+  RendererOptions o;
+  o.width = kWidth;
+  o.height = kHeight;
+  if (variant == 1 || variant == 5) o.drawHud = o.drawScaleBar = false, o.maxLabels = 0;
+  if (variant == 2) o.drawShadows = false;
+  if (variant == 3) o.antiAliasing = AntiAliasing::kNone;
+  if (variant == 6) o.antiAliasing = AntiAliasing::kMsaa, o.samples = 4;
+  if (variant == 7) o.antiAliasing = AntiAliasing::kSupersample;
+  Renderer r(o);
+  Movie movie;
+  auto next = [&] {
+    SceneSnapshot scene = movie.next();
+    if (variant == 4 || variant == 5) {
+      scene.trails.clear();
+      scene.leaderPath.points.clear();
+      scene.slots.clear();
+      scene.plannedCurves.clear();
+    }
+    if (variant == 5) scene.vehicles.clear();
+    return scene;
+  };
+  Image image;
+  r.render(next(), movie.camera.view(), image);  // warm-up
+  const Meter meter;
+  for (auto _ : state) {
+    const SceneSnapshot scene = next();
+    r.render(scene, movie.camera.view(), image);
+    benchmark::DoNotOptimize(image.rgba.data());
+  }
+  meter.report(state);
+}
+BENCHMARK(BM_RenderCost)->ArgName("variant")->DenseRange(0, 7)->Unit(benchmark::kMillisecond)->UseRealTime();
+
 // One PNG encode on one thread, for settings (deflate 0 zlib / 1 stb, compression level, filter;
 // filter -1 is stb's per-row choice).
 void BM_EncodePng(benchmark::State& state) {
@@ -126,12 +168,40 @@ BENCHMARK(BM_EncodePng)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
-// Encoding and writing only: the same frame through the writer's threads (default settings).
+// The writer's PNG settings of the pipeline benchmarks: 0 the defaults (zlib level 1, no filter),
+// 1 stb's defaults (its own deflate at level 8, best filter per row: encoding dominates).
+PngOptions pngSettings(std::int64_t which) {
+  PngOptions png;
+  if (which == 1) {
+    png.deflate = PngDeflate::kStb;
+    png.compressionLevel = 8;
+    png.filter = -1;
+  }
+  return png;
+}
+
+// Counters of a writer run: encoding CPU per frame (the workers' thread clocks), the rest of the
+// process CPU (rendering, llvmpipe's threads, copies), and the least frame time that much CPU
+// allows on this machine's cores.
+void writerCounters(benchmark::State& state, const PngSequenceWriter& writer) {
+  const PngSequenceStats stats = writer.stats();
+  const auto frames = static_cast<double>(state.iterations());
+  const double encode = 1000.0 * stats.encodeCpuSeconds / frames;
+  state.counters["encode_cpu_ms/frame"] = encode;
+  state.counters["other_cpu_ms/frame"] = state.counters["cpu_ms/frame"].value - encode;
+  state.counters["bound_ms/frame"] =
+      state.counters["cpu_ms/frame"].value / std::max(1u, std::thread::hardware_concurrency());
+  state.counters["blocked_ms/frame"] = 1000.0 * stats.blockedSeconds / frames;
+  state.counters["KiB/frame"] = static_cast<double>(stats.bytes) / static_cast<double>(stats.frames) / 1024.0;
+}
+
+// Encoding and writing only: the same frame through the writer's threads.
 void BM_EncodeOnly(benchmark::State& state) {
   const Image& image = sampleFrame();
   PngSequenceWriterOptions options;
   options.dir = scratchDir("encode");
   options.threads = static_cast<int>(state.range(0));
+  options.png = pngSettings(state.range(1));
   auto writer = std::make_unique<PngSequenceWriter>(options);
   const Meter meter;
   for (auto _ : state) {
@@ -142,17 +212,25 @@ void BM_EncodeOnly(benchmark::State& state) {
   }
   writer->finish();  // counted: every frame must be on disk
   meter.report(state);
-  state.counters["MiB/frame"] =
-      static_cast<double>(writer->stats().bytes) / static_cast<double>(writer->stats().frames) / (1024.0 * 1024.0);
+  writerCounters(state, *writer);
   std::filesystem::remove_all(options.dir);
 }
-BENCHMARK(BM_EncodeOnly)->ArgName("threads")->Arg(1)->Arg(2)->Iterations(90)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_EncodeOnly)
+    ->ArgNames({"threads", "stb"})
+    ->Args({1, 0})
+    ->Args({2, 0})
+    ->Args({1, 1})
+    ->Args({2, 1})
+    ->Iterations(90)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 // The whole pipeline: render each frame and hand it to the writer (encoding overlaps rendering).
 void BM_Pipeline(benchmark::State& state) {
   PngSequenceWriterOptions options;
   options.dir = scratchDir("pipeline");
   options.threads = static_cast<int>(state.range(0));
+  options.png = pngSettings(state.range(1));
   auto writer = std::make_unique<PngSequenceWriter>(options);
   Movie movie;
   renderer().render(movie.next(), movie.camera.view());  // warm-up
@@ -165,10 +243,18 @@ void BM_Pipeline(benchmark::State& state) {
   }
   writer->finish();
   meter.report(state);
-  state.counters["blocked_ms/frame"] = 1000.0 * writer->stats().blockedSeconds / static_cast<double>(state.iterations());
+  writerCounters(state, *writer);
   std::filesystem::remove_all(options.dir);
 }
-BENCHMARK(BM_Pipeline)->ArgName("threads")->Arg(1)->Arg(2)->Iterations(90)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Pipeline)
+    ->ArgNames({"threads", "stb"})
+    ->Args({1, 0})
+    ->Args({2, 0})
+    ->Args({1, 1})
+    ->Args({2, 1})
+    ->Iterations(90)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 }  // namespace
 

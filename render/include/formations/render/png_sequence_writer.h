@@ -51,6 +51,7 @@ struct PngSequenceStats {
   std::int64_t frames = 0;     ///< frames written
   std::uint64_t bytes = 0;     ///< PNG bytes written
   double encodeSeconds = 0.0;  ///< encoding and writing time summed over the workers, s
+  double encodeCpuSeconds = 0.0;  ///< CPU time of the workers' encoding and writing (thread clocks), s
   double blockedSeconds = 0.0;  ///< time submit() waited for a free queue slot, s
 };
 
