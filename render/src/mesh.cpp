@@ -35,6 +35,7 @@ MeshData loadMesh(const std::string& path) {
     std::array<float, 3> colour;
     float tint;
     bool detail;  // left out of the flattened passes
+    std::uint32_t vertex;  // the OBJ vertex index (parts are connected through these)
   };
   std::vector<Corner> corners;
   for (const tinyobj::shape_t& shape : reader.GetShapes()) {
@@ -59,7 +60,8 @@ MeshData loadMesh(const std::string& path) {
         }
         const auto v = static_cast<std::size_t>(vi);
         corners.push_back(
-            {{attrib.vertices[3 * v], attrib.vertices[3 * v + 1], attrib.vertices[3 * v + 2]}, colour, tint, detail});
+            {{attrib.vertices[3 * v], attrib.vertices[3 * v + 1], attrib.vertices[3 * v + 2]}, colour, tint, detail,
+             static_cast<std::uint32_t>(v)});
       }
       offset += n;
     }
@@ -85,6 +87,15 @@ MeshData loadMesh(const std::string& path) {
   // Shared corners of a flat face (same position, normal and colour) become one indexed vertex.
   std::map<std::array<float, 10>, std::uint32_t> shaded;
   std::map<std::array<float, 3>, std::uint32_t> unique;
+  // Parts: union-find over the OBJ vertices of the solid triangles. (Not over positions: parts
+  // that merely touch, a panel on the body, stay apart and each stays convex.)
+  std::vector<std::uint32_t> parent(attrib.vertices.size() / 3), positionOf(parent.size(), 0);
+  std::vector<char> used(parent.size(), 0);
+  for (std::uint32_t i = 0; i < parent.size(); ++i) parent[i] = i;
+  auto root = [&](std::uint32_t i) {
+    while (parent[i] != i) i = parent[i] = parent[parent[i]];
+    return i;
+  };
   for (std::size_t t = 0; t < corners.size(); t += 3) {
     std::array<std::array<float, 3>, 3> p{};
     for (std::size_t k = 0; k < 3; ++k)
@@ -109,30 +120,27 @@ MeshData loadMesh(const std::string& path) {
     }
     if (corners[t].detail) continue;  // wheels and lights: too small to matter in a shadow
     data.solid.insert(data.solid.end(), flat.begin(), flat.end());
+    for (std::size_t k = 0; k < 3; ++k) {
+      used[corners[t + k].vertex] = 1;
+      positionOf[corners[t + k].vertex] = flat[k];
+      parent[root(corners[t + k].vertex)] = root(corners[t].vertex);
+    }
     // Faces are outward, so for a closed mesh the upward ones tile its top-view silhouette.
     if (n[2] > 1e-3f) data.footprint.insert(data.footprint.end(), flat.begin(), flat.end());
   }
   if (data.indices.empty()) throw RenderError("vehicle mesh " + path + " has only degenerate triangles");
-  // Parts: union-find over the positions of the solid triangles.
-  std::vector<std::uint32_t> parent(data.positions.size() / 3);
-  for (std::uint32_t i = 0; i < parent.size(); ++i) parent[i] = i;
-  auto root = [&](std::uint32_t i) {
-    while (parent[i] != i) i = parent[i] = parent[parent[i]];
-    return i;
-  };
-  std::vector<char> used(parent.size(), 0);
-  for (std::size_t t = 0; t + 2 < data.solid.size(); t += 3) {
-    for (std::size_t k = 0; k < 3; ++k) used[data.solid[t + k]] = 1;
-    parent[root(data.solid[t + 1])] = root(data.solid[t]);
-    parent[root(data.solid[t + 2])] = root(data.solid[t]);
-  }
   std::map<std::uint32_t, std::size_t> partOf;
   for (std::uint32_t i = 0; i < parent.size(); ++i) {
     if (!used[i]) continue;
     auto [it, added] = partOf.emplace(root(i), data.parts.size());
     if (added) data.parts.emplace_back();
-    data.parts[it->second].push_back(i);
+    std::vector<std::uint32_t>& part = data.parts[it->second];
+    if (std::find(part.begin(), part.end(), positionOf[i]) == part.end()) part.push_back(positionOf[i]);
   }
+  // Largest first, so that small parts on a big one (windows on the body) can be recognised as
+  // inside its silhouette.
+  std::stable_sort(data.parts.begin(), data.parts.end(),
+                   [](const auto& a, const auto& b) { return a.size() > b.size(); });
   return data;
 }
 

@@ -15,9 +15,9 @@ struct MeshData {
   std::vector<float> positions;         ///< unique positions (3 floats each)
   std::vector<std::uint32_t> solid;     ///< every non-detail triangle, into `positions`
   std::vector<std::uint32_t> footprint; ///< upward-facing non-detail triangles only: they cover the top view
-  /// The connected parts of `solid` (triangles sharing positions), each as its indices into
+  /// The connected parts of `solid` (triangles sharing OBJ vertices), each as its indices into
   /// `positions`. Each part is meant to be convex: the flattened passes draw the convex hull of
-  /// each part's projection, which is its exact shadow or top view when it is.
+  /// each part's projection, which is its exact shadow or top view when it is. Largest first.
   std::vector<std::vector<std::uint32_t>> parts;
   float length = 1.0f;  ///< extent along +x after centring, mesh units
   float width = 1.0f;   ///< extent along +y after centring, mesh units

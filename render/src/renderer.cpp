@@ -142,7 +142,8 @@ struct Renderer::Impl {
   GLuint groundVao = 0, groundVbo = 0, overlayVao = 0, hudVao = 0, compositeVao = 0, meshVao = 0, atlas = 0;
   std::vector<float> meshScratch, compositeScratch;
   std::vector<std::uint32_t> meshIndexScratch;
-  std::vector<Point2> hullInput, hull;
+  std::vector<Point2> hullInput, hull, hulls;  // hulls: this vehicle's drawn hulls, back to back
+  std::vector<std::size_t> hullStarts;
   using PixelBox = detail::PixelBox;
   std::vector<PixelBox> layerBoxes;  // GL pixel coordinates of the final image (y up), disjoint
 
@@ -486,7 +487,9 @@ struct Renderer::Impl {
   // its many small faces (llvmpipe's cost goes with triangles and the 4×4 blocks each touches).
   void appendFlat(const detail::MeshData& mesh, const Placement& p, bool alongLight, const Rgba& colour) {
     const double kx = alongLight ? kLightDir[0] / kLightDir[2] : 0.0, ky = alongLight ? kLightDir[1] / kLightDir[2] : 0.0;
-    for (const std::vector<std::uint32_t>& part : mesh.parts) {
+    hullStarts.clear();
+    hulls.clear();
+    for (const std::vector<std::uint32_t>& part : mesh.parts) {  // largest first
       hullInput.clear();
       for (std::uint32_t i : part) {
         const float* in = mesh.positions.data() + 3 * static_cast<std::size_t>(i);
@@ -495,6 +498,22 @@ struct Renderer::Impl {
       }
       detail::convexHull(hullInput, hull);
       if (hull.size() < 3) continue;
+      // A part inside the silhouette of an earlier one (a window on the body) adds nothing.
+      bool covered = false;
+      for (std::size_t h = 0; h < hullStarts.size() && !covered; ++h) {
+        const std::size_t a = hullStarts[h], b = h + 1 < hullStarts.size() ? hullStarts[h + 1] : hulls.size();
+        covered = std::all_of(hull.begin(), hull.end(), [&](const Point2& q) {
+          for (std::size_t e = a; e < b; ++e) {
+            const Point2& u = hulls[e];
+            const Point2& v = hulls[e + 1 < b ? e + 1 : a];
+            if ((v.x - u.x) * (q.y - u.y) - (v.y - u.y) * (q.x - u.x) < -1e-9) return false;
+          }
+          return true;
+        });
+      }
+      if (covered) continue;
+      hullStarts.push_back(hulls.size());
+      hulls.insert(hulls.end(), hull.begin(), hull.end());
       const auto base = static_cast<std::uint32_t>(meshScratch.size() / kMeshFloats);
       for (const Point2& q : hull) {
         meshScratch.insert(meshScratch.end(), {static_cast<float>(q.x), static_cast<float>(q.y), 0.0f, 0.0f, 0.0f,

@@ -1,9 +1,14 @@
-// The renderer's CPU geometry helpers against brute force: disjoint box covers and convex hulls.
+// The renderer's CPU geometry helpers against brute force: disjoint box covers, convex hulls, and
+// the mesh parts whose hulls are drawn as shadows and slot ghosts.
 #include "geometry_builders.h"
+#include "mesh.h"
 
 #include <gtest/gtest.h>
 
+#include <array>
+#include <cmath>
 #include <random>
+#include <string>
 #include <vector>
 
 namespace formations::render::detail {
@@ -82,6 +87,63 @@ TEST(ConvexHull, CollinearOrTooFewPointsSpanNoArea) {
   EXPECT_EQ(hull[0].y, 0.0);
   EXPECT_EQ(hull[1].x, 1.0);  // counter-clockwise: (0,0) → (1,0) → (1,1) → (0,1)
   EXPECT_EQ(hull[1].y, 0.0);
+}
+
+// Shadows and slot ghosts are drawn as the convex hulls of each mesh part's projection; for
+// the shipped meshes that must cover exactly the union of the projected solid triangles. Both
+// sides by brute force on a grid, for straight down and several light directions.
+TEST(MeshParts, HullsOfThePartsCoverExactlyTheProjectedTriangles) {
+  for (const char* name : {"aircraft", "car"}) {
+    const MeshData mesh = loadMesh(std::string(FORMATIONS_ASSETS_DIR) + "/meshes/" + name + ".obj");
+    ASSERT_FALSE(mesh.parts.empty()) << name;
+    for (const std::array<double, 2> k : {std::array<double, 2>{0.0, 0.0}, {-0.49, 0.58}, {0.8, 0.1}, {-0.3, -1.2}}) {
+      auto project = [&](std::uint32_t i) {
+        const float* p = mesh.positions.data() + 3 * static_cast<std::size_t>(i);
+        return Point2{p[0] - k[0] * p[2], p[1] - k[1] * p[2]};
+      };
+      std::vector<std::vector<Point2>> hulls;
+      for (const auto& part : mesh.parts) {
+        std::vector<Point2> points, hull;
+        for (std::uint32_t i : part) points.push_back(project(i));
+        convexHull(points, hull);
+        if (hull.size() >= 3) hulls.push_back(hull);
+      }
+      // Signed distance of q to the left of a → b, in mesh units.
+      auto side = [](const Point2& a, const Point2& b, const Point2& q) {
+        return ((b.x - a.x) * (q.y - a.y) - (b.y - a.y) * (q.x - a.x)) / std::hypot(b.x - a.x, b.y - a.y);
+      };
+      constexpr double kEdge = 2e-3;  // points this close to an edge are not judged
+      int judged = 0, mismatched = 0;
+      for (double y = -0.8; y <= 0.8; y += 0.004) {
+        for (double x = -0.8; x <= 0.8; x += 0.004) {
+          const Point2 q{x, y};
+          bool nearEdge = false, inTriangles = false, inHulls = false;
+          for (std::size_t t = 0; t + 2 < mesh.solid.size(); t += 3) {
+            const Point2 a = project(mesh.solid[t]), b = project(mesh.solid[t + 1]), c = project(mesh.solid[t + 2]);
+            const double area = (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
+            if (std::abs(area) < 1e-12) continue;
+            const double s0 = side(a, b, q), s1 = side(b, c, q), s2 = side(c, a, q);
+            const double sign = area > 0 ? 1.0 : -1.0;
+            if (sign * s0 >= 0 && sign * s1 >= 0 && sign * s2 >= 0) inTriangles = true;
+          }
+          for (const auto& h : hulls) {
+            bool inside = true;
+            for (std::size_t e = 0; e < h.size(); ++e) {
+              const double d = side(h[e], h[(e + 1) % h.size()], q);
+              if (std::abs(d) < kEdge) nearEdge = true;
+              if (d < 0) inside = false;
+            }
+            inHulls |= inside;
+          }
+          if (nearEdge) continue;
+          ++judged;
+          if (inTriangles != inHulls) ++mismatched;
+        }
+      }
+      EXPECT_GT(judged, 10000);
+      EXPECT_EQ(mismatched, 0) << name << " with light offset " << k[0] << ", " << k[1];
+    }
+  }
 }
 
 }  // namespace
