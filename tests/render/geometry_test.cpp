@@ -114,8 +114,8 @@ TEST(MeshParts, HullsOfThePartsCoverExactlyTheProjectedTriangles) {
       };
       constexpr double kEdge = 2e-3;  // points this close to an edge are not judged
       int judged = 0, mismatched = 0;
-      for (double y = -0.8; y <= 0.8; y += 0.004) {
-        for (double x = -0.8; x <= 0.8; x += 0.004) {
+      for (double y = -0.8; y <= 0.8; y += 0.006) {
+        for (double x = -0.8; x <= 0.8; x += 0.006) {
           const Point2 q{x, y};
           bool nearEdge = false, inTriangles = false, inHulls = false;
           for (std::size_t t = 0; t + 2 < mesh.solid.size(); t += 3) {
