@@ -56,6 +56,10 @@ BulletPlanChecker::BulletPlanChecker(const Team& team, double clearance, double 
     obj->setCollisionShape(shape.get());
     obj->setUserIndex(static_cast<int>(k) - 1);  // −1 leader, i follower i
     world_->addCollisionObject(obj.get());
+    btVector3 center;
+    btScalar r;
+    shape->getBoundingSphere(center, r);
+    radius_.push_back(r);
     shapes_.push_back(std::move(shape));
     objects_.push_back(std::move(obj));
   }
@@ -93,58 +97,102 @@ std::optional<std::pair<int, double>> BulletPlanChecker::check(const Team& team,
   lastStep_ = step;
 
   const int self = static_cast<int>(follower);
+  const int nv = static_cast<int>(team.followers().size()) + 1;  // leader first
   auto poseOf = [&](int v, double d) { return v == self ? candidate(d) : team.predictPose(v, d); };
-  // Cull: swept boxes over the window from coarse samples, padded by g·kCoarse/2 plus the body.
+  // Cull per window chunk: every vehicle's positions every kCoarse metres of d, boxed over a
+  // chunk of kChunk coarse intervals and padded by the distance it can cover between two coarse
+  // samples (g·c·kCoarse/2) plus its bounding sphere. Vehicles whose boxes miss the candidate's
+  // in a chunk are parked far away for that chunk; a chunk with nobody near is skipped.
   constexpr double kCoarse = 10.0;
+  constexpr int kChunk = 4;
   const int coarse = std::max(1, static_cast<int>(std::ceil((end - d0) / kCoarse)));
-  auto sweptBox = [&](int v, Eigen::Vector2d& lo, Eigen::Vector2d& hi) {
+  coarse_.resize(static_cast<std::size_t>(nv) * static_cast<std::size_t>(coarse + 1));
+  for (int v = -1; v + 1 < nv; ++v)
+    for (int k = 0; k <= coarse; ++k)
+      coarse_[static_cast<std::size_t>(v + 1) * static_cast<std::size_t>(coarse + 1) + static_cast<std::size_t>(k)] =
+          poseOf(v, std::min(d0 + k * kCoarse, end)).position();
+  auto chunkBox = [&](int v, int c, Eigen::Vector2d& lo, Eigen::Vector2d& hi) {
     lo.setConstant(std::numeric_limits<double>::infinity());
     hi = -lo;
-    for (int k = 0; k <= coarse; ++k) {
-      const geometry::Pose2 p = poseOf(v, std::min(d0 + k * kCoarse, end));
-      lo = lo.cwiseMin(p.position());
-      hi = hi.cwiseMax(p.position());
+    const std::size_t row = static_cast<std::size_t>(v + 1) * static_cast<std::size_t>(coarse + 1);
+    for (int k = c * kChunk; k <= std::min((c + 1) * kChunk, coarse); ++k) {
+      lo = lo.cwiseMin(coarse_[row + static_cast<std::size_t>(k)]);
+      hi = hi.cwiseMax(coarse_[row + static_cast<std::size_t>(k)]);
     }
-    const btCollisionShape* shape = objects_[static_cast<std::size_t>(v + 1)]->getCollisionShape();
-    btVector3 c;
+    btVector3 center;
     btScalar r;
-    shape->getBoundingSphere(c, r);
+    objects_[static_cast<std::size_t>(v + 1)]->getCollisionShape()->getBoundingSphere(center, r);
     const double pad = 0.5 * g * corner_ * kCoarse + r;
     lo.array() -= pad;
     hi.array() += pad;
   };
-  Eigen::Vector2d selfLo, selfHi;
-  sweptBox(self, selfLo, selfHi);
+  auto park = [&](int v) {
+    btTransform t;
+    t.setIdentity();
+    t.setOrigin(btVector3(0, 0, -1e7 - 1e3 * (v + 1)));
+    btCollisionObject* obj = objects_[static_cast<std::size_t>(v + 1)].get();
+    obj->setWorldTransform(t);
+    world_->updateSingleAabb(obj);
+  };
+  for (int v = -1; v + 1 < nv; ++v)
+    if (v != self) park(v);
   std::vector<int>& near = near_;
   near.clear();
-  for (int v = -1; v < static_cast<int>(team.followers().size()); ++v) {
-    if (v == self) continue;
-    Eigen::Vector2d lo, hi;
-    sweptBox(v, lo, hi);
-    btCollisionObject* obj = objects_[static_cast<std::size_t>(v + 1)].get();
-    if ((lo.array() <= selfHi.array()).all() && (hi.array() >= selfLo.array()).all()) {
-      near.push_back(v);
-    } else {
-      // Parked far below the plane, apart from everything.
-      btTransform t;
-      t.setIdentity();
-      t.setOrigin(btVector3(0, 0, -1e7 - 1e3 * (v + 1)));
-      obj->setWorldTransform(t);
-      world_->updateSingleAabb(obj);
-    }
-  }
-  culled_ += static_cast<std::int64_t>(team.followers().size()) - static_cast<std::int64_t>(near.size());
   btCollisionObject* selfObj = objects_[follower + 1].get();
-  if (near.empty()) return std::nullopt;
+  const double chunkLength = kChunk * kCoarse;
   const int n = static_cast<int>(std::ceil((end - d0) / step));
+  int chunk = -1;
   for (int k = 0; k <= n; ++k) {
     const double d = std::min(d0 + k * step, end);
+    const int c = std::min(static_cast<int>((d - d0) / chunkLength), (coarse - 1) / kChunk);
+    if (c != chunk) {
+      chunk = c;
+      for (int v : near) park(v);
+      near.clear();
+      Eigen::Vector2d selfLo, selfHi;
+      chunkBox(self, c, selfLo, selfHi);
+      for (int v = -1; v + 1 < nv; ++v) {
+        if (v == self) continue;
+        Eigen::Vector2d lo, hi;
+        chunkBox(v, c, lo, hi);
+        if ((lo.array() <= selfHi.array()).all() && (hi.array() >= selfLo.array()).all()) near.push_back(v);
+      }
+      culled_ += nv - 1 - static_cast<std::int64_t>(near.size());
+      nearPoses_.resize(std::max(nearPoses_.size(), near.size()));
+      if (near.empty()) {
+        // Nobody near in this chunk: jump to its last sample (the first of the next chunk is
+        // then boxed with the next chunk).
+        const double chunkEnd = d0 + (c + 1) * chunkLength;
+        const int last = static_cast<int>(std::ceil((chunkEnd - d0) / step)) - 1;
+        if (last > k) k = last;
+        continue;
+      }
+    }
+    if (near.empty()) continue;
     ++samples_;
-    selfObj->setWorldTransform(transformOf(candidate(d)));
+    // Conservative advancement: while the bounding spheres of the inflated boxes are apart by
+    // a gap G, no two bodies can overlap before d + G/(2g) (each centre moves at most g per
+    // metre of d), so those samples need no query; never past this chunk (new vehicles may be
+    // near in the next).
+    const geometry::Pose2 selfPose = candidate(d);
+    double gap = std::numeric_limits<double>::infinity();
+    for (std::size_t m = 0; m < near.size(); ++m) {
+      nearPoses_[m] = team.predictPose(near[m], d);
+      const double sum = radius_[follower + 1] + radius_[static_cast<std::size_t>(near[m] + 1)];
+      gap = std::min(gap, (nearPoses_[m].position() - selfPose.position()).norm() - sum);
+    }
+    if (gap > 0.0) {
+      const int skip = static_cast<int>(std::floor(gap / (2.0 * g * step)));
+      const double chunkEnd = d0 + (chunk + 1) * chunkLength;
+      const int lastInChunk = static_cast<int>(std::ceil((chunkEnd - d0) / step)) - 1;
+      k = std::max(k, std::min(k + skip, lastInChunk));
+      continue;
+    }
+    selfObj->setWorldTransform(transformOf(selfPose));
     world_->updateSingleAabb(selfObj);
-    for (int v : near) {
-      btCollisionObject* obj = objects_[static_cast<std::size_t>(v + 1)].get();
-      obj->setWorldTransform(transformOf(team.predictPose(v, d)));
+    for (std::size_t m = 0; m < near.size(); ++m) {
+      btCollisionObject* obj = objects_[static_cast<std::size_t>(near[m] + 1)].get();
+      obj->setWorldTransform(transformOf(nearPoses_[m]));
       world_->updateSingleAabb(obj);
     }
     AnyPenetration cb;
@@ -157,7 +205,8 @@ std::optional<std::pair<int, double>> BulletPlanChecker::check(const Team& team,
 
 std::optional<std::pair<int, double>> BulletPlanChecker::firstConflict(const Team& team, std::size_t follower,
                                                                        const control::AcquisitionPlan& plan) {
-  const Slot target = team.followers()[follower].reference;
+  // The slot the curve ends in (a staging slot for the first segment of a two-part approach).
+  const Slot target{plan.p, plan.q};
   const double d1 = plan.d0 + plan.length;
   // The candidate: on its curve, then in its slot.
   return check(team, follower, plan.d0, d1, true, std::max(plan.hMax, 1.0 + std::abs(target.q) * team.admissible().curvatureBound()),

@@ -72,6 +72,8 @@ Candidate evaluate(const geometry::LeaderPath& path, const AcquisitionRequest& r
   plan.KL = r.KL;
   plan.r1Scale = r.r1Scale;
   plan.r4Scale = r.r4Scale;
+  plan.p = r.p;
+  plan.q = r.q;
   double N1 = 0.0;
   const geometry::Pose2 slot = predictedSlot(path, r.KL, length, r.p, r.q, &N1);
   if (!(N1 > 0.0)) return c;

@@ -20,8 +20,9 @@ constexpr std::size_t kEventCapacity = 4096;
 constexpr double kLimitSlack = 1e-9;  // relative, for rounding in limit checks
 constexpr double kPlanMargin = 1e-6;  // relative, switch plans keep this far inside the limits
 constexpr int kRetrySteps = 30;       // steps between acquisition planning attempts after a failure
-constexpr int kMaxWaitSteps = 1200;
-constexpr double kCompletionTolerance = 5e-3;  // m: a curve that ends farther from its slot is followed by another   // longest a follower waits for earlier ones before planning anyway
+constexpr int kMaxWaitSteps = 1200;   // longest a follower waits for earlier ones before planning anyway
+constexpr double kCompletionTolerance = 5e-3;  // m: a curve that ends farther from its slot is followed by another
+constexpr int kPlanBudget = 6;  // first-plan attempts (tryPlan) per step; the rest wait a step while their motion is safe
 
 bool finite(double v) { return std::isfinite(v); }
 
@@ -630,6 +631,11 @@ void Team::advanceAcquiring(std::size_t i, double dBegin, double L, double uL, d
   FollowerState& f = followers_[i];
   const control::VehicleLimits& lim = spec_.vehicleTypes[f.type].limits;
   f.reference = in.slot;
+  if (!in.planned && in.staged) {
+    // Holding a staging slot (Eq. 9, as a static follower) until a curve into its slot is free.
+    advanceStaticRange(i, in.stage, dBegin, dBegin + L, uL);
+    return;
+  }
   if (!in.planned) {
     // Approaching the leader (no projection point yet) or waiting for a feasible/conflict-free
     // curve: drive by time with controls inside the limits.
@@ -650,11 +656,22 @@ void Team::advanceAcquiring(std::size_t i, double dBegin, double L, double uL, d
   if (dEnd >= d1) {
     in.planned = false;
     // Error where the curve ends, at leader distance d1 (within this step).
-    const double err = (f.pose.position() - path_.pointAt(d1 + in.slot.p, in.slot.q)).norm();
+    const Slot target{plan.p, plan.q};
+    const double err = (f.pose.position() - path_.pointAt(d1 + target.p, target.q)).norm();
     if (err > kCompletionTolerance) {
       // The target moved under the curve (the leader turned and replans failed): plan again,
       // now a short correction (the target is then on the recorded path for any p < 0).
       report(EventKind::kAcquireMissed, static_cast<int>(i), err, 0.0);
+      return;
+    }
+    if (target.p != in.slot.p || target.q != in.slot.q) {
+      // First segment of a two-segment approach done: hold the staging slot, plan the second.
+      in.staged = true;
+      in.stage = target;
+      in.holdFallback = false;
+      in.retryIn = 0;
+      in.cursor = path_.find(d1 + target.p);
+      if (dEnd > d1) advanceStaticRange(i, target, d1, dEnd, uL);
       return;
     }
     in.acquiring = false;
@@ -711,8 +728,10 @@ void Team::chooseFallback(std::size_t i) noexcept {
   // others' predicted motion over the next few seconds: the waiting motion itself, else the
   // first of a few simple manoeuvres, else the one whose first conflict comes latest.
   Internal& in = internal_[i];
+  const bool held = in.holdFallback;
   in.holdFallback = false;
-  if (!checker_) return;
+  in.safeUntil = std::numeric_limits<double>::infinity();
+  if (!checker_ || in.staged) return;  // a staged follower holds its staging slot (others plan around it)
   const control::VehicleLimits& lim = spec_.vehicleTypes[followers_[i].type].limits;
   const Controls hold{std::clamp(followers_[i].controls.u, lim.u_min, lim.u_max),
                       std::clamp(followers_[i].controls.K, -lim.K_max, lim.K_max)};
@@ -727,12 +746,21 @@ void Team::chooseFallback(std::size_t i) noexcept {
   const Controls like{std::clamp(leaderControls_.u * N, lim.u_min, lim.u_max),
                       std::clamp(leaderControls_.K / N, -lim.K_max, lim.K_max)};
   const Controls align{like.u, std::clamp(leaderControls_.K / N + headingError * lim.K_max, -lim.K_max, lim.K_max)};
-  const Controls options[] = {waitingControls(i),        align,  like,  hold,
-                              {lim.u_min, lim.K_max},    {lim.u_min, -lim.K_max},
-                              {lim.u_min, 0.0},          {lim.u_max, 0.0},
-                              {lim.u_max, lim.K_max},    {lim.u_max, -lim.K_max}};
-  const double horizon = (4.0 * kRetrySteps * lastDt_ + 2.0) * leaderControls_.u;  // m of leader distance
+  const double uMid = 0.5 * (lim.u_min + lim.u_max), kHalf = 0.5 * lim.K_max;
+  // The motion it already drives comes second: usually still free, it saves most checks.
+  const Controls options[] = {waitingControls(i),      held ? in.fallback : align, align,
+                              like,                    hold,                   {lim.u_min, lim.K_max},
+                              {lim.u_min, -lim.K_max},
+                              {lim.u_min, 0.0},        {lim.u_max, 0.0},       {lim.u_max, lim.K_max},
+                              {lim.u_max, -lim.K_max}, {uMid, 0.0},            {uMid, lim.K_max},
+                              {uMid, -lim.K_max},      {lim.u_min, kHalf},     {lim.u_min, -kHalf},
+                              {lim.u_max, kHalf},      {lim.u_max, -kHalf},    {uMid, kHalf},
+                              {uMid, -kHalf}};
+  const double uL = std::max(leaderControls_.u, 1e-9);
+  const double horizon = (4.0 * kRetrySteps * lastDt_ + 2.0) * uL;  // m of leader distance
+  const double now = path_.endS();
   double latest = -1.0;
+  int other = 0;
   for (const Controls& c : options) {
     const auto conflict = checker_->firstConflictMotion(*this, i, c, horizon);
     if (!conflict) {
@@ -742,8 +770,17 @@ void Team::chooseFallback(std::size_t i) noexcept {
     }
     if (conflict->second > latest) {
       latest = conflict->second;
+      other = conflict->first;
       in.fallback = c;
     }
+  }
+  in.safeUntil = std::isfinite(latest) ? latest : now + horizon;
+  if (std::isfinite(latest)) {
+    // Every motion meets someone within the horizon: choose again well before the overlap
+    // (half the time to it), and name the pair when it is too close to avoid.
+    const double steps = (latest - now) / (uL * lastDt_);
+    in.retryIn = std::clamp(static_cast<int>(0.5 * steps), 0, std::min(in.retryIn, kRetrySteps));
+    if (steps < 3.0) report(EventKind::kConflictUnresolved, static_cast<int>(i), other, latest);
   }
   in.holdFallback = true;
   // predictPose extrapolates the current controls: followers choosing after this one in the
@@ -779,8 +816,9 @@ geometry::Pose2 Team::predictPose(int v, double d) const noexcept {
   if (in.acquiring) {
     if (in.planned) {
       if (d <= in.plan.d0 + in.plan.length) return in.plan.poseAt(d);
-      return slotPose(d + in.slot.p, in.slot.q);
+      return slotPose(d + in.plan.p, in.plan.q);  // its slot, or the staging slot it then holds
     }
+    if (in.staged) return slotPose(d + in.stage.p, in.stage.q);
     const double uL = std::max(leaderControls_.u, 1e-9);
     return geometry::advanceArc(f.pose, f.controls.K, f.controls.u * (d - now) / uL);
   }
@@ -863,6 +901,52 @@ Team::PlanResult Team::tryPlan(std::size_t i, bool replan) noexcept {
     if (!checker_) break;
     ++variant;
   }
+  int staging = -1;
+  if (!chosen && checker_ && !in.staged) {
+    // Two-segment approach: the direct curve is blocked (typically by followers already in the
+    // slots around its own), so first acquire a staging slot in the gaps of the formation just
+    // behind or beside its slot (half the slot spacing off, where every neighbour is at least
+    // that far), hold it in static mode, and enter the slot from there by a second, short
+    // curve. Both are ordinary plans (Eqs. 12–14, limits, checked). Staging slots stay within
+    // the formation's q range, where the admissible leader set keeps static motion in limits,
+    // and within the kept path history.
+    const Formation& fm = spec_.formations[formation_];
+    double qLo = std::numeric_limits<double>::infinity(), qHi = -qLo, pLo = 0.0;
+    for (const FollowerState& o : followers_) {
+      if (o.type != f.type) continue;
+      const Slot& os = fm.slots[static_cast<std::size_t>(o.slot)];
+      qLo = std::min(qLo, os.q);
+      qHi = std::max(qHi, os.q);
+      pLo = std::min(pLo, os.p);
+    }
+    if (in.neighbour < 0.0) waitingControls(i);  // caches the slot spacing
+    const double h = 0.5 * std::min(in.neighbour, 4.0 * spec_.vehicleTypes[f.type].length);
+    const double pMin = std::max(pLo - h, minP_ - 0.5 * spec_.historyMargin);
+    const geometry::Pose2 slotPoseNow = slotPose(d + in.slot.p, in.slot.q);
+    const double side = (f.pose.position() - slotPoseNow.position()).dot(slotPoseNow.normal()) >= 0.0 ? 1.0 : -1.0;
+    Slot candidates[7];
+    int nc = 0;
+    if (replan && in.planned && (in.plan.p != in.slot.p || in.plan.q != in.slot.q)) candidates[nc++] = {in.plan.p, in.plan.q};
+    const Slot offsets[] = {{-h, 0.0}, {-h, side * h}, {-h, -side * h}, {0.0, side * h}, {0.0, -side * h}, {-2.0 * h, 0.0}};
+    for (const Slot& o : offsets) candidates[nc++] = {in.slot.p + o.p, in.slot.q + o.q};
+    for (int k = 0; k < nc && !chosen; ++k) {
+      const Slot& c = candidates[k];
+      if (c.q < qLo || c.q > qHi || c.p < pMin || c.p >= 0.0) continue;
+      r.p = c.p;
+      r.q = c.q;
+      r.r1Scale = r.r4Scale = 1.0;
+      r.minLength = 1.0;
+      const auto plan = control::planAcquisition(path_, r);
+      if (!plan) continue;
+      const auto conflict = checker_->firstConflict(*this, i, *plan);
+      if (!conflict) {
+        chosen = plan;
+        staging = k;
+      } else if (!firstConflict) {
+        firstConflict = conflict;
+      }
+    }
+  }
   if (!chosen) {
     // Stagger: keep the current motion (or the curve already committed) and try again later.
     if (!in.conflictReported) {
@@ -875,9 +959,12 @@ Team::PlanResult Team::tryPlan(std::size_t i, bool replan) noexcept {
     return PlanResult::kConflict;
   }
   if (firstConflict) report(EventKind::kAcquireConflict, static_cast<int>(i), firstConflict->first, firstConflict->second);
-  if (firstConflict) report(EventKind::kConflictResolved, static_cast<int>(i), variant, chosen->length);
+  // Variant: the index of the reshaped/lengthened curve, or 100 + k for the k-th staging slot.
+  if (firstConflict)
+    report(EventKind::kConflictResolved, static_cast<int>(i), staging >= 0 ? 100 + staging : variant, chosen->length);
   in.plan = *chosen;
   in.planned = true;
+  in.staged = false;
   in.episodeReported = false;
   in.conflictReported = false;
   report(replan ? EventKind::kAcquireReplanned : EventKind::kAcquireStarted, static_cast<int>(i), chosen->d0,
@@ -898,6 +985,7 @@ void Team::updateAcquisitions() noexcept {
         report(EventKind::kReacquire, static_cast<int>(i), ep, et);
         in.acquiring = true;
         in.planned = false;
+        in.staged = false;
         in.episodeReported = false;
         in.waited = 0;
         f.mode = FollowerMode::kAcquiring;
@@ -917,6 +1005,8 @@ void Team::updateAcquisitions() noexcept {
     return a < b;
   });
   bool earlierWaiting = false;
+  int budget = kPlanBudget;
+  const double soon = 3.0 * std::max(leaderControls_.u, 1e-9) * lastDt_;  // m of leader distance
   for (std::size_t i : acquiringOrder_) {
     Internal& in = internal_[i];
     if (in.retryIn > 0) {
@@ -931,7 +1021,14 @@ void Team::updateAcquisitions() noexcept {
       PlanResult r = PlanResult::kPlanned;
       if (earlierWaiting && in.waited < kMaxWaitSteps) {
         r = PlanResult::kConflict;  // staggered: not its turn yet
+      } else if (budget <= 0 && (in.staged || (in.holdFallback && in.safeUntil > d + soon))) {
+        // Planning budget of this step spent (at most kPlanBudget curves are searched per
+        // step, so that a large team never makes one step slow): try next step.
+        in.waited += 1;
+        earlierWaiting = earlierWaiting || in.blocking;
+        continue;
       } else {
+        --budget;
         r = tryPlan(i, false);
       }
       if (r != PlanResult::kPlanned) {
@@ -947,8 +1044,8 @@ void Team::updateAcquisitions() noexcept {
       // from the current pose (III.B) once the target has moved by more than a tolerance that
       // shrinks with the predicted distance (to 1 mm once the target lies on the recorded path).
       const double remaining = in.plan.d0 + in.plan.length - d;
-      const double ahead = remaining + in.slot.p;
-      const geometry::Pose2 target = control::predictedSlot(path_, leaderControls_.K, remaining, in.slot.p, in.slot.q);
+      const double ahead = remaining + in.plan.p;
+      const geometry::Pose2 target = control::predictedSlot(path_, leaderControls_.K, remaining, in.plan.p, in.plan.q);
       const double tolerance = std::max(1e-3, 5e-4 * ahead);
       // The end heading matters as much: an error δ there becomes δ·distance in static mode.
       const double planHeading = std::atan2(in.plan.curve.T4.y(), in.plan.curve.T4.x());

@@ -224,6 +224,9 @@ class Team {
     int waited = 0;                 // steps spent waiting for a curve
     bool speedMismatch = false;     // its curve does not admit this step's leader speed
     double neighbour = -1.0;        // distance from its slot to the nearest other slot (m; < 0: not yet known)
+    bool staged = false;            // holding `stage` (a staging slot) in static mode until a curve to its slot is free
+    Slot stage;                     // the staging slot of a two-segment approach
+    double safeUntil = 0.0;         // leader distance (m) up to which its checked fallback motion is free
     control::Controls fallback;
     control::AcquisitionPlan plan;
   };

@@ -32,10 +32,15 @@ namespace formations::bullet {
 /// as 2δ/(g·c); so two bodies that overlap anywhere between samples overlap, inflated, at the
 /// nearest sample: no overlap slips through. The price is a conservative δ-wide clearance.
 ///
-/// Culling over the window: each vehicle's swept box over the whole window (its poses every
-/// `kCoarse` metres, padded by the distance it can cover between them) is compared with the
-/// candidate's; vehicles whose boxes do not meet are parked far away and not moved per sample,
-/// so the per-sample work (Bullet's broadphase and narrowphase) is only for the near ones.
+/// Culling per chunk of the window: every vehicle's positions every `kCoarse` metres of d are
+/// boxed over chunks of a few coarse intervals, padded by the distance it can cover between two
+/// coarse samples plus its bounding sphere, and compared with the candidate's box in that chunk;
+/// vehicles whose boxes do not meet are parked far away for the chunk, and chunks with nobody
+/// near are not sampled at all, so the per-sample work (Bullet's broadphase and narrowphase) is
+/// only for the vehicles that can be near at that part of the window. Within a chunk, samples
+/// where the inflated boxes' bounding spheres are apart by G skip the next G/(2g) metres of d
+/// (conservative advancement: no centre moves faster than g), so Bullet is asked only where
+/// two bodies can touch.
 class BulletPlanChecker final : public PlanChecker {
  public:
   /// Builds the checker's collision world for `team`'s vehicles. `clearance` (m) is added to
@@ -78,6 +83,9 @@ class BulletPlanChecker final : public PlanChecker {
   double corner_ = 1.0;     // c = max(1 + r·K_max)
   double lastStep_ = 0.0;
   std::vector<int> near_;
+  std::vector<Eigen::Vector2d> coarse_;  // scratch: every vehicle's positions on the cull grid
+  std::vector<geometry::Pose2> nearPoses_;  // scratch: poses of the near vehicles at a sample
+  std::vector<double> radius_;           // bounding-sphere radius of every inflated box, m
   std::int64_t culled_ = 0;
   bool enabled_ = true;
   std::int64_t checks_ = 0;

@@ -39,6 +39,8 @@ struct AcquisitionPlan {
   double hMax = 1.0;     ///< max of |H'|
   double r1Scale = 1.0;  ///< factor on the speed-continuous |R1|
   double r4Scale = 1.0;  ///< factor on the speed-continuous |R4|
+  double p = 0.0;        ///< slot the curve ends in: along the leader's path, m
+  double q = 0.0;        ///< slot the curve ends in: offset from the leader's path, m
 
   /// Pose on the curve at leader distance d (m), world frame; clamped to the ends.
   geometry::Pose2 poseAt(double d) const noexcept;
