@@ -1,7 +1,9 @@
 // Acquisition planning: 50 followers that start away from their slots plan their Hermite curves,
 // with BulletPlanChecker checking every candidate against the rest of the team (and the checked
 // fallback motions of those that must wait), or without a checker. Each iteration runs a new
-// team until every follower has committed a curve, or for at most kWindow steps.
+// team until every follower has committed a curve, or for at most kWindow steps. BM_AcquireScene
+// runs one scene of the collision sweep (50 aircraft at random poses) to the end: every step's
+// planning cost counted, per committed plan, and how many followers got into formation.
 #include "scenes.h"
 
 #include <formations/bullet/plan_checker.h>
@@ -48,7 +50,7 @@ TeamSpec acquisitionSpec(int n, Start start) {
 void BM_AcquirePlan(benchmark::State& state, Start start, bool checked) {
   const int n = static_cast<int>(state.range(0));
   const TeamSpec spec = acquisitionSpec(n, start);
-  std::int64_t plans = 0, checks = 0, samples = 0, steps = 0;
+  std::int64_t plans = 0, checks = 0, samples = 0, steps = 0, committed = 0;
   double worst = 0.0;
   for (auto _ : state) {
     state.PauseTiming();
@@ -67,6 +69,8 @@ void BM_AcquirePlan(benchmark::State& state, Start start, bool checked) {
     }
     state.PauseTiming();
     plans += team->eventTotal(EventKind::kAcquireStarted) + team->eventTotal(EventKind::kAcquireReplanned);
+    for (std::size_t i = 0; i < team->followers().size(); ++i)
+      committed += team->acquisition(i) != nullptr || team->followers()[i].mode == FollowerMode::kStatic;
     if (checker) {
       checks += checker->checks();
       samples += checker->samples();
@@ -81,10 +85,98 @@ void BM_AcquirePlan(benchmark::State& state, Start start, bool checked) {
   state.counters["per_check"] = checks ? Counter(static_cast<double>(checks), Counter::kIsRate | Counter::kInvert) : Counter(0.0);
   state.counters["plans"] = static_cast<double>(plans) / runs;
   state.counters["steps"] = static_cast<double>(steps) / runs;
+  // Followers on a committed curve (or already in their slot) when the window ends.
+  state.counters["committed"] = static_cast<double>(committed) / (runs * n);
   state.counters["checks_per_plan"] = plans ? static_cast<double>(checks) / static_cast<double>(plans) : 0.0;
   state.counters["samples_per_check"] = checks ? static_cast<double>(samples) / static_cast<double>(checks) : 0.0;
   state.counters["worst_step_ms"] = 1e3 * worst;
 }
+// The aircraft scene of the collision-regression sweep (tests/plugin/test_collision_regression.cpp,
+// same generator): n followers at random poses behind and beside the leader, a 7-wide grid
+// 60 m apart, the leader straight or turning.
+VehicleType aircraft() {
+  VehicleType t;
+  t.name = "aircraft";
+  t.limits = {30.0, 120.0, 0.01};
+  t.length = 17.0;
+  t.width = 17.0;
+  t.height = 4.0;
+  t.radius = 12.1;
+  return t;
+}
+
+TeamSpec sweepScene(int n, double K, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  TeamSpec s;
+  s.vehicleTypes = {aircraft()};
+  s.leaderType = "aircraft";
+  s.controller = std::make_shared<control::ScriptController>(std::vector<control::ScriptSegment>{{1.0, 60.0, K}});
+  Formation g{"grid", {}};
+  for (int k = 0; k < n; ++k) g.slots.push_back({-60.0 * (k / 7 + 1), 60.0 * (k % 7 - 3)});
+  s.formations = {g};
+  s.schedule = {{0.0, "grid"}};
+  const double depth = 200.0 + 25.0 * n, halfWidth = 150.0 + 6.0 * n;
+  std::uniform_real_distribution<double> x(-depth, -60.0), y(-halfWidth, halfWidth), th(-1.3, 1.3);
+  std::vector<Eigen::Vector2d> placed{{0.0, 0.0}};
+  while (static_cast<int>(s.followers.size()) < n) {
+    const Eigen::Vector2d p(x(rng), y(rng));
+    bool ok = true;
+    for (const auto& q : placed) ok = ok && (p - q).norm() >= 3 * 17.0;
+    if (!ok) continue;
+    placed.push_back(p);
+    s.followers.push_back({"aircraft", geometry::Pose2{p.x(), p.y(), th(rng)}});
+  }
+  return s;
+}
+
+// One whole scene per iteration (at most 400 s simulated), checked. per_plan: time of all steps
+// (planning, checks, fallbacks and the motion itself) per committed curve; in_formation: the
+// fraction of followers static at the end; worst_step_ms: the slowest step.
+void BM_AcquireScene(benchmark::State& state, double K) {
+  const int n = static_cast<int>(state.range(0));
+  const TeamSpec spec = sweepScene(n, K, 1000 + static_cast<std::uint64_t>(n));
+  std::int64_t plans = 0, checks = 0, steps = 0, inFormation = 0, conflicts = 0, resolved = 0;
+  double worst = 0.0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    auto team = std::make_unique<Team>(spec);
+    auto checker = std::make_unique<bullet::BulletPlanChecker>(*team);
+    team->setPlanChecker(checker.get());
+    state.ResumeTiming();
+    for (int k = 0; k < static_cast<int>(400.0 / kDt); ++k) {
+      const auto t0 = std::chrono::steady_clock::now();
+      team->step(kDt);
+      worst = std::max(worst, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+      ++steps;
+      team->clearEvents();
+      bool all = true;
+      for (const auto& f : team->followers()) all = all && f.mode == FollowerMode::kStatic;
+      if (all) break;
+    }
+    state.PauseTiming();
+    plans += team->eventTotal(EventKind::kAcquireStarted) + team->eventTotal(EventKind::kAcquireReplanned);
+    checks += checker->checks();
+    conflicts += team->eventTotal(EventKind::kAcquireConflict);
+    resolved += team->eventTotal(EventKind::kConflictResolved);
+    for (const auto& f : team->followers()) inFormation += f.mode == FollowerMode::kStatic;
+    team.reset();
+    checker.reset();
+    state.ResumeTiming();
+  }
+  const double runs = static_cast<double>(state.iterations());
+  state.counters["per_plan"] = Counter(static_cast<double>(plans), Counter::kIsRate | Counter::kInvert);
+  state.counters["plans"] = static_cast<double>(plans) / runs;
+  state.counters["sim_s"] = static_cast<double>(steps) * kDt / runs;
+  state.counters["checks_per_plan"] = plans ? static_cast<double>(checks) / static_cast<double>(plans) : 0.0;
+  state.counters["in_formation"] = static_cast<double>(inFormation) / (runs * n);
+  state.counters["conflicts"] = static_cast<double>(conflicts) / runs;
+  state.counters["resolved"] = static_cast<double>(resolved) / runs;
+  state.counters["worst_step_ms"] = 1e3 * worst;
+  state.counters["mean_step_ms"] = Counter(static_cast<double>(steps), Counter::kIsRate | Counter::kInvert);
+}
+BENCHMARK_CAPTURE(BM_AcquireScene, straight, 0.0)->Arg(kPlanFollowers)->Iterations(1)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_AcquireScene, turning, 0.0015)->Arg(kPlanFollowers)->Iterations(1)->Unit(benchmark::kMillisecond);
+
 BENCHMARK_CAPTURE(BM_AcquirePlan, spread_checked, Start::kSpread, true)->Arg(kPlanFollowers)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_AcquirePlan, spread_unchecked, Start::kSpread, false)->Arg(kPlanFollowers)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_AcquirePlan, packed_checked, Start::kPacked, true)->Arg(kPlanFollowers)->Unit(benchmark::kMillisecond);

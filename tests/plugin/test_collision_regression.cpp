@@ -8,6 +8,8 @@
 #include <btBulletDynamicsCommon.h>
 
 #include <cstdlib>
+#include <limits>
+#include <ostream>
 #include <random>
 
 using namespace formations;
@@ -83,6 +85,8 @@ struct Outcome {
   double maxCompletionErr = 0.0;
   std::int64_t conflicts = 0, resolved = 0, unresolved = 0;
   std::int64_t checks = 0, samples = 0;
+  std::int64_t plans = 0, staged = 0;  // committed curves; conflicts resolved by a staging slot
+  double dMin = std::numeric_limits<double>::infinity(), dMax = 0.0, dSum = 0.0;  // Δd of committed curves, m
   double seconds = 0.0;
 };
 
@@ -119,8 +123,16 @@ Outcome runScene(const Scene& scene, bool checking, double maxSeconds = 400.0) {
       }
       ++o.contactSteps;
     }
-    for (const Event& e : t.events())
+    for (const Event& e : t.events()) {
       if (e.kind == EventKind::kAcquireCompleted) o.maxCompletionErr = std::max(o.maxCompletionErr, e.value[0]);
+      if (e.kind == EventKind::kAcquireStarted || e.kind == EventKind::kAcquireReplanned) {
+        ++o.plans;
+        o.dMin = std::min(o.dMin, e.value[1]);
+        o.dMax = std::max(o.dMax, e.value[1]);
+        o.dSum += e.value[1];
+      }
+      if (e.kind == EventKind::kConflictResolved && e.value[0] >= 100) ++o.staged;
+    }
     action.team().clearEvents();
     // Brute force over every pair, on the poses just written.
     const auto& fs = t.followers();
@@ -172,8 +184,21 @@ Outcome runScene(const Scene& scene, bool checking, double maxSeconds = 400.0) {
   return o;
 }
 
-// Seeds that ever failed are kept here by name, so they run forever after.
-constexpr std::uint64_t kRegressionSeeds[] = {0};
+// Seeds that ever failed are kept here by name, so they run forever after (in CI too), with the
+// follower range they failed with.
+struct Kept {
+  std::uint64_t seed;
+  int minFollowers, maxFollowers;
+};
+void PrintTo(const Kept& k, std::ostream* os) { *os << "seed " << k.seed << " (" << k.minFollowers << "-" << k.maxFollowers << ")"; }
+constexpr Kept kRegressionSeeds[] = {
+    {0, 5, 20},
+    // Sweep seeds (5–50 followers) that failed before two-segment approaches (followers stuck
+    // beside slots whose direct curves crossed held ones, mostly behind a turning leader) and
+    // fallback motions re-chosen before an overlap (contacts between waiting followers). Seeds
+    // 2, 22, 25 and 54 failed too; each takes more than 20 s, so they stay in the sweep only.
+    {5, 5, 50}, {15, 5, 50}, {20, 5, 50}, {34, 5, 50}, {38, 5, 50}, {57, 5, 50}, {69, 5, 50}, {72, 5, 50},
+};
 
 // FORMATIONS_COLLISION_SWEEP: the full sweep (5–50 followers, 100 seeds), a separate command
 // (scripts/collision-sweep); otherwise the CI part (100 seeds of 5–20 followers).
@@ -186,30 +211,41 @@ constexpr std::uint64_t kSeeds = 100;
 #endif
 
 class CollisionRegression : public ::testing::TestWithParam<std::uint64_t> {};
+class KeptRegression : public ::testing::TestWithParam<Kept> {};
 
-}  // namespace
-
-TEST_P(CollisionRegression, SceneEndsInFormationWithoutContacts) {
-  const Scene scene = makeScene(GetParam(), kMinFollowers, kMaxFollowers);
+void expectInFormation(std::uint64_t seed, const Scene& scene) {
   const Outcome o = runScene(scene, true);
   EXPECT_EQ(o.contactSteps, 0) << "Bullet reported vehicle contacts";
   EXPECT_EQ(o.bruteOverlaps, 0) << "brute-force footprint overlaps";
   EXPECT_EQ(o.violations, 0);
   EXPECT_EQ(o.inSlot, scene.followers) << "followers not in their slots after " << o.seconds << " s";
   EXPECT_LE(o.maxCompletionErr, 1e-2);
-  RecordProperty("followers", scene.followers);
-  RecordProperty("conflicts", std::to_string(o.conflicts));
-  RecordProperty("completion_err_max_m", std::to_string(o.maxCompletionErr));
-  std::printf("seed %llu: %d followers, in formation after %.1f s, conflicts %lld resolved %lld staggered %lld, "
-              "completion error %.2g m, %lld checks, %lld samples\n",
-              static_cast<unsigned long long>(GetParam()), scene.followers, o.seconds,
+  ::testing::Test::RecordProperty("followers", scene.followers);
+  ::testing::Test::RecordProperty("conflicts", std::to_string(o.conflicts));
+  ::testing::Test::RecordProperty("completion_err_max_m", std::to_string(o.maxCompletionErr));
+  std::printf("seed %llu: %d followers, in formation after %.1f s, conflicts %lld resolved %lld (%lld by staging) "
+              "unresolved %lld, completion error %.2g m, %lld plans with dd %.0f/%.0f/%.0f m (min/mean/max), "
+              "%lld checks, %lld samples\n",
+              static_cast<unsigned long long>(seed), scene.followers, o.seconds,
               static_cast<long long>(o.conflicts), static_cast<long long>(o.resolved),
-              static_cast<long long>(o.unresolved), o.maxCompletionErr, static_cast<long long>(o.checks),
-              static_cast<long long>(o.samples));
+              static_cast<long long>(o.staged), static_cast<long long>(o.unresolved), o.maxCompletionErr,
+              static_cast<long long>(o.plans), o.dMin, o.plans ? o.dSum / static_cast<double>(o.plans) : 0.0, o.dMax,
+              static_cast<long long>(o.checks), static_cast<long long>(o.samples));
+}
+
+}  // namespace
+
+TEST_P(CollisionRegression, SceneEndsInFormationWithoutContacts) {
+  expectInFormation(GetParam(), makeScene(GetParam(), kMinFollowers, kMaxFollowers));
+}
+
+TEST_P(KeptRegression, SceneEndsInFormationWithoutContacts) {
+  const Kept k = GetParam();
+  expectInFormation(k.seed, makeScene(k.seed, k.minFollowers, k.maxFollowers));
 }
 
 INSTANTIATE_TEST_SUITE_P(Seeds, CollisionRegression, ::testing::Range<std::uint64_t>(1, kSeeds + 1));
-INSTANTIATE_TEST_SUITE_P(Kept, CollisionRegression, ::testing::ValuesIn(kRegressionSeeds));
+INSTANTIATE_TEST_SUITE_P(Kept, KeptRegression, ::testing::ValuesIn(kRegressionSeeds));
 
 TEST(CollisionChecking, CrossingCurvesCollideWithoutCheckingAndNotWithIt) {
   // Two followers mirrored about the leader's line, heading across it: their shortest Hermite
@@ -241,4 +277,95 @@ TEST(CollisionChecking, CrossingCurvesCollideWithoutCheckingAndNotWithIt) {
   std::printf("crossing: without checking %d contact steps, with checking %d (conflicts %lld, resolved %lld)\n",
               off.contactSteps, on.contactSteps, static_cast<long long>(on.conflicts),
               static_cast<long long>(on.resolved));
+}
+
+TEST(CollisionChecking, BlockedSlotIsReachedThroughAStagingSlot) {
+  // The middle slot of a 3 × 3 grid, every other slot already held, and its follower straight
+  // behind the formation: every direct curve (both end headings along the column) runs through
+  // the slot behind it, so only a two-segment approach (a staging slot in the gaps, then a
+  // short entry) gets it in without contact.
+  Scene s;
+  s.followers = 9;
+  s.spec.vehicleTypes = {aircraft()};
+  s.spec.leaderType = "aircraft";
+  s.spec.leaderPose = {0, 0, 0};
+  s.spec.controller = std::make_shared<control::ScriptController>(
+      std::vector<control::ScriptSegment>{{1.0, 60.0, 0.0}});
+  Formation g{"grid", {}};
+  for (int k = 0; k < 9; ++k) g.slots.push_back({-60.0 * (k / 3 + 1), 60.0 * (k % 3 - 1)});
+  s.spec.formations = {g};
+  s.spec.schedule = {{0.0, "grid"}};
+  for (int k = 0; k < 9; ++k) s.spec.followers.push_back({"aircraft", std::nullopt});
+  s.spec.followers[4].pose = geometry::Pose2{-500.0, 0.0, 0.0};  // slot 4: p = −120, q = 0
+  const Outcome o = runScene(s, true, 200.0);
+  EXPECT_EQ(o.contactSteps, 0);
+  EXPECT_EQ(o.bruteOverlaps, 0);
+  EXPECT_EQ(o.violations, 0);
+  EXPECT_EQ(o.inSlot, 9);
+  EXPECT_LE(o.maxCompletionErr, 1e-2);
+  EXPECT_GE(o.staged, 1) << "the direct curve was expected to be blocked";
+  EXPECT_GE(o.plans, 2);  // the staging segment and the entry
+  std::printf("blocked slot: %lld plans, %lld resolved by staging, in formation after %.1f s\n",
+              static_cast<long long>(o.plans), static_cast<long long>(o.staged), o.seconds);
+}
+
+TEST(CollisionChecking, CheckerFindsEveryOverlapThatBruteForceFinds) {
+  // Candidate curves of every acquiring follower in sweep scenes at a few moments, against the
+  // team's predicted motion: wherever dense brute-force sampling (every 10 cm of d, exact
+  // rectangles) finds an overlap, the checker (inflated boxes, chunked culling, conservative
+  // advancement) must report a conflict; and a conflict it reports must be a real overlap of
+  // the inflated boxes at the reported d.
+  int overlapping = 0, free = 0, conservative = 0;
+  for (std::uint64_t seed : {3u, 7u, 11u}) {
+    const Scene scene = makeScene(seed, 20, 30);
+    Team team(scene.spec);
+    bullet::BulletPlanChecker checker(team);
+    team.setPlanChecker(&checker);
+    const double half = 8.5, grown = half + checker.inflation();
+    for (int k = 1; k <= 3 * 180; ++k) {
+      team.step(1.0 / 60.0);
+      if (k % 180 != 0) continue;
+      for (std::size_t i = 0; i < team.followers().size(); ++i) {
+        const auto& f = team.followers()[i];
+        if (f.mode != FollowerMode::kAcquiring || team.acquisition(i)) continue;
+        control::AcquisitionRequest r;
+        r.follower = f.pose;
+        r.followerSpeed = std::clamp(f.controls.u, 30.2, 119.7);
+        r.limits = team.vehicleTypes()[f.type].limits;
+        r.p = f.reference.p;
+        r.q = f.reference.q;
+        r.uL = team.leaderControls().u;
+        r.KL = team.leaderControls().K;
+        const auto plan = control::planAcquisition(team.path(), r);
+        if (!plan) continue;
+        const auto conflict = checker.firstConflict(team, i, *plan);
+        // The window the checker covers: the curve, and the slot while others' curves still run.
+        double end = plan->d0 + plan->length;
+        for (std::size_t j = 0; j < team.followers().size(); ++j)
+          if (const auto* o = team.acquisition(j); o && j != i) end = std::max(end, o->d0 + o->length);
+        const double d1 = plan->d0 + plan->length;
+        auto self = [&](double d) { return d <= d1 ? plan->poseAt(d) : team.slotPose(d + plan->p, plan->q); };
+        bool overlap = false;
+        for (double d = plan->d0; d <= end && !overlap; d += 0.1)
+          for (int v = -1; v < static_cast<int>(team.followers().size()) && !overlap; ++v)
+            if (v != static_cast<int>(i)) overlap = rectanglesOverlap(self(d), team.predictPose(v, d), half, half);
+        if (overlap) {
+          ++overlapping;
+          EXPECT_TRUE(conflict.has_value()) << "seed " << seed << " follower " << i << ": overlap missed";
+        } else {
+          ++free;
+          if (conflict) ++conservative;
+        }
+        if (conflict) {
+          EXPECT_TRUE(rectanglesOverlap(self(conflict->second), team.predictPose(conflict->first, conflict->second),
+                                        grown, grown))
+              << "seed " << seed << " follower " << i << ": reported conflict is not an inflated overlap";
+        }
+      }
+    }
+  }
+  EXPECT_GT(overlapping, 0) << "no overlapping candidate: the test proves nothing";
+  EXPECT_GT(free, 0);
+  std::printf("checker vs brute force: %d overlapping candidates (all found), %d free (%d reported, inflation)\n",
+              overlapping, free, conservative);
 }
