@@ -194,10 +194,11 @@ void PrintTo(const Kept& k, std::ostream* os) { *os << "seed " << k.seed << " ("
 constexpr Kept kRegressionSeeds[] = {
     {0, 5, 20},
     // Sweep seeds (5–50 followers) that failed before two-segment approaches (followers stuck
-    // beside slots whose direct curves crossed held ones, mostly behind a turning leader) and
-    // fallback motions re-chosen before an overlap (contacts between waiting followers). Seeds
-    // 2, 22, 25 and 54 failed too; each takes more than 20 s, so they stay in the sweep only.
-    {5, 5, 50}, {15, 5, 50}, {20, 5, 50}, {34, 5, 50}, {38, 5, 50}, {57, 5, 50}, {69, 5, 50}, {72, 5, 50},
+    // beside or between held slots whose direct curves crossed them, mostly behind a turning
+    // leader) and fallback motions re-chosen before an overlap (contacts between waiting
+    // followers). Each takes 1–8 s of CPU (scripts/collision-sweep's 100 scenes: 180 s).
+    {2, 5, 50},  {5, 5, 50},  {15, 5, 50}, {20, 5, 50}, {22, 5, 50}, {25, 5, 50}, {34, 5, 50}, {38, 5, 50},
+    {54, 5, 50}, {57, 5, 50}, {69, 5, 50}, {72, 5, 50}, {81, 5, 50}, {89, 5, 50}, {90, 5, 50}, {96, 5, 50},
 };
 
 // FORMATIONS_COLLISION_SWEEP: the full sweep (5–50 followers, 100 seeds), a separate command
