@@ -181,6 +181,34 @@ TEST(Acquisition, DisturbedFollowerReacquiresItsSlot) {
   EXPECT_EQ(team.limitViolations(), 0);
 }
 
+TEST(Acquisition, DisturbedOnItsCurvePlansAgainFromWhereItIs) {
+  // Knocked off its Hermite curve halfway: it must not drive the rest of the old curve from the
+  // new pose (which would miss the slot) but plan again from there.
+  TeamSpec spec = ft::basicSpec(std::make_shared<control::ScriptController>(
+      std::vector<control::ScriptSegment>{{1.0, 60.0, 0.001}}));
+  spec.leaderPose = {0, 0, 0};
+  spec.followers[2].pose = geometry::Pose2{-400.0, 250.0, -0.3};
+  Team team(spec);
+  ft::Observer obs(team);
+  const double dt = 1.0 / 60.0;
+  bool disturbed = false;
+  for (int k = 0; k < 150 * 60; ++k) {
+    if (!disturbed && k > 120 && team.followers()[2].mode == FollowerMode::kAcquiring && team.acquisition(2)) {
+      team.disturb(2, 6.0, -4.0, 0.2);
+      disturbed = true;
+    }
+    team.step(dt);
+    obs.afterStep(team, dt);
+  }
+  ASSERT_TRUE(disturbed);
+  EXPECT_EQ(team.eventTotal(EventKind::kAcquireMissed), 0);
+  EXPECT_GE(team.eventTotal(EventKind::kAcquireStarted) + team.eventTotal(EventKind::kAcquireReplanned), 2);
+  EXPECT_EQ(team.followers()[2].mode, FollowerMode::kStatic);
+  const Slot s = spec.formations[0].slots[team.followers()[2].slot];
+  EXPECT_LE(obs.error(team, 2, s.p, s.q), 1e-2);
+  EXPECT_EQ(team.limitViolations(), 0);
+}
+
 TEST(Acquisition, NarrowSpeedRangeStillPlansSafely) {
   // Fuzz regression: u_max/u_min < 1.004 left no speed inside the planning margins.
   VehicleType t = ft::aircraftType("slow");

@@ -1020,7 +1020,15 @@ void Team::disturb(std::size_t i, double dx, double dy, double dtheta) noexcept 
   followers_[i].pose.x += dx;
   followers_[i].pose.y += dy;
   followers_[i].pose.theta += dtheta;
-  internal_[i].exact = false;
+  Internal& in = internal_[i];
+  in.exact = false;
+  if (in.acquiring) {
+    // A curve or a held staging slot starts from where the follower was: plan again from here.
+    in.planned = false;
+    in.staged = false;
+    in.holdFallback = false;
+    in.retryIn = 0;
+  }
   report(EventKind::kDisturbed, static_cast<int>(i), dx, dy);
 }
 

@@ -25,8 +25,8 @@ enum class EventKind : std::uint8_t {
   kAcquireCompleted,      ///< a follower reached its slot and is static; value = {err_pos at completion (m), Δd}
   kAcquireInfeasible,     ///< no Hermite curve within limits was found this step (it keeps its motion); value = {p, q}
   kAcquireConflict,       ///< a candidate curve would collide; value = {other vehicle (−1 leader), d of first overlap}
-  kConflictResolved,      ///< a conflict was resolved by reshaping/lengthening/delaying; value = {variant, Δd}
-  kConflictUnresolved,    ///< no conflict-free curve this step: the start is staggered; value = {other vehicle, d}
+  kConflictResolved,      ///< a conflict was resolved by reshaping/lengthening/delaying (variant k) or through staging slot k (100 + k); value = {variant, Δd}
+  kConflictUnresolved,    ///< no conflict-free curve this step (the start is staggered), or a fallback motion meets another vehicle within 3 steps; value = {other vehicle, d}
   kDisturbed,             ///< a follower's pose was moved from outside; value = {dx or dθ, dy}
   kReacquire,             ///< a static follower left its slot by more than the tolerance; value = {err_pos, err_theta}
   kAcquireMissed,         ///< a curve ended more than 5 mm from the slot (the leader turned and no replan was possible); it plans again; value = {err_pos, 0}
