@@ -741,14 +741,14 @@ TEST_F(FormationActionTest, AFollowerBodyRemovedByTheUserIsReportedOnceAndTheTea
   EXPECT_EQ(reports[1], std::make_pair(Misuse::kBodyRemoved, VehicleId{1}));
 }
 
-TEST_F(FormationActionTest, RemovedLeaderBodyIsReportedAsMinusOneOnStderrByDefault) {
+TEST_F(FormationActionTest, RemovedLeaderBodyIsCountedAndNothingPrintedWithoutAHandler) {
   FormationAction& action = addFormation(makeSpec({{-8.0, 0.0}}, {{5.0, 2.0, 0.0}}));
   step();
   world_.removeRigidBody(action.leaderBody());
   testing::internal::CaptureStderr();
   step(3);
   const std::string err = testing::internal::GetCapturedStderr();
-  EXPECT_EQ(err, "formations: FormationAction: the leader's body was removed from the world; it no longer collides\n");
+  EXPECT_EQ(err, "");  // the library prints nothing; misuseCount and onMisuse report it
   EXPECT_EQ(action.misuseCount(Misuse::kBodyRemoved), 1);
   EXPECT_EQ(action.misuseCount(Misuse::kWorldGone), 0);
   EXPECT_EQ(action.misuseCount(Misuse::kWrongWorld), 0);
