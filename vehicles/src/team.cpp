@@ -297,28 +297,6 @@ void Team::setThreads(int threads) {
 }
 
 void Team::report(EventKind kind, int follower, double a, double b) noexcept {
-  if (tlsChunkEvents) {
-    // Inside a chunk of the parallel advance: kept aside, merged in follower order after the join.
-    ChunkEvents& ce = *static_cast<ChunkEvents*>(tlsChunkEvents);
-    if (ce.events.size() >= kEventCapacity) {
-      ++ce.overflow[static_cast<int>(kind)];
-      return;
-    }
-    Event e;
-    e.kind = kind;
-    e.step = step_;
-    e.t = t_;
-    e.follower = follower;
-    e.value[0] = a;
-    e.value[1] = b;
-    ce.events.push_back(e);
-    return;
-  }
-  ++totals_[static_cast<int>(kind)];
-  if (events_.size() >= kEventCapacity) {
-    ++dropped_;
-    return;
-  }
   Event e;
   e.kind = kind;
   e.step = step_;
@@ -326,7 +304,22 @@ void Team::report(EventKind kind, int follower, double a, double b) noexcept {
   e.follower = follower;
   e.value[0] = a;
   e.value[1] = b;
-  events_.push_back(e);
+  if (tlsChunkEvents) {
+    // Inside a chunk of the parallel advance: kept aside, merged in follower order after the join.
+    ChunkEvents& ce = *static_cast<ChunkEvents*>(tlsChunkEvents);
+    if (ce.events.size() >= kEventCapacity) {
+      ++ce.overflow[static_cast<int>(kind)];
+    } else {
+      ce.events.push_back(e);
+    }
+    return;
+  }
+  ++totals_[static_cast<int>(kind)];
+  if (events_.size() >= kEventCapacity) {
+    ++dropped_;
+  } else {
+    events_.push_back(e);
+  }
 }
 
 
