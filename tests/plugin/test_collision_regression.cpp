@@ -7,6 +7,7 @@
 
 #include <btBulletDynamicsCommon.h>
 
+#include <array>
 #include <cstdlib>
 #include <limits>
 #include <ostream>
@@ -47,11 +48,10 @@ struct Scene {
 
 // 5–50 followers at random poses (at least `separation` apart), behind or beside the leader,
 // with random headings; the leader straight or turning.
-Scene makeScene(std::uint64_t seed, int minFollowers, int maxFollowers) {
-  std::mt19937_64 rng(seed);
+// n followers placed with `rng`, the leader's curvature K (1/m).
+Scene placeScene(std::mt19937_64& rng, int n, double K) {
   Scene s;
-  s.followers = std::uniform_int_distribution<int>(minFollowers, maxFollowers)(rng);
-  const double K = std::array<double, 3>{0.0, 0.0015, -0.0015}[seed % 3];
+  s.followers = n;
   s.spec.vehicleTypes = {aircraft()};
   s.spec.leaderType = "aircraft";
   s.spec.leaderPose = {0.0, 0.0, 0.0};
@@ -75,6 +75,19 @@ Scene makeScene(std::uint64_t seed, int minFollowers, int maxFollowers) {
     s.spec.followers.push_back({"aircraft", geometry::Pose2{p.x(), p.y(), th(rng)}});
   }
   return s;
+}
+
+Scene makeScene(std::uint64_t seed, int minFollowers, int maxFollowers) {
+  std::mt19937_64 rng(seed);
+  const int n = std::uniform_int_distribution<int>(minFollowers, maxFollowers)(rng);
+  return placeScene(rng, n, std::array<double, 3>{0.0, 0.0015, -0.0015}[seed % 3]);
+}
+
+// The scene of tests/benchmarks/bench_plan.cpp's BM_AcquireScene (same generator, seeded with
+// 1000 + n, n fixed).
+Scene benchmarkScene(int n, double K) {
+  std::mt19937_64 rng(1000 + static_cast<std::uint64_t>(n));
+  return placeScene(rng, n, K);
 }
 
 struct Outcome {
@@ -247,6 +260,10 @@ TEST_P(KeptRegression, SceneEndsInFormationWithoutContacts) {
 
 INSTANTIATE_TEST_SUITE_P(Seeds, CollisionRegression, ::testing::Range<std::uint64_t>(1, kSeeds + 1));
 INSTANTIATE_TEST_SUITE_P(Kept, KeptRegression, ::testing::ValuesIn(kRegressionSeeds));
+
+// BM_AcquireScene/straight/50 once left one follower in a gap inside the formation, keeping pace
+// with it for ever (every curve into its slot and every staging slot near it blocked).
+TEST(KeptScene, BenchmarkStraight50EndsInFormation) { expectInFormation(1050, benchmarkScene(50, 0.0)); }
 
 TEST(CollisionChecking, CrossingCurvesCollideWithoutCheckingAndNotWithIt) {
   // Two followers mirrored about the leader's line, heading across it: their shortest Hermite

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <map>
 #include <cstdio>
+#include <iterator>
 #include <limits>
 #include <thread>
 
@@ -22,6 +23,7 @@ constexpr double kLimitSlack = 1e-9;  // relative, for rounding in limit checks
 constexpr double kPlanMargin = 1e-6;  // relative, switch plans keep this far inside the limits
 constexpr int kRetrySteps = 30;       // steps between acquisition planning attempts after a failure
 constexpr int kMaxWaitSteps = 1200;   // longest a follower waits for earlier ones before planning anyway
+constexpr int kTrappedSteps = 3600;   // steps waiting for a curve after which a follower drifts back out of a gap
 constexpr double kCompletionTolerance = 5e-3;  // m: a curve that ends farther from its slot is followed by another
 constexpr int kPlanBudget = 6;  // first-plan attempts (tryPlan) per step; the rest wait a step while their motion is safe
 
@@ -933,21 +935,41 @@ void Team::chooseFallback(std::size_t i) noexcept {
                       std::clamp(leaderControls_.K / N, -lim.K_max, lim.K_max)};
   const Controls align{like.u, std::clamp(leaderControls_.K / N + headingError * lim.K_max, -lim.K_max, lim.K_max)};
   const double uMid = 0.5 * (lim.u_min + lim.u_max), kHalf = 0.5 * lim.K_max;
-  // The motion it already drives comes second: usually still free, it saves most checks.
-  const Controls options[] = {waitingControls(i),      held ? in.fallback : align, align,
-                              like,                    hold,                   {lim.u_min, lim.K_max},
-                              {lim.u_min, -lim.K_max},
-                              {lim.u_min, 0.0},        {lim.u_max, 0.0},       {lim.u_max, lim.K_max},
-                              {lim.u_max, -lim.K_max}, {uMid, 0.0},            {uMid, lim.K_max},
-                              {uMid, -lim.K_max},      {lim.u_min, kHalf},     {lim.u_min, -kHalf},
-                              {lim.u_max, kHalf},      {lim.u_max, -kHalf},    {uMid, kHalf},
-                              {uMid, -kHalf}};
+  // The motion it already drives comes second: usually still free, it saves most checks. A
+  // follower that has waited kTrappedSteps is likely trapped in a gap of the formation, where
+  // moving like it is free for ever: when its slot lies behind, it tries next to drift back
+  // along the path at the slowest speed (aligned), out of the gap and into reach of a curve.
+  Controls options[] = {waitingControls(i),      held ? in.fallback : align, align,
+                        like,                    hold,                   {lim.u_min, lim.K_max},
+                        {lim.u_min, -lim.K_max},
+                        {lim.u_min, 0.0},        {lim.u_max, 0.0},       {lim.u_max, lim.K_max},
+                        {lim.u_max, -lim.K_max}, {uMid, 0.0},            {uMid, lim.K_max},
+                        {uMid, -lim.K_max},      {lim.u_min, kHalf},     {lim.u_min, -kHalf},
+                        {lim.u_max, kHalf},      {lim.u_max, -kHalf},    {uMid, kHalf},
+                        {uMid, -kHalf},          {}};
+  std::size_t count = std::size(options) - 1;
+  if (in.waited >= kTrappedSteps && proj && in.neighbour > 0.0) {
+    const double dp = in.slot.p - (proj->s - path_.endS());  // m along the path, + ahead of the follower
+    double qLo = std::numeric_limits<double>::infinity(), qHi = -qLo;
+    for (const FollowerState& o : followers_) {
+      const Slot& os = spec_.formations[formation_].slots[static_cast<std::size_t>(o.slot)];
+      qLo = std::min(qLo, os.q);
+      qHi = std::max(qHi, os.q);
+    }
+    if (dp < -0.5 * in.neighbour && q > qLo && q < qHi) {
+      // Second, before the motion it already drives (the rest move down one place).
+      std::copy_backward(options + 1, options + count, options + count + 1);
+      options[1] = {lim.u_min, align.K};
+      ++count;
+    }
+  }
   const double uL = std::max(leaderControls_.u, 1e-9);
   const double horizon = (4.0 * kRetrySteps * lastDt_ + 2.0) * uL;  // m of leader distance
   const double now = path_.endS();
   double latest = -1.0;
   int other = 0;
-  for (const Controls& c : options) {
+  for (std::size_t k = 0; k < count; ++k) {
+    const Controls& c = options[k];
     const auto conflict = checker_->firstConflictMotion(*this, i, c, horizon);
     if (!conflict) {
       latest = std::numeric_limits<double>::infinity();
