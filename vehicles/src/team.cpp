@@ -475,17 +475,24 @@ void Team::beginSwitch(PendingSwitch& pending) noexcept {
     if (pending_[k].entry.at < switchEnd_) delayPending(k, switchEnd_);
 }
 
-void Team::restrictStatic(control::SpeedInterval& iv, std::size_t i, const Slot& slot, double da,
-                          double db, double Knew, double dNew) const noexcept {
-  const double sa = da + slot.p, sb = db + slot.p;
+std::pair<double, double> Team::curvatureRange(geometry::LeaderPath::Index first, double sb, double Knew,
+                                               double dNew) const noexcept {
+  // Extreme leader curvatures from segment `first` up to arc length sb, and the segment laid this
+  // step (curvature Knew, from dNew) where sb reaches past its start.
   double kLo = std::numeric_limits<double>::infinity(), kHi = -kLo;
-  if (sb > dNew) kLo = kHi = Knew;  // the projection reaches the segment laid this step
-  for (auto j = path_.find(sa, internal_[i].cursor); j < path_.endIndex(); ++j) {
+  if (sb > dNew) kLo = kHi = Knew;
+  for (auto j = first; j < path_.endIndex(); ++j) {
     const geometry::PathSegment seg = path_.segment(j);
     if (j >= path_.firstIndex() && seg.s0 >= sb) break;
     kLo = std::min(kLo, seg.K);
     kHi = std::max(kHi, seg.K);
   }
+  return {kLo, kHi};
+}
+
+void Team::restrictStatic(control::SpeedInterval& iv, std::size_t i, const Slot& slot, double da,
+                          double db, double Knew, double dNew) const noexcept {
+  const auto [kLo, kHi] = curvatureRange(path_.find(da + slot.p, internal_[i].cursor), db + slot.p, Knew, dNew);
   const double n1 = 1.0 - slot.q * kLo, n2 = 1.0 - slot.q * kHi;
   iv.restrictBy(spec_.vehicleTypes[followers_[i].type].limits, std::min(n1, n2), std::max(n1, n2));
 }
@@ -509,7 +516,6 @@ bool Team::clampStaticFast(control::SpeedInterval& iv, double d, double dMax, do
     // acquisition, and either ends the stretch.
     for (TypeOffsets& t : typeOffsets_) t = TypeOffsets{};
     staticPMin_ = std::numeric_limits<double>::infinity();
-    staticPMax_ = -staticPMin_;
     rowOffsets_.clear();
     for (std::size_t i = 0; i < followers_.size(); ++i) {
       const Slot& slot = internal_[i].slot;
@@ -518,7 +524,6 @@ bool Team::clampStaticFast(control::SpeedInterval& iv, double d, double dMax, do
       t.qMax = t.any ? std::max(t.qMax, slot.q) : slot.q;
       t.any = true;
       staticPMin_ = std::min(staticPMin_, slot.p);
-      staticPMax_ = std::max(staticPMax_, slot.p);
       rowOffsets_.push_back({slot.p, followers_[i].type, slot.q, slot.q, std::numeric_limits<geometry::LeaderPath::Index>::min()});
     }
     std::sort(rowOffsets_.begin(), rowOffsets_.end(), [](const RowOffsets& a, const RowOffsets& b) {
@@ -553,16 +558,8 @@ bool Team::clampStaticFast(control::SpeedInterval& iv, double d, double dMax, do
   }
   for (RowOffsets& r : rowOffsets_) {
     // As restrictStatic(), once per row.
-    const double ra = d + r.p, rb = dMax + r.p;
-    double kLo = std::numeric_limits<double>::infinity(), kHi = -kLo;
-    if (rb > d) kLo = kHi = K;
-    r.cursor = path_.find(ra, r.cursor);
-    for (auto j = r.cursor; j < path_.endIndex(); ++j) {
-      const geometry::PathSegment seg = path_.segment(j);
-      if (j >= path_.firstIndex() && seg.s0 >= rb) break;
-      kLo = std::min(kLo, seg.K);
-      kHi = std::max(kHi, seg.K);
-    }
+    r.cursor = path_.find(d + r.p, r.cursor);
+    const auto [kLo, kHi] = curvatureRange(r.cursor, dMax + r.p, K, d);
     const double a1 = 1.0 - r.qMin * kLo, a2 = 1.0 - r.qMin * kHi;
     const double b1 = 1.0 - r.qMax * kLo, b2 = 1.0 - r.qMax * kHi;
     const double nLo = std::min(std::min(a1, a2), std::min(b1, b2)), nHi = std::max(std::max(a1, a2), std::max(b1, b2));

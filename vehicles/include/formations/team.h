@@ -15,6 +15,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace formations {
@@ -337,6 +338,8 @@ class Team {
   void advanceStaticRange(std::size_t i, const Slot& slot, double da, double db, double uL) noexcept;
   void restrictStatic(control::SpeedInterval& iv, std::size_t i, const Slot& slot, double da, double db,
                       double Knew, double dNew) const noexcept;
+  std::pair<double, double> curvatureRange(geometry::LeaderPath::Index first, double sb, double Knew,
+                                           double dNew) const noexcept;
   void delayPending(std::size_t k, double newAt) noexcept;
   void updateAcquisitions() noexcept;
   enum class PlanResult : std::uint8_t { kPlanned, kNoProjection, kInfeasible, kConflict };
@@ -387,7 +390,7 @@ class Team {
   bool offsetsValid_ = false;               ///< typeOffsets_ describe the current static slots
   std::vector<TypeOffsets> typeOffsets_;    ///< per vehicle type, over the static followers
   std::vector<RowOffsets> rowOffsets_;      ///< per (p, vehicle type), over the static followers, by p
-  double staticPMin_ = 0.0, staticPMax_ = 0.0;  ///< range of the static followers' p, m
+  double staticPMin_ = 0.0;                 ///< smallest p of the static followers, m
 };
 
 }  // namespace formations
