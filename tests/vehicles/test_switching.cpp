@@ -279,6 +279,32 @@ TEST(Switching, OverlappingScheduleIsRejectedAtConstruction) {
   }
 }
 
+// Found by fuzz_team (tests/fuzz/regressions/team/crash-f3790a81...): a switch over 1e-300 m
+// made the profile's q'' = Δq·6/Δd² = 0·inf = NaN, which slipped through the feasibility test
+// (NaN > K_max is false) and into the follower's pose.
+TEST(Switching, AVanishinglyShortSwitchIsRejectedNotTurnedIntoNaN) {
+  for (const double over : {1e-300, 4.9406564584124654e-324, 1e-7}) {
+    TeamSpec spec = ft::basicSpec(constantLeader(60, 0), {ft::vee(), line()});
+    spec.schedule.push_back({300.0, "line", over, PProfile::kCubic});
+    try {
+      Team t(spec);
+      ADD_FAILURE() << "over " << over;
+    } catch (const ConfigError& e) {
+      EXPECT_EQ(e.path(), "schedule[1].over");
+    }
+    Team team(ft::basicSpec(constantLeader(60, 0), {ft::vee(), line()}));
+    EXPECT_THROW(team.requestSwitch({300.0, "line", over, PProfile::kCubic}), ConfigError) << over;
+  }
+  // The controls themselves refuse a profile whose Δd² underflows, rather than return NaN.
+  formations::control::SwitchProfile prof;
+  prof.p0 = prof.p1 = -40.0;
+  prof.q0 = prof.q1 = 60.0;
+  prof.length = 1e-300;
+  for (const double tau : {0.1, 0.5, 0.9}) {
+    EXPECT_FALSE(formations::control::dynamicControls(1.0, 0.0, prof.at(tau * prof.length)).has_value()) << tau;
+  }
+}
+
 TEST(Switching, RandomScriptedSwitchesOnStraightAndCircularLeaders) {
   std::mt19937_64 rng(77);
   std::uniform_real_distribution<double> over(200.0, 900.0), gap(50.0, 400.0), K(-0.003, 0.003);

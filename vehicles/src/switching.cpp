@@ -50,6 +50,8 @@ std::optional<Controls> dynamicControls(double uL, double KL, const CurvilinearJ
   const double Q2 = Q * Q;
   const double K = onePlusDp / Q * (KL + (KL * j.dq * j.dq + N * j.ddq) / Q2) -
                    N * j.ddp * j.dq / (Q2 * Q);
+  // A profile far too short for double precision (Δd² underflows) gives inf·0: no controls.
+  if (!std::isfinite(K) || !std::isfinite(uL * Q)) return std::nullopt;
   return Controls{uL * Q, K};
 }
 

@@ -43,6 +43,10 @@ void requirePositive(double v, const std::string& path, const char* what, double
   if (v > maxValue) throw ConfigError(path, std::string("must be <= ") + num(maxValue) + " (" + what + "), got " + num(v));
 }
 
+// Shortest switch accepted (leader distance, m): far below anything physical, far above the
+// lengths whose squares underflow in the profile's second derivatives.
+constexpr double kMinSwitchLength = 1e-6;
+
 void requireCoordinate(double v, const std::string& path, const char* what) {
   if (!finite(v) || std::abs(v) > 1e9)
     throw ConfigError(path, std::string("must be a finite number with |value| <= 1e9 (") + what + "), got " + num(v));
@@ -199,6 +203,8 @@ Team::Team(TeamSpec spec) : spec_(std::move(spec)) {
     const int f = lookupFormation(e.formation, path + ".formation");
     requireCoordinate(e.at, path + ".at", "leader distance, m");
     if (!finite(e.over) || e.over < 0.0 || e.over > 1e9) throw ConfigError(path + ".over", "must be a distance in [0, 1e9], m");
+    if (e.over > 0.0 && e.over < kMinSwitchLength)
+      throw ConfigError(path + ".over", "must be 0 or >= " + num(kMinSwitchLength) + " (leader distance, m), got " + num(e.over));
     if (k == 0) {
       if (e.at != 0.0 || e.over != 0.0)
         throw ConfigError(path, "the first entry picks the initial formation: it needs at = 0 and no 'over'");
@@ -331,7 +337,8 @@ void Team::requestSwitch(const ScheduleEntry& entry) {
     if (spec_.formations[k].name == entry.formation) f = static_cast<int>(k);
   if (f < 0) throw ConfigError("formation", "unknown formation '" + entry.formation + "'");
   if (!finite(entry.at)) throw ConfigError("at", "must be a finite leader distance, m");
-  if (!finite(entry.over) || !(entry.over > 0.0)) throw ConfigError("over", "must be a finite distance > 0, m");
+  if (!finite(entry.over) || !(entry.over >= kMinSwitchLength) || entry.over > 1e9)
+    throw ConfigError("over", "must be a finite distance in [" + num(kMinSwitchLength) + ", 1e9], m; got " + num(entry.over));
   // Only formations known at construction are covered by the admissible set, so the request
   // names one of them; it queues behind every switch already pending.
   pending_.push_back({entry, f, false});
@@ -427,7 +434,7 @@ void Team::beginSwitch(PendingSwitch& pending) noexcept {
       for (int k = 0; k <= kSamples; ++k) {
         const double dd = d0 + length * (k < kSamples ? k / double(kSamples) : 1.0 - 1e-12);
         const auto c = control::dynamicControls(1.0, KL, prof.at(dd));
-        if (!c || std::abs(c->K) > lim.K_max * (1.0 - kPlanMargin)) return false;
+        if (!c || !(std::abs(c->K) <= lim.K_max * (1.0 - kPlanMargin))) return false;  // NaN: infeasible
         qLo = std::min(qLo, c->u);
         qHi = std::max(qHi, c->u);
       }

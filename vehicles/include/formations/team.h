@@ -55,7 +55,7 @@ enum class PProfile : std::uint8_t {
 struct ScheduleEntry {
   double at = 0.0;        ///< leader arc length where the switch starts, m
   std::string formation;  ///< target formation
-  double over = 0.0;      ///< leader distance the switch takes, m (0: instant, only for the first entry)
+  double over = 0.0;      ///< leader distance the switch takes, m (0: instant, only for the first entry; else >= 1e-6)
   /// How p moves during the switch (q always follows the cubic of Eq. 10).
   PProfile profile = PProfile::kCubic;
 };

@@ -41,7 +41,8 @@ struct SwitchProfile {
 /// (m/s) and the leader's curvature K_L (1/m) at the projection point, held constant there:
 ///   N = 1 − q·K_L, Q = sqrt(q'² + (1+p')²·N²), u = u_L·Q,
 ///   K = (1+p')/Q·(K_L + (K_L·q'² + N·q'')/Q²) − N·p''·q'/Q³.
-/// std::nullopt when N <= 0, 1 + p' <= 0 or Q = 0 (no forward motion tracks the profile).
+/// std::nullopt when N <= 0, 1 + p' <= 0 or Q = 0 (no forward motion tracks the profile), or
+/// when u or K is not finite (a profile too short for double precision).
 std::optional<Controls> dynamicControls(double uL, double KL, const CurvilinearJet& j) noexcept;
 
 /// The factor Q of Eq. 6 (follower speed over leader speed) for K_L and the jet j.
