@@ -4,7 +4,8 @@ set_target_properties(formations_demo PROPERTIES
   OUTPUT_NAME formation_demo
   RUNTIME_OUTPUT_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
 target_link_libraries(formations_demo PRIVATE Formations::scenario Formations::bullet formations_warnings)
-# Where the built-in scenarios live; the FORMATIONS_ASSETS environment variable overrides it.
+# Where the built-in scenarios live; the FORMATIONS_ASSETS_DIR environment variable overrides it
+# (the same variable tells the render library where meshes/ is).
 target_compile_definitions(formations_demo PRIVATE FORMATIONS_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
 # Frames, plots and video (render_output.h): on by default, --no-render turns them off.
 target_sources(formations_demo PRIVATE render_output.cpp)

@@ -111,7 +111,7 @@ std::string usage() {
   std::string s = std::string("usage: ") + kProgram + " [SCENARIO.json]";
   for (const Flag& f : flags()) s += std::string(" [") + f.name + (f.value ? std::string(" ") + f.value : "") + "]";
   s += "\n\nRuns SCENARIO.json (default: the built-in " + std::string(kDefaultScenario) +
-       " from the assets folder;\nFORMATIONS_ASSETS overrides where that is) in a Bullet world.\n\noptions:\n";
+       " from the assets folder;\nFORMATIONS_ASSETS_DIR overrides where that is) in a Bullet world.\n\noptions:\n";
   for (const Flag& f : flags()) {
     std::string left = std::string("  ") + f.name + (f.value ? std::string(" ") + f.value : "");
     left.resize(std::max<std::size_t>(left.size() + 2, 18), ' ');
@@ -170,7 +170,7 @@ std::optional<std::string> parseArgs(int argc, char** argv, Options& o) {
 // ----------------------------------------------------------------------------- helpers
 
 fs::path assetsDir() {
-  const char* env = std::getenv("FORMATIONS_ASSETS");
+  const char* env = std::getenv("FORMATIONS_ASSETS_DIR");  // also where the renderer looks for meshes/
   return fs::path(env && *env ? env : FORMATIONS_ASSETS_DIR);
 }
 

@@ -28,6 +28,11 @@ target_compile_features(formations_render PUBLIC cxx_std_17)
 target_compile_definitions(formations_render PRIVATE
   FORMATIONS_SOURCE_MESH_DIR="${FORMATIONS_MESH_SOURCE_DIR}"
   FORMATIONS_INSTALL_MESH_DIR="${CMAKE_INSTALL_FULL_DATADIR}/formations/meshes")
+if(BUILD_SHARED_LIBS)
+  # A shared library finds the meshes relative to its own installed file (relocatable).
+  file(RELATIVE_PATH _formations_lib_to_meshes "${CMAKE_INSTALL_FULL_LIBDIR}" "${CMAKE_INSTALL_FULL_DATADIR}/formations/meshes")
+  target_compile_definitions(formations_render PRIVATE FORMATIONS_MESH_DIR_FROM_LIBDIR="${_formations_lib_to_meshes}")
+endif()
 target_link_libraries(formations_render PRIVATE z ${CMAKE_DL_LIBS} $<BUILD_INTERFACE:formations_warnings>)
 install(TARGETS formations_render EXPORT FormationsTargets)
 install(DIRECTORY include/formations DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -35,6 +35,19 @@ add_test(NAME formations_cmake_export
     "-DSANITIZE_FLAGS=${_formations_export_flags}"
     -P "${CMAKE_CURRENT_SOURCE_DIR}/cmake_export/run.cmake")
 set_tests_properties(formations_cmake_export PROPERTIES TIMEOUT 300 LABELS package)
+# The same consumer against a shared build of the project, installed and then moved elsewhere
+# (a relocatable package). Builds the libraries once more, so not under sanitizers.
+if(NOT FORMATIONS_SANITIZE AND NOT BUILD_SHARED_LIBS)
+  add_test(NAME formations_cmake_export_shared_moved
+    COMMAND "${CMAKE_COMMAND}"
+      "-DBUILD_DIR=${CMAKE_CURRENT_BINARY_DIR}/cmake_export_shared/project"
+      "-DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/cmake_export_shared" "-DSHARED_FROM=${PROJECT_SOURCE_DIR}"
+      "-DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/cmake_export" "-DCONFIG=$<CONFIG>"
+      "-DCXX_COMPILER=${CMAKE_CXX_COMPILER}" "-DGENERATOR=${CMAKE_GENERATOR}"
+      "-DLAUNCHER=${CMAKE_CXX_COMPILER_LAUNCHER}"
+      -P "${CMAKE_CURRENT_SOURCE_DIR}/cmake_export/run.cmake")
+  set_tests_properties(formations_cmake_export_shared_moved PROPERTIES TIMEOUT 1500 LABELS package)
+endif()
 if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/benchmarks/CMakeLists.txt")
   add_subdirectory(benchmarks)
 endif()

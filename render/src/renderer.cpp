@@ -14,6 +14,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <dlfcn.h>
 #include <filesystem>
 #if defined(__GLIBC__)
 #include <malloc.h>
@@ -23,11 +24,33 @@
 
 namespace formations::render {
 
+namespace {
+
+// The installed meshes, found from the file this library was loaded from (a shared build:
+// lib/ -> share/formations/meshes), so that an installed tree that was moved or copied
+// elsewhere still finds them. Empty when not known (a static build).
+std::string meshDirBesideLibrary() {
+#ifdef FORMATIONS_MESH_DIR_FROM_LIBDIR
+  static const char anchor = 0;  // any object of this library: dladdr names the file holding it
+  Dl_info info{};
+  if (dladdr(&anchor, &info) == 0 || info.dli_fname == nullptr) return {};
+  std::error_code ec;
+  const std::filesystem::path lib = std::filesystem::canonical(info.dli_fname, ec);
+  if (ec) return {};
+  return (lib.parent_path() / FORMATIONS_MESH_DIR_FROM_LIBDIR).lexically_normal().string();
+#else
+  return {};
+#endif
+}
+
+}  // namespace
+
 std::string defaultMeshDir() {
   std::vector<std::string> candidates;
   if (const char* env = std::getenv("FORMATIONS_ASSETS_DIR"); env != nullptr && *env != '\0') {
     candidates.push_back(std::string(env) + "/meshes");
   }
+  if (std::string beside = meshDirBesideLibrary(); !beside.empty()) candidates.push_back(std::move(beside));
 #ifdef FORMATIONS_SOURCE_MESH_DIR
   candidates.emplace_back(FORMATIONS_SOURCE_MESH_DIR);
 #endif

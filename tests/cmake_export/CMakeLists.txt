@@ -18,4 +18,10 @@ if(Formations_render_FOUND)
   # Links only (no GL context is opened): the render library's link interface works for users.
   target_link_libraries(formations_consumer PRIVATE Formations::render)
   target_compile_definitions(formations_consumer PRIVATE FORMATIONS_CONSUMER_RENDER=1)
+  # Set by run.cmake for a moved install: render::defaultMeshDir() must find the meshes there.
+  set(FORMATIONS_EXPECT_MESHES_UNDER "" CACHE PATH "the install prefix the render library's meshes must be found in")
+  if(FORMATIONS_EXPECT_MESHES_UNDER)
+    target_compile_definitions(formations_consumer PRIVATE
+      FORMATIONS_EXPECT_MESHES_UNDER="${FORMATIONS_EXPECT_MESHES_UNDER}")
+  endif()
 endif()

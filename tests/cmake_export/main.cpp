@@ -9,6 +9,11 @@
 
 #ifdef FORMATIONS_CONSUMER_RENDER
 #include <formations/render/camera.h>
+#include <formations/render/renderer.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <string>
 #endif
 
 #include <btBulletDynamicsCommon.h>
@@ -75,6 +80,22 @@ int main() try {
     std::fprintf(stderr, "formations_consumer: the render library did not behave\n");
     return 1;
   }
+#ifdef FORMATIONS_EXPECT_MESHES_UNDER
+  {
+    // A moved install: the meshes are found beside the library, not at the configured prefix
+    // (nor in the source tree, nor through the environment, which is cleared here).
+    unsetenv("FORMATIONS_ASSETS_DIR");
+    namespace fs = std::filesystem;
+    const std::string dir = formations::render::defaultMeshDir();
+    const std::string prefix = fs::canonical(FORMATIONS_EXPECT_MESHES_UNDER).string() + "/";
+    if (dir.rfind(prefix, 0) != 0 || !fs::exists(fs::path(dir) / "aircraft.obj") || !fs::exists(fs::path(dir) / "car.obj")) {
+      std::fprintf(stderr, "formations_consumer: meshes folder '%s' is not the moved install's (under %s)\n", dir.c_str(),
+                   prefix.c_str());
+      return 1;
+    }
+    std::printf("formations_consumer: meshes found in the moved install: %s\n", dir.c_str());
+  }
+#endif
 #endif
 
   btDefaultCollisionConfiguration configuration;

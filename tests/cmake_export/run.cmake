@@ -1,7 +1,12 @@
 # cmake -DBUILD_DIR=... -DWORK_DIR=... -DSOURCE_DIR=... [-DCONFIG=...] [-DCXX_COMPILER=...]
-#       [-DGENERATOR=...] [-DSANITIZE_FLAGS="-fsanitize=..."] -P run.cmake
+#       [-DGENERATOR=...] [-DSANITIZE_FLAGS="-fsanitize=..."] [-DSHARED_FROM=PROJECT_SOURCE]
+#       [-DLAUNCHER=ccache] -P run.cmake
 # Installs the build in BUILD_DIR into WORK_DIR/prefix, then configures, builds and runs the
 # consumer project SOURCE_DIR against that prefix only. Any failing step fails the script.
+# With SHARED_FROM, BUILD_DIR is first configured and built from that source tree as shared
+# libraries (BUILD_SHARED_LIBS=ON, no tests), and the installed prefix is moved to another
+# folder before the consumer uses it: the package, the libraries' RPATHs and the render
+# library's mesh lookup must all follow the move (the consumer checks the meshes folder).
 foreach(var BUILD_DIR WORK_DIR SOURCE_DIR)
   if(NOT ${var})
     message(FATAL_ERROR "run.cmake: -D${var}=... is required")
@@ -21,13 +26,38 @@ function(run what)
   endif()
 endfunction()
 
+if(SHARED_FROM)
+  set(shared_args -S "${SHARED_FROM}" -B "${BUILD_DIR}" "-DCMAKE_BUILD_TYPE=${CONFIG}" -DBUILD_SHARED_LIBS=ON
+      -DBUILD_TESTING=OFF)
+  if(GENERATOR)
+    list(APPEND shared_args -G "${GENERATOR}")
+  endif()
+  if(CXX_COMPILER)
+    list(APPEND shared_args "-DCMAKE_CXX_COMPILER=${CXX_COMPILER}")
+  endif()
+  if(LAUNCHER)
+    list(APPEND shared_args "-DCMAKE_CXX_COMPILER_LAUNCHER=${LAUNCHER}")
+  endif()
+  run("configure (shared)" "${CMAKE_COMMAND}" ${shared_args})
+  cmake_host_system_information(RESULT cores QUERY NUMBER_OF_LOGICAL_CORES)
+  run("build (shared)" "${CMAKE_COMMAND}" --build "${BUILD_DIR}" --config "${CONFIG}" -j ${cores})
+endif()
+
 run("install" "${CMAKE_COMMAND}" --install "${BUILD_DIR}" --prefix "${prefix}" --config "${CONFIG}")
+set(expect_meshes "")
+if(SHARED_FROM)
+  # Relocation: the tree is used only from where it was moved to.
+  file(REMOVE_RECURSE "${prefix}-moved")
+  file(RENAME "${prefix}" "${prefix}-moved")
+  set(prefix "${prefix}-moved")
+  set(expect_meshes "-DFORMATIONS_EXPECT_MESHES_UNDER=${prefix}")
+endif()
 
 set(args -S "${SOURCE_DIR}" -B "${build}" "-DCMAKE_BUILD_TYPE=${CONFIG}"
     "-DCMAKE_PREFIX_PATH=${prefix}"
     # Only the fresh prefix may provide the package.
     -DCMAKE_FIND_USE_PACKAGE_REGISTRY=OFF -DCMAKE_FIND_USE_SYSTEM_PACKAGE_REGISTRY=OFF
-    "-DCMAKE_IGNORE_PREFIX_PATH=/usr/local")
+    "-DCMAKE_IGNORE_PREFIX_PATH=/usr/local" ${expect_meshes})
 if(GENERATOR)
   list(APPEND args -G "${GENERATOR}")
 endif()

@@ -84,13 +84,13 @@ class DemoProcess {
     for (auto& a : argvStore) argv.push_back(a.data());
     argv.push_back(nullptr);
 
-    // The inherited environment minus FORMATIONS_ASSETS (a test sets it only on purpose) and
+    // The inherited environment minus FORMATIONS_ASSETS_DIR (a test sets it only on purpose) and
     // minus anything `env` sets.
     auto keyOf = [](const std::string& kv) { return kv.substr(0, kv.find('=')); };
     std::vector<std::string> envStore;
     for (char** e = environ; *e; ++e) {
       const std::string kv = *e, key = keyOf(kv);
-      bool overridden = key == "FORMATIONS_ASSETS";
+      bool overridden = key == "FORMATIONS_ASSETS_DIR";
       for (const std::string& x : env) overridden |= keyOf(x) == key;
       if (!overridden) envStore.push_back(kv);
     }

@@ -281,7 +281,7 @@ TEST(Demo, AssetsFolderFromEnvironment) {
   Json j = Json::parse(smallScenario(1.0));
   j["name"] = "from env";
   writeFile(dir.path() / "assets" / "scenarios" / "default.json", j.dump());
-  const DemoResult r = runDemo({"--no-render"}, dir.path(), std::nullopt, {"FORMATIONS_ASSETS=" + (dir.path() / "assets").string()});
+  const DemoResult r = runDemo({"--no-render"}, dir.path(), std::nullopt, {"FORMATIONS_ASSETS_DIR=" + (dir.path() / "assets").string()});
   ASSERT_EQ(r.exitCode, 0) << r.err;
   EXPECT_TRUE(fs::exists(dir.path() / "out" / "from_env" / "telemetry.csv"));
 }

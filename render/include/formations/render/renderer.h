@@ -48,8 +48,10 @@ struct RendererOptions {
   bool tuneAllocator = true;
 };
 
-/// The meshes folder: $FORMATIONS_ASSETS_DIR/meshes if set, else the source tree's
-/// assets/meshes if it exists, else the installed share/formations/meshes.
+/// The meshes folder, the first of these that exists: $FORMATIONS_ASSETS_DIR/meshes; in a shared
+/// build, share/formations/meshes relative to the installed library file itself (so a moved
+/// install still finds its meshes); the source tree's assets/meshes; the share/formations/meshes
+/// of the prefix the package was configured for.
 std::string defaultMeshDir();
 
 /// Draws snapshots with OpenGL into RGBA images: ground with a metric grid and scale bar, vehicle
