@@ -16,6 +16,7 @@
 #include <cstring>
 #include <dlfcn.h>
 #include <filesystem>
+#include <initializer_list>
 #if defined(__GLIBC__)
 #include <malloc.h>
 #endif
@@ -406,6 +407,20 @@ struct Renderer::Impl {
     if (bytes > 0) gl.BufferSubData(target, 0, static_cast<GLsizeiptr>(bytes), data);
   }
 
+  // Attributes 0, 1, … of the bound vertex array: float vectors of these sizes, interleaved in
+  // that order in the bound GL_ARRAY_BUFFER, nothing else in a vertex.
+  void floatAttributes(std::initializer_list<int> sizes) {
+    GLsizei stride = 0;
+    for (int n : sizes) stride += static_cast<GLsizei>(n * sizeof(float));
+    std::size_t offset = 0;
+    GLuint index = 0;
+    for (int n : sizes) {
+      gl.EnableVertexAttribArray(index);
+      gl.VertexAttribPointer(index++, n, GL_FLOAT, GL_FALSE, stride, reinterpret_cast<const void*>(offset));
+      offset += static_cast<std::size_t>(n) * sizeof(float);
+    }
+  }
+
   void createStreams() {
     // Ground: one quad, scaled and placed by uniforms.
     const float corners[] = {-1, -1, 1, -1, -1, 1, 1, 1};
@@ -414,8 +429,7 @@ struct Renderer::Impl {
     gl.BindVertexArray(groundVao);
     gl.BindBuffer(GL_ARRAY_BUFFER, groundVbo);
     gl.BufferData(GL_ARRAY_BUFFER, sizeof corners, corners, GL_STATIC_DRAW);
-    gl.EnableVertexAttribArray(0);
-    gl.VertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, 2 * sizeof(float), nullptr);
+    floatAttributes({2});
 
     gl.GenVertexArrays(1, &overlayVao);
     gl.GenBuffers(1, &overlayVertices.buffer);
@@ -423,47 +437,28 @@ struct Renderer::Impl {
     gl.BindVertexArray(overlayVao);
     gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, overlayIndices.buffer);
     gl.BindBuffer(GL_ARRAY_BUFFER, overlayVertices.buffer);
-    const GLsizei os = detail::OverlayBuilder::kFloatsPerVertex * sizeof(float);
-    gl.EnableVertexAttribArray(0);
-    gl.VertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, os, nullptr);
-    gl.EnableVertexAttribArray(1);
-    gl.VertexAttribPointer(1, 4, GL_FLOAT, GL_FALSE, os, reinterpret_cast<const void*>(3 * sizeof(float)));
-    gl.EnableVertexAttribArray(2);
-    gl.VertexAttribPointer(2, 2, GL_FLOAT, GL_FALSE, os, reinterpret_cast<const void*>(7 * sizeof(float)));
+    floatAttributes({3, 4, 2});  // position, colour, fade
+    static_assert(detail::OverlayBuilder::kFloatsPerVertex == 3 + 4 + 2);
 
     gl.GenVertexArrays(1, &hudVao);
     gl.GenBuffers(1, &hudVertices.buffer);
     gl.BindVertexArray(hudVao);
     gl.BindBuffer(GL_ARRAY_BUFFER, hudVertices.buffer);
-    const GLsizei hs = detail::HudBuilder::kFloatsPerVertex * sizeof(float);
-    gl.EnableVertexAttribArray(0);
-    gl.VertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, hs, nullptr);
-    gl.EnableVertexAttribArray(1);
-    gl.VertexAttribPointer(1, 2, GL_FLOAT, GL_FALSE, hs, reinterpret_cast<const void*>(2 * sizeof(float)));
-    gl.EnableVertexAttribArray(2);
-    gl.VertexAttribPointer(2, 4, GL_FLOAT, GL_FALSE, hs, reinterpret_cast<const void*>(4 * sizeof(float)));
+    floatAttributes({2, 2, 4});  // pixel position, atlas uv, colour
+    static_assert(detail::HudBuilder::kFloatsPerVertex == 2 + 2 + 4);
     gl.GenVertexArrays(1, &meshVao);
     gl.GenBuffers(1, &meshVertices.buffer);
     gl.GenBuffers(1, &meshIndices.buffer);
     gl.BindVertexArray(meshVao);
     gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, meshIndices.buffer);
     gl.BindBuffer(GL_ARRAY_BUFFER, meshVertices.buffer);
-    {
-      const GLsizei stride = kMeshFloats * sizeof(float);
-      const int sizes[] = {3, 3, 4, 1};
-      std::size_t offset = 0;
-      for (GLuint i = 0; i < 4; ++i) {
-        gl.EnableVertexAttribArray(i);
-        gl.VertexAttribPointer(i, sizes[i], GL_FLOAT, GL_FALSE, stride, reinterpret_cast<const void*>(offset));
-        offset += static_cast<std::size_t>(sizes[i]) * sizeof(float);
-      }
-    }
+    floatAttributes({3, 3, 4, 1});
+    static_assert(kMeshFloats == 3 + 3 + 4 + 1);
     gl.GenVertexArrays(1, &compositeVao);
     gl.GenBuffers(1, &compositeVertices.buffer);
     gl.BindVertexArray(compositeVao);
     gl.BindBuffer(GL_ARRAY_BUFFER, compositeVertices.buffer);
-    gl.EnableVertexAttribArray(0);
-    gl.VertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, 2 * sizeof(float), nullptr);
+    floatAttributes({2});
     gl.BindVertexArray(0);
 
     gl.GenTextures(1, &atlas);

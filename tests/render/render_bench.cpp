@@ -196,6 +196,13 @@ void writerCounters(benchmark::State& state, const PngSequenceWriter& writer) {
 }
 
 // Encoding and writing only: the same frame through the writer's threads.
+// The writer cases of the encoding benchmarks: 1 or 2 encoder threads, our zlib settings (stb 0)
+// or stb's own encoder (stb 1); 90 frames each, in wall time (the threads overlap).
+void writerCases(benchmark::internal::Benchmark* b) {
+  b->ArgNames({"threads", "stb"})->Args({1, 0})->Args({2, 0})->Args({1, 1})->Args({2, 1});
+  b->Iterations(90)->Unit(benchmark::kMillisecond)->UseRealTime();
+}
+
 void BM_EncodeOnly(benchmark::State& state) {
   const Image& image = sampleFrame();
   PngSequenceWriterOptions options;
@@ -215,15 +222,7 @@ void BM_EncodeOnly(benchmark::State& state) {
   writerCounters(state, *writer);
   std::filesystem::remove_all(options.dir);
 }
-BENCHMARK(BM_EncodeOnly)
-    ->ArgNames({"threads", "stb"})
-    ->Args({1, 0})
-    ->Args({2, 0})
-    ->Args({1, 1})
-    ->Args({2, 1})
-    ->Iterations(90)
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
+BENCHMARK(BM_EncodeOnly)->Apply(writerCases);
 
 // The whole pipeline: render each frame and hand it to the writer (encoding overlaps rendering).
 void BM_Pipeline(benchmark::State& state) {
@@ -246,15 +245,7 @@ void BM_Pipeline(benchmark::State& state) {
   writerCounters(state, *writer);
   std::filesystem::remove_all(options.dir);
 }
-BENCHMARK(BM_Pipeline)
-    ->ArgNames({"threads", "stb"})
-    ->Args({1, 0})
-    ->Args({2, 0})
-    ->Args({1, 1})
-    ->Args({2, 1})
-    ->Iterations(90)
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
+BENCHMARK(BM_Pipeline)->Apply(writerCases);
 
 }  // namespace
 
