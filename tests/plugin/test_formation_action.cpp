@@ -770,16 +770,24 @@ TEST_F(FormationActionTest, DestroyingAfterTheUserRemovedBodiesRemovesTheRestOnl
   step(10);  // the action is gone from the world's actions too (ASan would see a stale one)
 }
 
+// A Bullet world that a misuse test destroys early (world.reset()), before the action in it;
+// the parts it needs outlive it (members are destroyed in reverse order).
+struct DisposableWorld {
+  btDefaultCollisionConfiguration config;
+  btCollisionDispatcher dispatcher{&config};
+  btDbvtBroadphase broadphase;
+  btSequentialImpulseConstraintSolver solver;
+  std::unique_ptr<btDiscreteDynamicsWorld> world =
+      std::make_unique<btDiscreteDynamicsWorld>(&dispatcher, &broadphase, &solver, &config);
+};
+
 #ifndef NDEBUG
 TEST(FormationActionDeathTest, SteppingAfterTheWorldIsGoneIsCaught) {
   GTEST_FLAG_SET(death_test_style, "threadsafe");
   EXPECT_DEATH(
       {
-        btDefaultCollisionConfiguration config;
-        btCollisionDispatcher dispatcher(&config);
-        btDbvtBroadphase broadphase;
-        btSequentialImpulseConstraintSolver solver;
-        auto world = std::make_unique<btDiscreteDynamicsWorld>(&dispatcher, &broadphase, &solver, &config);
+        DisposableWorld w;
+        auto& world = w.world;
         btDiscreteDynamicsWorld* dangling = world.get();
         auto action = std::make_unique<FormationAction>(
             *world, std::make_unique<Team>(makeSpec({{-6.0, 0.0}}, {{5.0, 2.0, 0.0}})));
@@ -791,11 +799,8 @@ TEST(FormationActionDeathTest, SteppingAfterTheWorldIsGoneIsCaught) {
       "stepped after its btDiscreteDynamicsWorld was destroyed");
   EXPECT_DEATH(
       {
-        btDefaultCollisionConfiguration config;
-        btCollisionDispatcher dispatcher(&config);
-        btDbvtBroadphase broadphase;
-        btSequentialImpulseConstraintSolver solver;
-        auto world = std::make_unique<btDiscreteDynamicsWorld>(&dispatcher, &broadphase, &solver, &config);
+        DisposableWorld w;
+        auto& world = w.world;
         auto action = std::make_unique<FormationAction>(
             *world, std::make_unique<Team>(makeSpec({{-6.0, 0.0}}, {{5.0, 2.0, 0.0}})));
         world.reset();
@@ -827,11 +832,8 @@ TEST(FormationActionMisuse, SteppingAfterTheWorldIsGoneIsReported) {
   std::vector<Misuse> reports;
   ActionOptions options;
   options.onMisuse = [&](Misuse kind, VehicleId) { reports.push_back(kind); };
-  btDefaultCollisionConfiguration config;
-  btCollisionDispatcher dispatcher(&config);
-  btDbvtBroadphase broadphase;
-  btSequentialImpulseConstraintSolver solver;
-  auto world = std::make_unique<btDiscreteDynamicsWorld>(&dispatcher, &broadphase, &solver, &config);
+  DisposableWorld w;
+  auto& world = w.world;
   btDiscreteDynamicsWorld* dangling = world.get();
   auto action = std::make_unique<FormationAction>(
       *world, std::make_unique<Team>(makeSpec({{-6.0, 0.0}}, {{5.0, 2.0, 0.0}})), options);
@@ -855,11 +857,8 @@ TEST(FormationActionDeathTest, DestroyingTheWorldFirstIsCaught) {
   GTEST_FLAG_SET(death_test_style, "threadsafe");
   EXPECT_DEATH(
       {
-        btDefaultCollisionConfiguration config;
-        btCollisionDispatcher dispatcher(&config);
-        btDbvtBroadphase broadphase;
-        btSequentialImpulseConstraintSolver solver;
-        auto world = std::make_unique<btDiscreteDynamicsWorld>(&dispatcher, &broadphase, &solver, &config);
+        DisposableWorld w;
+        auto& world = w.world;
         auto action = std::make_unique<FormationAction>(
             *world, std::make_unique<Team>(makeSpec({{-6.0, 0.0}}, {{5.0, 2.0, 0.0}})));
         world.reset();
