@@ -45,6 +45,20 @@ void BM_FollowerStatic(benchmark::State& state) {
 }
 BENCHMARK(BM_FollowerStatic)->Arg(100)->Arg(1000)->Arg(10000)->Arg(100000)->Unit(benchmark::kMicrosecond);
 
+// BM_FollowerStatic with no two followers at the same p (Layout::kTiledStaggered): none shares
+// the pieces of its row, so each walks the leader's path and turns its own chord directions.
+void BM_FollowerStaticUnshared(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  Team team(warmStaticTeam(n, Layout::kTiledStaggered));
+  const std::int64_t allocs = allocations();
+  for (auto _ : state) team.step(kDt);
+  state.counters["allocs_per_step"] = static_cast<double>(allocations() - allocs) / static_cast<double>(state.iterations());
+  checkClean(state, team);
+  state.SetItemsProcessed(state.iterations() * n);
+  state.counters["per_follower"] = perItem(n);
+}
+BENCHMARK(BM_FollowerStaticUnshared)->Arg(1000)->Arg(10000)->Unit(benchmark::kMicrosecond);
+
 // BM_FollowerStatic with the followers advanced on `threads` threads (Team::setThreads; teams
 // under 512 followers run on one whatever is asked), timed by the wall clock: the speed-up of 2
 // threads over 1 at each n, meaningful on an otherwise idle machine only.

@@ -127,17 +127,18 @@ VehicleType car() {
 }
 
 Formation grid(const std::string& name, int n, Layout layout, bool mirror) {
-  const int distinct = layout == Layout::kTiled ? std::min(n, kTileSlots) : n;
-  const int rows = layout == Layout::kTiled
-                       ? (distinct + 31) / 32
-                       : std::min(kMaxRows, std::max(1, static_cast<int>(std::ceil(std::sqrt(static_cast<double>(n))))));
-  const int cols = layout == Layout::kTiled ? std::min(distinct, 32) : (n + rows - 1) / rows;
+  const bool tiled = layout != Layout::kGrid;
+  const int distinct = tiled ? std::min(n, kTileSlots) : n;
+  const int rows = tiled ? (distinct + 31) / 32
+                         : std::min(kMaxRows, std::max(1, static_cast<int>(std::ceil(std::sqrt(static_cast<double>(n))))));
+  const int cols = tiled ? std::min(distinct, 32) : (n + rows - 1) / rows;
   Formation f{name, {}};
   f.slots.reserve(static_cast<std::size_t>(n));
   for (int k = 0; k < n; ++k) {
     const int r = (k % distinct) / cols, c = (k % distinct) % cols;
     const double q = (c - 0.5 * (cols - 1)) * kColumnSpacing;
-    f.slots.push_back({-kRowSpacing * (r + 1), mirror ? -q : q});
+    const double stagger = layout == Layout::kTiledStaggered ? 1e-6 * k : 0.0;
+    f.slots.push_back({-kRowSpacing * (r + 1) - stagger, mirror ? -q : q});
   }
   return f;
 }

@@ -41,6 +41,9 @@ enum class Layout {
   /// leader turns (and the followers' arcs cost) as in an ordinary formation. Followers share
   /// slots: only for the pure core, which does not look at overlaps.
   kTiled,
+  /// kTiled with slot k moved back by k µm: no two followers share a p, so none shares its
+  /// row's pieces (Team walks the leader's path once per follower, as for any lone p).
+  kTiledStaggered,
 };
 /// n slots behind the leader; `mirror` flips q (a second formation to switch to).
 Formation grid(const std::string& name, int n, Layout layout = Layout::kGrid, bool mirror = false);

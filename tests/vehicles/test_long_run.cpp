@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <memory>
+#include <vector>
 
 #include "team_fixture.h"
 
@@ -95,6 +96,76 @@ TEST(LongRun, StaticErrorStaysAtMachinePrecisionAtLargeArcLengthAndHeading) {
     EXPECT_EQ(team.limitViolations(), 0);
     ft::expectOnlyEvents(team, {});
   }
+}
+
+// Three rows of four followers (p = −60, −120, −180 m): followers at one p share their row's
+// pieces of the leader's path (Team::staticRows()).
+Formation rows() {
+  Formation f{"rows", {}};
+  for (double p : {-60.0, -120.0, -180.0})
+    for (double q : {-20.0, -7.0, 7.0, 20.0}) f.slots.push_back({p, q});
+  return f;
+}
+
+TeamSpec rowsSpec(double leaderDistance, double heading, std::vector<Slot> slots = rows().slots) {
+  TeamSpec s = ft::basicSpec(wigglingLeader(), {Formation{"rows", std::move(slots)}});
+  s.vehicleTypes[0].limits = {20.0, 120.0, 0.01};
+  s.leaderPose = {100.0, -20.0, heading};
+  s.leaderDistance = leaderDistance;
+  s.reacquireDistance = 0.0;  // a disturbed follower stays static (RowMatesChangeNoBit)
+  s.reacquireHeading = 0.0;
+  return s;
+}
+
+TEST(LongRun, StaticErrorStaysAtMachinePrecisionWhenRowsSharePieces) {
+  for (const auto& [d0, heading] : {std::pair{0.0, 0.3}, std::pair{1e8, 1e5}, std::pair{-3e7, -2e4}}) {
+    SCOPED_TRACE("leader distance " + std::to_string(d0) + " m, heading " + std::to_string(heading) + " rad");
+    Team team(rowsSpec(d0, heading));
+    double worst = 0.0;
+    for (int k = 0; k < 20000; ++k) {
+      team.step(kDt);
+      ASSERT_EQ(team.staticRows(), 3u) << "the followers share their rows' pieces";
+      if (k % 10 == 0) worst = std::max(worst, worstStaticError(team));
+    }
+    worst = std::max(worst, worstStaticError(team));
+    EXPECT_LE(worst, 1e-8) << "static error against the slot on the recorded path, m";
+    EXPECT_EQ(team.limitViolations(), 0);
+    ft::expectOnlyEvents(team, {});
+  }
+}
+
+TEST(LongRun, RowMatesChangeNoBit) {
+  // A follower that shares its row's pieces moves bit for bit as the same follower alone (which
+  // walks the path itself), also one whose heading is not the path's (disturbed at step 100).
+  constexpr int kSteps = 3000, kDisturbed = 5;
+  const std::vector<Slot> slots = rows().slots;
+  Team team(rowsSpec(1e8, 1e5));
+  std::vector<std::unique_ptr<Team>> alone;
+  for (const Slot& slot : slots) alone.push_back(std::make_unique<Team>(rowsSpec(1e8, 1e5, {slot})));
+  for (int k = 0; k < kSteps; ++k) {
+    if (k == 100) {
+      team.disturb(kDisturbed, 0.05, -0.03, 2e-3);
+      alone[kDisturbed]->disturb(0, 0.05, -0.03, 2e-3);
+    }
+    team.step(kDt);
+    for (auto& t : alone) t->step(kDt);
+  }
+  EXPECT_EQ(team.staticRows(), 3u);
+  for (std::size_t i = 0; i < slots.size(); ++i) {
+    SCOPED_TRACE("follower " + std::to_string(i));
+    const Team& lone = *alone[i];
+    EXPECT_EQ(lone.staticRows(), 0u) << "a lone follower walks the path itself";
+    ASSERT_EQ(lone.leaderPose().x, team.leaderPose().x) << "the leaders drove the same path";
+    ASSERT_EQ(lone.leaderPose().theta, team.leaderPose().theta);
+    EXPECT_EQ(lone.followers()[0].mode, FollowerMode::kStatic);
+    EXPECT_EQ(lone.followers()[0].pose.x, team.followers()[i].pose.x);
+    EXPECT_EQ(lone.followers()[0].pose.y, team.followers()[i].pose.y);
+    EXPECT_EQ(lone.followers()[0].pose.theta, team.followers()[i].pose.theta);
+    EXPECT_EQ(lone.followers()[0].controls.u, team.followers()[i].controls.u);
+    EXPECT_EQ(lone.followers()[0].controls.K, team.followers()[i].controls.K);
+  }
+  EXPECT_GT(std::abs(team.followers()[kDisturbed].pose.theta - team.followers()[kDisturbed + 1].pose.theta), 1e-3)
+      << "the disturbed follower's heading is off the path's";
 }
 
 TEST(LongRun, MotionDoesNotDependOnTheArcLengthOrigin) {

@@ -29,6 +29,19 @@ constexpr int kPlanBudget = 6;  // first-plan attempts (tryPlan) per step; the r
 
 bool finite(double v) { return std::isfinite(v); }
 
+// sin and cos of x (rad): below 0.1 (the turns within one step) their Taylor series to x⁹ and
+// x¹⁰, whose next terms are below 3e-18 relative, as sinc's in arc.cpp; std::sin/cos beyond.
+inline void smallSinCos(double x, double& s, double& c) noexcept {
+  if (std::abs(x) < 0.1) {
+    const double x2 = x * x;
+    s = x * (1.0 + x2 * (-1.0 / 6.0 + x2 * (1.0 / 120.0 + x2 * (-1.0 / 5040.0 + x2 * (1.0 / 362880.0)))));
+    c = 1.0 + x2 * (-0.5 + x2 * (1.0 / 24.0 + x2 * (-1.0 / 720.0 + x2 * (1.0 / 40320.0 + x2 * (-1.0 / 3628800.0)))));
+    return;
+  }
+  s = std::sin(x);
+  c = std::cos(x);
+}
+
 std::string num(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.17g", v);
@@ -652,7 +665,63 @@ Controls Team::clampLeader(Controls req, double dt) noexcept {
   return c;
 }
 
+Team::LimitBounds Team::limitBounds(const control::VehicleLimits& lim) noexcept {
+  return {lim.u_min * (1.0 - kLimitSlack), lim.u_max * (1.0 + kLimitSlack), -lim.K_max * (1.0 + kLimitSlack),
+          lim.K_max * (1.0 + kLimitSlack)};
+}
+
+inline void Team::applyStaticPiece(std::size_t i, Pose2& pose, Controls& controls, double q, double uL,
+                                   const StaticPiece& piece, const LimitBounds& lim) noexcept {
+  if (piece.len != 0.0) {
+    // Eq. 9 over one piece of constant leader curvature K: an exact arc of curvature K/N and
+    // length N·ℓ (turn K·ℓ), which keeps the follower at (p, q) for any past path.
+    const double N = control::speedRatio(q, piece.K);
+    if (N > 0.0) {
+      const Controls c{uL * N, piece.K / N};
+      const double chord = (piece.len * N) * piece.sincHalf;
+      double dx = piece.c, dy = piece.s;
+      // A follower whose heading is not the path's (it acquired its slot, or was disturbed):
+      // the chord direction turned by the difference.
+      const double off = pose.theta - piece.theta;
+      if (off != 0.0) {
+        double so = 0.0, co = 1.0;
+        smallSinCos(off, so, co);
+        dx = piece.c * co - piece.s * so;
+        dy = piece.s * co + piece.c * so;
+      }
+      pose.x += chord * dx;
+      pose.y += chord * dy;
+      pose.theta += piece.dTheta;
+      controls = c;
+      // VehicleLimits::admits(c, kLimitSlack), its bounds computed once per step.
+      if (!(c.u >= lim.uLo && c.u <= lim.uHi && c.K <= lim.kHi && c.K >= lim.kLo))
+        report(EventKind::kLimitViolation, static_cast<int>(i), c.u, c.K);
+    } else {
+      // Safe command: keep the previous controls rather than stop or reverse.
+      report(EventKind::kSpeedRatioNonPositive, static_cast<int>(i), piece.K, q);
+      pose = geometry::advanceArc(pose, controls.K, controls.u * piece.len / uL);
+      internal_[i].exact = false;
+    }
+  }
+  if (piece.kink != 0.0) {
+    const double rx = pose.x - piece.px, ry = pose.y - piece.py;
+    pose.x -= piece.kink * ry;
+    pose.y += piece.kink * rx;
+  }
+}
+
 void Team::advanceStaticRange(std::size_t i, const Slot& slot, double da, double db, double uL) noexcept {
+  FollowerState& f = followers_[i];
+  const LimitBounds lim = limitBounds(spec_.vehicleTypes[f.type].limits);
+  Internal& in = internal_[i];
+  in.cursor = walkStatic(da + slot.p, db + slot.p, in.cursor, [&](const StaticPiece& piece) {
+    applyStaticPiece(i, f.pose, f.controls, slot.q, uL, piece, lim);
+  });
+}
+
+template <class Fn>
+geometry::LeaderPath::Index Team::walkStatic(double sa, double sb, geometry::LeaderPath::Index hint,
+                                             Fn&& emit) const noexcept {
   // Eq. 9 makes a follower in its slot move exactly along the slot curve of the leader's
   // recorded path, which pointAt()/poseAt() evaluate in closed form per segment: from the
   // segment's start pose and the arc length s − s0 into it. The follower's pose is integrated
@@ -667,12 +736,13 @@ void Team::advanceStaticRange(std::size_t i, const Slot& slot, double da, double
   //  - the heading's rounding at a segment end turns the next segment (and with it the slot at
   //    offset q) about the path point: the follower turns by the same angle about that point.
   // (This relies on a·b + c being rounded twice, as in arc.cpp: no FMA contraction, no -ffast-math.)
-  FollowerState& f = followers_[i];
-  Internal& in = internal_[i];
-  const control::VehicleLimits& lim = spec_.vehicleTypes[f.type].limits;
-  const double sb = db + slot.p;
-  double s = da + slot.p;
-  auto j = path_.find(s, in.cursor);
+  // The pieces depend on the window [sa, sb] only, not on q: every follower of a row (same p)
+  // drives the same ones (prepareRows). One sincos per window: the chord directions of its
+  // pieces are the first piece's start heading turned by small angles (series, smallSinCos).
+  double s = sa;
+  auto j = path_.find(s, hint);
+  bool first = true;
+  double theta0 = 0.0, c0 = 1.0, s0 = 0.0;
   while (s < sb) {
     const geometry::PathSegment seg = path_.segment(j);
     const bool last = j + 1 >= path_.endIndex();
@@ -682,44 +752,77 @@ void Team::advanceStaticRange(std::size_t i, const Slot& slot, double da, double
     // Arc lengths into the segment (exact differences, Sterbenz); inside one segment
     // b − a equals sb − s.
     const double a = s - seg.s0, b = leaves ? seg.length : sb - seg.s0;
-    const double len = b - a;
-    if (len != 0.0) {
-      // Eq. 9 over one piece of constant leader curvature: an exact arc of curvature K/N and
-      // length N·ℓ, which keeps the follower at (p, q) for any past path. (ℓ < 0 by at most
-      // half an ulp of s when the previous step ended past the segment's exact end.)
-      const auto c = control::staticControls(uL, seg.K, slot.q);
-      if (c) {
-        const double theta = f.pose.theta;
-        f.pose = geometry::advanceArc(f.pose, c->K, len * c->u / uL);
-        f.pose.theta = theta + ((seg.start.theta + seg.K * b) - (seg.start.theta + seg.K * a));
-        f.controls = *c;
-        if (!lim.admits(*c, kLimitSlack)) report(EventKind::kLimitViolation, static_cast<int>(i), c->u, c->K);
-      } else {
-        // Safe command: keep the previous controls rather than stop or reverse.
-        report(EventKind::kSpeedRatioNonPositive, static_cast<int>(i), seg.K, slot.q);
-        f.pose = geometry::advanceArc(f.pose, f.controls.K, f.controls.u * len / uL);
-        in.exact = false;
+    StaticPiece piece;
+    piece.K = seg.K;
+    // ℓ < 0 by at most half an ulp of s when the previous step ended past the segment's exact end.
+    piece.len = b - a;
+    piece.theta = seg.start.theta + seg.K * a;
+    piece.dTheta = (seg.start.theta + seg.K * b) - piece.theta;
+    if (piece.len != 0.0) {
+      const double half = 0.5 * (seg.K * piece.len);
+      piece.sincHalf = geometry::sinc(half);
+      if (first) {
+        theta0 = piece.theta;
+        c0 = std::cos(theta0);
+        s0 = std::sin(theta0);
+        first = false;
       }
+      double sr = 0.0, cr = 1.0;
+      smallSinCos((piece.theta - theta0) + half, sr, cr);
+      piece.c = c0 * cr - s0 * sr;
+      piece.s = s0 * cr + c0 * sr;
     }
-    if (!leaves) break;
-    if (seg.K != 0.0) {
+    if (leaves && seg.K != 0.0) {
       // The next segment's heading θ0 + K·L as rounded, minus its exact value (TwoSum, fma):
       // a turn of some 1e-13 rad about the next segment's start, applied to first order.
       const double turn = seg.K * seg.length, turnError = std::fma(seg.K, seg.length, -turn);
       const double next = seg.start.theta + turn, back = next - seg.start.theta;
       const double sumError = (seg.start.theta - (next - back)) + (turn - back);
-      const double kink = -(sumError + turnError);
-      if (kink != 0.0) {
+      piece.kink = -(sumError + turnError);
+      if (piece.kink != 0.0) {
         const Pose2 pivot = path_.segment(j + 1).start;
-        const double rx = f.pose.x - pivot.x, ry = f.pose.y - pivot.y;
-        f.pose.x -= kink * ry;
-        f.pose.y += kink * rx;
+        piece.px = pivot.x;
+        piece.py = pivot.y;
       }
     }
+    emit(piece);
+    if (!leaves) break;
     s = segEnd;
     ++j;
   }
-  in.cursor = j;
+  return j;
+}
+
+void Team::prepareRows(double dBegin, double dEnd) noexcept {
+  // The pieces of every row for this step, before the followers (and the threads) run: a
+  // follower of a row only applies them (advanceFollower), with the same bits as walking its
+  // own window. Only where rows are shared; a formation of distinct p's walks per follower.
+  const std::size_t n = followers_.size();
+  if (!rowsValid_) {
+    rows_.clear();
+    for (const Internal& in : internal_) rows_.push_back(StaticRow{in.slot.p, 0, 0, path_.find(dBegin + in.slot.p)});
+    std::sort(rows_.begin(), rows_.end(), [](const StaticRow& a, const StaticRow& b) { return a.p < b.p; });
+    rows_.erase(std::unique(rows_.begin(), rows_.end(), [](const StaticRow& a, const StaticRow& b) { return a.p == b.p; }),
+                rows_.end());
+    rowOf_.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const double p = internal_[i].slot.p;
+      const auto it = std::lower_bound(rows_.begin(), rows_.end(), p, [](const StaticRow& r, double v) { return r.p < v; });
+      rowOf_[i] = static_cast<std::uint32_t>(it - rows_.begin());
+    }
+    rowPieces_.reserve(4 * rows_.size());
+    rowsValid_ = true;
+  }
+  rowsActive_ = n >= 4 && 2 * rows_.size() <= n;
+  if (!rowsActive_) return;
+  typeBounds_.resize(spec_.vehicleTypes.size());
+  for (std::size_t k = 0; k < typeBounds_.size(); ++k) typeBounds_[k] = limitBounds(spec_.vehicleTypes[k].limits);
+  rowPieces_.clear();
+  for (StaticRow& r : rows_) {
+    r.first = rowPieces_.size();
+    r.cursor = walkStatic(dBegin + r.p, dEnd + r.p, r.cursor, [&](const StaticPiece& piece) { rowPieces_.push_back(piece); });
+    r.count = rowPieces_.size() - r.first;
+  }
 }
 
 template <class Fn>
@@ -757,19 +860,45 @@ void Team::advancePieces(std::size_t i, double a, double b, double uL, Fn&& unit
   }
 }
 
+Team::AdvanceCounts Team::advanceRange(std::size_t begin, std::size_t end) noexcept {
+  const double dBegin = job_.dBegin, L = job_.L, uL = job_.uL, dt = job_.dt;
+  AdvanceCounts counts;
+  for (std::size_t i = begin; i < end; ++i) {
+    Internal& in = internal_[i];
+    if (rowsActive_ && !in.acquiring && !in.sw.active && rows_[rowOf_[i]].p == in.slot.p) {
+      // A static follower of an indexed row: its row's pieces (prepareRows), the same bits as
+      // advanceStaticRange() walking its own window.
+      const StaticRow& row = rows_[rowOf_[i]];
+      FollowerState& f = followers_[i];
+      const LimitBounds& lim = typeBounds_[f.type];
+      Pose2 pose = f.pose;
+      Controls controls = f.controls;
+      const double q = in.slot.q;
+      const StaticPiece* piece = rowPieces_.data() + row.first;
+      for (std::size_t k = 0; k < row.count; ++k) applyStaticPiece(i, pose, controls, q, uL, piece[k], lim);
+      f.pose = pose;
+      f.controls = controls;
+      f.reference = in.slot;
+      in.cursor = row.cursor;
+      counts.watched += in.exact ? 0 : 1;
+      continue;
+    }
+    counts.rowMisses += advanceFollower(i, dBegin, L, uL, dt) ? 0 : 1;
+    counts.nonStatic += in.acquiring || in.sw.active ? 1 : 0;
+    counts.watched += in.acquiring || !in.exact ? 1 : 0;
+  }
+  return counts;
+}
+
 void Team::advanceChunk(void* team, std::size_t chunk) noexcept {
   Team& t = *static_cast<Team*>(team);
   ChunkEvents& ce = t.chunkEvents_[chunk];
   ce.events.clear();
   ce.overflow.fill(0);
-  ce.nonStatic = 0;
   const std::size_t n = t.followers_.size(), chunks = t.chunkEvents_.size();
   const std::size_t begin = chunk * n / chunks, end = (chunk + 1) * n / chunks;
   tlsChunkEvents = &ce;
-  for (std::size_t i = begin; i < end; ++i) {
-    t.advanceFollower(i, t.job_.dBegin, t.job_.L, t.job_.uL, t.job_.dt);
-    ce.nonStatic += t.internal_[i].acquiring || t.internal_[i].sw.active ? 1 : 0;
-  }
+  ce.counts = t.advanceRange(begin, end);
   tlsChunkEvents = nullptr;
 }
 
@@ -778,17 +907,18 @@ void Team::advanceAll(double dBegin, double L, double uL, double dt) noexcept {
   // and its own state and writes only its own state (and events). Chunks run on the pool; their
   // events are merged in follower order, so the result is the same for any thread count.
   const std::size_t n = followers_.size();
+  prepareRows(dBegin, dBegin + L);
+  job_ = {dBegin, L, uL, dt};
   if (chunkEvents_.empty()) {
-    nonStatic_ = 0;
-    for (std::size_t i = 0; i < n; ++i) {
-      advanceFollower(i, dBegin, L, uL, dt);
-      nonStatic_ += internal_[i].acquiring || internal_[i].sw.active ? 1 : 0;
-    }
+    const AdvanceCounts c = advanceRange(0, n);
+    nonStatic_ = c.nonStatic;
+    allExact_ = c.watched == 0;
+    if (c.rowMisses > 0) rowsValid_ = false;  // a slot changed: index the rows again next step
     return;
   }
-  job_ = {dBegin, L, uL, dt};
   pool_.run(&Team::advanceChunk, this, chunkEvents_.size());
   nonStatic_ = 0;
+  std::size_t watched = 0;
   for (const ChunkEvents& ce : chunkEvents_) {
     for (const Event& e : ce.events) {
       ++totals_[static_cast<int>(e.kind)];
@@ -803,11 +933,14 @@ void Team::advanceAll(double dBegin, double L, double uL, double dt) noexcept {
       totals_[k] += ce.overflow[k];
       dropped_ += ce.overflow[k];
     }
-    nonStatic_ += ce.nonStatic;
+    nonStatic_ += ce.counts.nonStatic;
+    watched += ce.counts.watched;
+    if (ce.counts.rowMisses > 0) rowsValid_ = false;
   }
+  allExact_ = watched == 0;
 }
 
-void Team::advanceFollower(std::size_t i, double dBegin, double L, double uL, double dt) noexcept {
+bool Team::advanceFollower(std::size_t i, double dBegin, double L, double uL, double dt) noexcept {
   Internal& in = internal_[i];
   FollowerState& f = followers_[i];
   const double dEnd = dBegin + L;
@@ -816,12 +949,13 @@ void Team::advanceFollower(std::size_t i, double dBegin, double L, double uL, do
   if (in.acquiring || in.sw.active) in.exact = false;
   if (in.acquiring) {
     advanceAcquiring(i, dBegin, L, uL, dt);
-    return;
+    return true;
   }
   if (!in.sw.active) {
+    // (advanceRange() gives the followers of an indexed row their row's pieces.)
     advanceStaticRange(i, in.slot, dBegin, dEnd, uL);
     f.reference = in.slot;
-    return;
+    return rows_[rowOf_[i]].p == in.slot.p;  // false: its slot changed since prepareRows() indexed them
   }
   const Switch& sw = in.sw;
   if (dBegin < sw.d0) advanceStaticRange(i, sw.from, dBegin, std::min(dEnd, sw.d0), uL);
@@ -843,10 +977,11 @@ void Team::advanceFollower(std::size_t i, double dBegin, double L, double uL, do
     in.cursor = path_.find(std::max(dBegin, sw.d1) + target.p);
     if (dEnd > sw.d1) advanceStaticRange(i, target, std::max(dBegin, sw.d1), dEnd, uL);
     f.reference = target;
-    return;
+    return true;
   }
   const control::CurvilinearJet jet = prof.at(dEnd);
   f.reference = {jet.p, jet.q};
+  return true;
 }
 
 void Team::advanceAcquiring(std::size_t i, double dBegin, double L, double uL, double dt) noexcept {
@@ -1079,6 +1214,7 @@ void Team::disturb(std::size_t i, double dx, double dy, double dtheta) noexcept 
   followers_[i].pose.theta += dtheta;
   Internal& in = internal_[i];
   in.exact = false;
+  allExact_ = false;
   if (in.acquiring) {
     // A curve or a held staging slot starts from where the follower was: plan again from here.
     in.planned = false;
@@ -1228,6 +1364,9 @@ void Team::updateAcquisitions() noexcept {
   const double d = path_.endS();
   const bool reacquire = spec_.reacquireDistance > 0.0 || spec_.reacquireHeading > 0.0;
   acquiringOrder_.clear();
+  // Every follower exact and none acquiring after the last advance (and none disturbed since):
+  // the loop below would find nothing to check or plan.
+  if (allExact_) return;
   for (std::size_t i = 0; i < followers_.size(); ++i) {
     Internal& in = internal_[i];
     FollowerState& f = followers_[i];

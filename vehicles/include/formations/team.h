@@ -261,6 +261,10 @@ class Team {
   /// than TeamSpec::parallelMinFollowers use one); results do not change. Throws ConfigError
   /// outside [0, 256].
   void setThreads(int threads);
+  /// Rows (distinct slot p) whose static followers shared the pieces of the leader's path in
+  /// the last step, walked once per row instead of once per follower; 0 when they did not
+  /// (fewer than two followers per row on average, or fewer than 4 followers).
+  std::size_t staticRows() const noexcept { return rowsActive_ ? rows_.size() : 0; }
   /// Follower control pieces that left their limits (must stay 0).
   std::int64_t limitViolations() const noexcept { return totals_[static_cast<int>(EventKind::kLimitViolation)]; }
 
@@ -272,12 +276,13 @@ class Team {
     PProfile profile = PProfile::kCubic;
   };
   struct Internal {
+    // What a static step reads comes first (one cache line): cursor, slot, acquiring, exact, sw.active.
     geometry::LeaderPath::Index cursor = 0;
     Slot slot;       // static slot (the start slot while switching; the target while acquiring)
-    Switch sw;       // switch plan, when switching
-    double qMin = 1.0, qMax = 1.0;  // range of Q (Eq. 6) over the switch
     bool acquiring = false;         // on a Hermite curve, approaching, or waiting for one
     bool exact = true;              // static in its slot since the start, never disturbed: it cannot be off its slot
+    Switch sw;       // switch plan, when switching
+    double qMin = 1.0, qMax = 1.0;  // range of Q (Eq. 6) over the switch
     bool planned = false;           // `plan` is committed
     bool episodeReported = false;   // no-projection / infeasible already reported
     bool conflictReported = false;  // an unresolved conflict already reported
@@ -305,11 +310,17 @@ class Team {
   };
 
   void report(EventKind kind, int follower, double a = 0.0, double b = 0.0) noexcept;
+  /// Followers of a range of the advance, counted as it goes.
+  struct AdvanceCounts {
+    std::size_t nonStatic = 0;  ///< left acquiring or switching
+    std::size_t watched = 0;    ///< acquiring or not exact (the reacquire check must look at them)
+    std::size_t rowMisses = 0;  ///< static followers whose slot p had no row in rows_
+  };
   /// Events of one chunk of followers advanced in parallel, merged in follower order after the join.
   struct ChunkEvents {
     std::vector<Event> events;                                           ///< the first kEventCapacity
     std::array<std::int64_t, static_cast<int>(EventKind::kCount)> overflow{};  ///< the rest, by kind
-    std::size_t nonStatic = 0;                                           ///< followers left acquiring or switching
+    AdvanceCounts counts;                                                ///< what advanceRange() counted
   };
   /// Arguments of the step's follower advance, for the chunks run by the pool.
   struct AdvanceJob {
@@ -328,11 +339,44 @@ class Team {
     double qMin = 0.0, qMax = 0.0;
     geometry::LeaderPath::Index cursor = 0;
   };
+  /// One piece of a static follower's step (Eq. 9): the part of one leader segment under its
+  /// projection window. It depends only on the slot's p (not q), so the followers of a row share it.
+  struct StaticPiece {
+    double K = 0.0;          ///< leader curvature, 1/m
+    double len = 0.0;        ///< leader arc length of the piece, m (0: the piece only turns by `kink`)
+    double sincHalf = 1.0;   ///< sinc(K·len/2)
+    double c = 1.0;          ///< cosine of the chord direction of a follower with heading `theta`
+    double s = 0.0;          ///< sine of that direction
+    double theta = 0.0;      ///< path heading at the piece's start, rad, as the path rounds it
+    double dTheta = 0.0;     ///< path heading at the piece's end minus `theta`, rad (rounded values)
+    double kink = 0.0;       ///< turn about (px, py) after the piece (a segment end's heading rounding), rad
+    double px = 0.0;         ///< pivot of `kink`, world frame, m
+    double py = 0.0;         ///< pivot of `kink`, world frame, m
+  };
+  /// The pieces this step of the static followers at one p (a row), in rowPieces_.
+  struct StaticRow {
+    double p = 0.0;                            ///< the row's slot p, m
+    std::size_t first = 0;                     ///< index of its first piece in rowPieces_
+    std::size_t count = 0;                     ///< number of pieces
+    geometry::LeaderPath::Index cursor = 0;    ///< path segment at the window's end
+  };
+  /// VehicleLimits::admits(·, kLimitSlack) as four precomputed bounds.
+  struct LimitBounds {
+    double uLo = 0.0, uHi = 0.0, kLo = 0.0, kHi = 0.0;
+  };
+  static LimitBounds limitBounds(const control::VehicleLimits& lim) noexcept;
+  template <class Fn>
+  geometry::LeaderPath::Index walkStatic(double sa, double sb, geometry::LeaderPath::Index hint,
+                                         Fn&& emit) const noexcept;
+  void applyStaticPiece(std::size_t i, geometry::Pose2& pose, control::Controls& controls, double q, double uL,
+                        const StaticPiece& piece, const LimitBounds& lim) noexcept;
+  void prepareRows(double dBegin, double dEnd) noexcept;
+  AdvanceCounts advanceRange(std::size_t begin, std::size_t end) noexcept;
   static void advanceChunk(void* team, std::size_t chunk) noexcept;
   void advanceAll(double dBegin, double L, double uL, double dt) noexcept;
   bool clampStaticFast(control::SpeedInterval& iv, double d, double dMax, double K) noexcept;
   control::Controls clampLeader(control::Controls request, double dt) noexcept;
-  void advanceFollower(std::size_t i, double dBegin, double L, double uL, double dt) noexcept;
+  bool advanceFollower(std::size_t i, double dBegin, double L, double uL, double dt) noexcept;
   void updateSchedule(double dt) noexcept;
   void beginSwitch(PendingSwitch& pending) noexcept;
   void advanceStaticRange(std::size_t i, const Slot& slot, double da, double db, double uL) noexcept;
@@ -391,6 +435,13 @@ class Team {
   std::vector<TypeOffsets> typeOffsets_;    ///< per vehicle type, over the static followers
   std::vector<RowOffsets> rowOffsets_;      ///< per (p, vehicle type), over the static followers, by p
   double staticPMin_ = 0.0;                 ///< smallest p of the static followers, m
+  bool rowsValid_ = false;                  ///< rows_ and rowOf_ hold the p of every follower's slot
+  bool rowsActive_ = false;                 ///< rows_ hold this step's pieces (rows are shared enough to pay)
+  std::vector<StaticRow> rows_;             ///< one per distinct slot p, by p
+  std::vector<std::uint32_t> rowOf_;        ///< per follower, its row in rows_ (when its slot was indexed)
+  std::vector<StaticPiece> rowPieces_;      ///< this step's pieces of every row
+  std::vector<LimitBounds> typeBounds_;     ///< limitBounds() per vehicle type
+  bool allExact_ = false;                   ///< after the last advance every follower was exact, none acquiring
 };
 
 }  // namespace formations
