@@ -72,7 +72,7 @@ LeaderPath::Index LeaderPath::find(double s) const noexcept {
   return lo;
 }
 
-LeaderPath::Index LeaderPath::find(double s, Index hint) const noexcept {
+LeaderPath::Index LeaderPath::findFrom(double s, Index hint) const noexcept {
   if (hint < first_ - 1 || hint >= endIndex() || (hint >= first_ && at(hint).s0 > s)) return find(s);
   while (hint + 1 < endIndex() && at(hint + 1).s0 <= s) ++hint;
   return hint;

@@ -502,10 +502,11 @@ std::pair<double, double> Team::curvatureRange(geometry::LeaderPath::Index first
   double kLo = std::numeric_limits<double>::infinity(), kHi = -kLo;
   if (sb > dNew) kLo = kHi = Knew;
   for (auto j = first; j < path_.endIndex(); ++j) {
-    const geometry::PathSegment seg = path_.segment(j);
-    if (j >= path_.firstIndex() && seg.s0 >= sb) break;
-    kLo = std::min(kLo, seg.K);
-    kHi = std::max(kHi, seg.K);
+    // Before the retained segments: the straight prehistory (K = 0), whatever sb.
+    const double K = j < path_.firstIndex() ? 0.0 : path_.retained(j).K;
+    if (j >= path_.firstIndex() && path_.retained(j).s0 >= sb) break;
+    kLo = std::min(kLo, K);
+    kHi = std::max(kHi, K);
   }
   return {kLo, kHi};
 }
@@ -743,8 +744,11 @@ geometry::LeaderPath::Index Team::walkStatic(double sa, double sb, geometry::Lea
   auto j = path_.find(s, hint);
   bool first = true;
   double theta0 = 0.0, c0 = 1.0, s0 = 0.0;
+  geometry::PathSegment outside;  // the straight prehistory or extension, when j is not retained
   while (s < sb) {
-    const geometry::PathSegment seg = path_.segment(j);
+    const bool retained = j >= path_.firstIndex() && j < path_.endIndex();
+    if (!retained) outside = path_.segment(j);
+    const geometry::PathSegment& seg = retained ? path_.retained(j) : outside;
     const bool last = j + 1 >= path_.endIndex();
     // Arc length where the next segment begins (the prehistory ends where the retained path begins).
     const double segEnd = j < path_.firstIndex() ? path_.beginS() : seg.endS();
@@ -780,7 +784,7 @@ geometry::LeaderPath::Index Team::walkStatic(double sa, double sb, geometry::Lea
       const double sumError = (seg.start.theta - (next - back)) + (turn - back);
       piece.kink = -(sumError + turnError);
       if (piece.kink != 0.0) {
-        const Pose2 pivot = path_.segment(j + 1).start;
+        const Pose2& pivot = path_.retained(j + 1).start;  // j + 1 < endIndex(): not the last
         piece.px = pivot.x;
         piece.py = pivot.y;
       }

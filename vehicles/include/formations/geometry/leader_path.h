@@ -3,6 +3,7 @@
 /// The leader's past path, indexed by its arc length.
 #include <formations/geometry/pose.h>
 
+#include <cassert>
 #include <cstddef>
 #include <cstdint>
 #include <optional>
@@ -69,11 +70,21 @@ class LeaderPath {
   /// length 0 and is valid for every s <= beginS()); endIndex() is the straight extension
   /// beyond endS() (only for extrapolation).
   PathSegment segment(Index i) const noexcept;
+  /// The retained segment with absolute index i, firstIndex() <= i < endIndex(): segment(i)
+  /// without its copy and its checks, for hot loops.
+  const PathSegment& retained(Index i) const noexcept {
+    assert(i >= first_ && i < endIndex());
+    return at(i);
+  }
   /// Absolute index of the segment containing arc length s (m) in O(log n): the newest one
   /// with s0 <= s, firstIndex()-1 when s lies before every retained segment.
   Index find(double s) const noexcept;
   /// As find(s), walking forward from `hint` when it is valid (amortised O(1) for increasing s).
-  Index find(double s, Index hint) const noexcept;
+  Index find(double s, Index hint) const noexcept {
+    if (hint < first_ || hint >= endIndex() || at(hint).s0 > s) return findFrom(s, hint);
+    while (hint + 1 < endIndex() && at(hint + 1).s0 <= s) ++hint;
+    return hint;
+  }
 
   /// Pose of the path at arc length s (m), world frame; straight before beginS() and after endS().
   Pose2 poseAt(double s) const noexcept;
@@ -100,6 +111,7 @@ class LeaderPath {
     return buffer_[static_cast<std::size_t>(i) & (buffer_.size() - 1)];
   }
   void grow(std::size_t minCapacity);
+  Index findFrom(double s, Index hint) const noexcept;
 
   std::vector<PathSegment> buffer_;  // power-of-two ring, indexed by absolute index
   Index first_ = 0;
