@@ -22,10 +22,10 @@ constexpr int kUserIndexOffset = 2;
 constexpr double kDrawChord = 0.5;
 constexpr int kMaxLinesPerSegment = 256;
 
-btTransform transformOf(const geometry::Pose2& pose, double z) noexcept {
-  // Heading about +z; wrapping first keeps the half-angle accurate for long runs.
-  const double half = 0.5 * geometry::wrapAngle(pose.theta);
-  return btTransform(btQuaternion(0.0, 0.0, std::sin(half), std::cos(half)), btVector3(pose.x, pose.y, z));
+// The body transform of a pose: heading about +z, from its cosine c and sine s (the rotation
+// matrix itself, rather than through a half-angle quaternion: one sincos per body and step).
+btTransform transformOf(const geometry::Pose2& pose, double c, double s, double z) noexcept {
+  return btTransform(btMatrix3x3(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0), btVector3(pose.x, pose.y, z));
 }
 
 btVector3 colorOf(const std::array<double, 3>& c) noexcept { return btVector3(c[0], c[1], c[2]); }
@@ -187,11 +187,12 @@ void FormationAction::updateAction(btCollisionWorld* world, btScalar dt) {
 
 void FormationAction::writeBodies(double /*dt*/) noexcept {
   auto write = [&](btRigidBody& body, const geometry::Pose2& pose, const control::Controls& c) {
-    const btTransform tr = transformOf(pose, options_.bodyZ);
+    const double cosine = std::cos(pose.theta), sine = std::sin(pose.theta);
+    const btTransform tr = transformOf(pose, cosine, sine, options_.bodyZ);
     body.setWorldTransform(tr);
     // Equal transforms: nothing for Bullet to interpolate or sweep between substeps.
     body.setInterpolationWorldTransform(tr);
-    const btVector3 v(c.u * std::cos(pose.theta), c.u * std::sin(pose.theta), 0.0);
+    const btVector3 v(c.u * cosine, c.u * sine, 0.0);
     const btVector3 w(0.0, 0.0, c.u * c.K);  // yaw rate of the simple car (Eq. 1)
     body.setLinearVelocity(v);
     body.setAngularVelocity(w);

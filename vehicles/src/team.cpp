@@ -799,15 +799,20 @@ geometry::LeaderPath::Index Team::walkStatic(double sa, double sb, geometry::Lea
 
 void Team::prepareRows(double dBegin, double dEnd) noexcept {
   // The pieces of every row for this step, before the followers (and the threads) run: a
-  // follower of a row only applies them (advanceFollower), with the same bits as walking its
+  // follower of a row only applies them (advanceRange), with the same bits as walking its
   // own window. Only where rows are shared; a formation of distinct p's walks per follower.
   const std::size_t n = followers_.size();
   if (!rowsValid_) {
+    // Only when slots have changed (a switch or an acquisition ended): this allocates.
+    std::vector<double> ps;
+    ps.reserve(n);
+    for (const Internal& in : internal_) ps.push_back(in.slot.p);
+    std::sort(ps.begin(), ps.end());
+    ps.erase(std::unique(ps.begin(), ps.end()), ps.end());
     rows_.clear();
-    for (const Internal& in : internal_) rows_.push_back(StaticRow{in.slot.p, 0, 0, path_.find(dBegin + in.slot.p)});
-    std::sort(rows_.begin(), rows_.end(), [](const StaticRow& a, const StaticRow& b) { return a.p < b.p; });
-    rows_.erase(std::unique(rows_.begin(), rows_.end(), [](const StaticRow& a, const StaticRow& b) { return a.p == b.p; }),
-                rows_.end());
+    rows_.shrink_to_fit();
+    rows_.reserve(ps.size());
+    for (double p : ps) rows_.push_back(StaticRow{p, 0, 0, path_.find(dBegin + p)});
     rowOf_.resize(n);
     for (std::size_t i = 0; i < n; ++i) {
       const double p = internal_[i].slot.p;

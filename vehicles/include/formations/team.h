@@ -276,7 +276,7 @@ class Team {
     PProfile profile = PProfile::kCubic;
   };
   struct Internal {
-    // What a static step reads comes first (one cache line): cursor, slot, acquiring, exact, sw.active.
+    // What a static step reads comes first (40 bytes): cursor, slot, acquiring, exact, sw.active.
     geometry::LeaderPath::Index cursor = 0;
     Slot slot;       // static slot (the start slot while switching; the target while acquiring)
     bool acquiring = false;         // on a Hermite curve, approaching, or waiting for one
