@@ -186,8 +186,8 @@ void FormationAction::updateAction(btCollisionWorld* world, btScalar dt) {
 }
 
 void FormationAction::writeBodies(double /*dt*/) noexcept {
-  auto write = [&](btRigidBody& body, const geometry::Pose2& pose, const control::Controls& c) {
-    const double cosine = std::cos(pose.theta), sine = std::sin(pose.theta);
+  auto write = [&](btRigidBody& body, const geometry::Pose2& pose, const control::Controls& c, double cosine,
+                   double sine) {
     const btTransform tr = transformOf(pose, cosine, sine, options_.bodyZ);
     body.setWorldTransform(tr);
     // Equal transforms: nothing for Bullet to interpolate or sweep between substeps.
@@ -200,8 +200,16 @@ void FormationAction::writeBodies(double /*dt*/) noexcept {
     body.setInterpolationAngularVelocity(w);
   };
   std::size_t k = 0;
-  if (!options_.virtualLeader) write(*bodies_[k++], team_->leaderPose(), team_->leaderControls());
-  for (const FollowerState& f : team_->followers()) write(*bodies_[k++], f.pose, f.controls);
+  if (!options_.virtualLeader) {
+    const geometry::Pose2& leader = team_->leaderPose();
+    write(*bodies_[k++], leader, team_->leaderControls(), std::cos(leader.theta), std::sin(leader.theta));
+  }
+  for (const FollowerState& f : team_->followers()) {
+    // The step's own cos/sin of the heading where it has them (the same bits as computing them).
+    const bool cached = f.headingOf == f.pose.theta;
+    write(*bodies_[k++], f.pose, f.controls, cached ? f.cosTheta : std::cos(f.pose.theta),
+          cached ? f.sinTheta : std::sin(f.pose.theta));
+  }
 }
 
 void FormationAction::collectContacts() noexcept {

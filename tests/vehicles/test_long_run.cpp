@@ -166,6 +166,17 @@ TEST(LongRun, RowMatesChangeNoBit) {
   }
   EXPECT_GT(std::abs(team.followers()[kDisturbed].pose.theta - team.followers()[kDisturbed + 1].pose.theta), 1e-3)
       << "the disturbed follower's heading is off the path's";
+  // The cos/sin of the heading the step leaves where it had them (FollowerState::cosTheta):
+  // those of libm, for every follower whose heading is the path's.
+  int cached = 0;
+  for (std::size_t i = 0; i < slots.size(); ++i) {
+    const FollowerState& f = team.followers()[i];
+    if (f.headingOf != f.pose.theta) continue;
+    ++cached;
+    EXPECT_EQ(f.cosTheta, std::cos(f.pose.theta)) << "follower " << i;
+    EXPECT_EQ(f.sinTheta, std::sin(f.pose.theta)) << "follower " << i;
+  }
+  EXPECT_EQ(cached, static_cast<int>(slots.size()) - 1) << "all but the disturbed follower";
 }
 
 TEST(LongRun, MotionDoesNotDependOnTheArcLengthOrigin) {

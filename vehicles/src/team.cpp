@@ -831,6 +831,14 @@ void Team::prepareRows(double dBegin, double dEnd) noexcept {
     r.first = rowPieces_.size();
     r.cursor = walkStatic(dBegin + r.p, dEnd + r.p, r.cursor, [&](const StaticPiece& piece) { rowPieces_.push_back(piece); });
     r.count = rowPieces_.size() - r.first;
+    // The heading an exact follower of the row ends the step with, for FollowerState::cosTheta.
+    r.thetaEnd = std::numeric_limits<double>::quiet_NaN();
+    if (r.count > 0) {
+      const StaticPiece& back = rowPieces_.back();
+      r.thetaEnd = back.theta + back.dTheta;
+      r.cosEnd = std::cos(r.thetaEnd);
+      r.sinEnd = std::sin(r.thetaEnd);
+    }
   }
 }
 
@@ -888,6 +896,11 @@ Team::AdvanceCounts Team::advanceRange(std::size_t begin, std::size_t end) noexc
       f.pose = pose;
       f.controls = controls;
       f.reference = in.slot;
+      if (pose.theta == row.thetaEnd) {
+        f.headingOf = pose.theta;
+        f.cosTheta = row.cosEnd;
+        f.sinTheta = row.sinEnd;
+      }
       in.cursor = row.cursor;
       counts.watched += in.exact ? 0 : 1;
       continue;

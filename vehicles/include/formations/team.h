@@ -179,6 +179,12 @@ struct FollowerState {
   Slot reference;             ///< reference (p, q) at the current leader distance, m
   int type = 0;               ///< index into the team's vehicle types
   int slot = 0;               ///< index of the slot it holds in every formation (its own index unless slots were assigned)
+  /// cos and sin of pose.theta, valid only while headingOf == pose.theta (bit for bit): where a
+  /// step already has them (followers sharing a row), so that writing body transforms needs no
+  /// sincos of its own. NaN (never valid) elsewhere.
+  double headingOf = std::numeric_limits<double>::quiet_NaN();
+  double cosTheta = 1.0;      ///< cos(headingOf)
+  double sinTheta = 0.0;      ///< sin(headingOf)
 };
 
 /// A leader and its followers, stepped at a fixed dt. Pure math: no Bullet.
@@ -359,6 +365,9 @@ class Team {
     std::size_t first = 0;                     ///< index of its first piece in rowPieces_
     std::size_t count = 0;                     ///< number of pieces
     geometry::LeaderPath::Index cursor = 0;    ///< path segment at the window's end
+    double thetaEnd = 0.0;                     ///< path heading at the window's end, rad (NaN: no pieces)
+    double cosEnd = 1.0;                       ///< cos(thetaEnd)
+    double sinEnd = 0.0;                       ///< sin(thetaEnd)
   };
   /// VehicleLimits::admits(·, kLimitSlack) as four precomputed bounds.
   struct LimitBounds {
