@@ -23,6 +23,10 @@ struct AnyPenetration : btCollisionWorld::ContactResultCallback {
   }
 };
 
+// Work of one Bullet contact query per body placed for it (transform, AABB update, broadphase
+// and narrowphase), in pose evaluations: a rough calibration of work() on this machine.
+constexpr std::int64_t kContactWork = 4;
+
 btTransform transformOf(const geometry::Pose2& p) {
   btTransform t;
   t.setIdentity();
@@ -106,6 +110,7 @@ std::optional<std::pair<int, double>> BulletPlanChecker::check(const Team& team,
   constexpr double kCoarse = 10.0;
   constexpr int kChunk = 4;
   const int coarse = std::max(1, static_cast<int>(std::ceil((end - d0) / kCoarse)));
+  work_ += static_cast<std::int64_t>(nv) * (coarse + 1);
   coarse_.resize(static_cast<std::size_t>(nv) * static_cast<std::size_t>(coarse + 1));
   for (int v = -1; v + 1 < nv; ++v)
     for (int k = 0; k <= coarse; ++k)
@@ -170,6 +175,7 @@ std::optional<std::pair<int, double>> BulletPlanChecker::check(const Team& team,
     }
     if (near.empty()) continue;
     ++samples_;
+    work_ += static_cast<std::int64_t>(near.size()) + 1;
     // Conservative advancement: while the bounding spheres of the inflated boxes are apart by
     // a gap G, no two bodies can overlap before d + G/(2g) (each centre moves at most g per
     // metre of d), so those samples need no query; never past this chunk (new vehicles may be
@@ -195,6 +201,7 @@ std::optional<std::pair<int, double>> BulletPlanChecker::check(const Team& team,
       obj->setWorldTransform(transformOf(nearPoses_[m]));
       world_->updateSingleAabb(obj);
     }
+    work_ += kContactWork * (static_cast<std::int64_t>(near.size()) + 1);
     AnyPenetration cb;
     cb.self = selfObj;
     world_->contactTest(selfObj, cb);

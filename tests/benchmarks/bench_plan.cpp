@@ -15,10 +15,19 @@
 #include <cmath>
 #include <random>
 
+#include <time.h>
+
 namespace formations::bench {
 namespace {
 
 using benchmark::Counter;
+
+// CPU time of the calling thread, s (Team steps on it: planning and checks are serial).
+double threadSeconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
 
 constexpr int kPlanFollowers = 50;
 constexpr int kWindow = 300;  // steps (5 s)
@@ -51,6 +60,7 @@ void BM_AcquirePlan(benchmark::State& state, Start start, bool checked) {
   const int n = static_cast<int>(state.range(0));
   const TeamSpec spec = acquisitionSpec(n, start);
   std::int64_t plans = 0, checks = 0, samples = 0, steps = 0, committed = 0;
+  int worstChecks = 0, maxChecks = 0;
   double worst = 0.0;
   for (auto _ : state) {
     state.PauseTiming();
@@ -64,7 +74,13 @@ void BM_AcquirePlan(benchmark::State& state, Start start, bool checked) {
     for (int k = 0; k < kWindow && team->eventTotal(EventKind::kAcquireStarted) < n; ++k) {
       const auto t0 = std::chrono::steady_clock::now();
       team->step(kDt);
-      worst = std::max(worst, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+      team->clearEvents();
+      const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      if (wall > worst) {
+        worst = wall;
+        worstChecks = team->stepChecks();
+      }
+      maxChecks = std::max(maxChecks, team->stepChecks());
       ++steps;
     }
     state.PauseTiming();
@@ -90,6 +106,8 @@ void BM_AcquirePlan(benchmark::State& state, Start start, bool checked) {
   state.counters["checks_per_plan"] = plans ? static_cast<double>(checks) / static_cast<double>(plans) : 0.0;
   state.counters["samples_per_check"] = checks ? static_cast<double>(samples) / static_cast<double>(checks) : 0.0;
   state.counters["worst_step_ms"] = 1e3 * worst;
+  state.counters["worst_step_checks"] = worstChecks;  // checker queries in the slowest step
+  state.counters["max_step_checks"] = maxChecks;      // most checker queries in any step
 }
 // The aircraft scene of the collision-regression sweep (tests/plugin/test_collision_regression.cpp,
 // same generator): n followers at random poses behind and beside the leader, a 7-wide grid
@@ -135,8 +153,9 @@ TeamSpec sweepScene(int n, double K, std::uint64_t seed) {
 void BM_AcquireScene(benchmark::State& state, double K) {
   const int n = static_cast<int>(state.range(0));
   const TeamSpec spec = sweepScene(n, K, 1000 + static_cast<std::uint64_t>(n));
-  std::int64_t plans = 0, checks = 0, steps = 0, inFormation = 0, conflicts = 0, resolved = 0;
-  double worst = 0.0;
+  std::int64_t plans = 0, checks = 0, steps = 0, inFormation = 0, conflicts = 0, resolved = 0, maxWork = 0;
+  int worstChecks = 0, worstCpuChecks = 0, maxChecks = 0;
+  double worst = 0.0, worstCpu = 0.0;
   for (auto _ : state) {
     state.PauseTiming();
     auto team = std::make_unique<Team>(spec);
@@ -145,8 +164,20 @@ void BM_AcquireScene(benchmark::State& state, double K) {
     state.ResumeTiming();
     for (int k = 0; k < static_cast<int>(400.0 / kDt); ++k) {
       const auto t0 = std::chrono::steady_clock::now();
+      const double c0 = threadSeconds();
       team->step(kDt);
-      worst = std::max(worst, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+      const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      const double cpu = threadSeconds() - c0;
+      if (wall > worst) {
+        worst = wall;
+        worstChecks = team->stepChecks();
+      }
+      if (cpu > worstCpu) {
+        worstCpu = cpu;
+        worstCpuChecks = team->stepChecks();
+      }
+      maxChecks = std::max(maxChecks, team->stepChecks());
+      maxWork = std::max(maxWork, team->stepCheckWork());
       ++steps;
       team->clearEvents();
       bool all = true;
@@ -172,6 +203,11 @@ void BM_AcquireScene(benchmark::State& state, double K) {
   state.counters["conflicts"] = static_cast<double>(conflicts) / runs;
   state.counters["resolved"] = static_cast<double>(resolved) / runs;
   state.counters["worst_step_ms"] = 1e3 * worst;
+  state.counters["worst_step_checks"] = worstChecks;  // checker queries in the slowest step (wall clock)
+  state.counters["worst_cpu_step_ms"] = 1e3 * worstCpu;  // this thread's CPU time: less sensitive to load
+  state.counters["worst_cpu_step_checks"] = worstCpuChecks;
+  state.counters["max_step_checks"] = maxChecks;  // most checker queries in any step
+  state.counters["max_step_work"] = static_cast<double>(maxWork);
   state.counters["mean_step_ms"] = Counter(static_cast<double>(steps), Counter::kIsRate | Counter::kInvert);
 }
 BENCHMARK_CAPTURE(BM_AcquireScene, straight, 0.0)->Arg(kPlanFollowers)->Iterations(1)->Unit(benchmark::kMillisecond);

@@ -1005,7 +1005,7 @@ void Team::chooseFallback(std::size_t i) noexcept {
   int other = 0;
   for (std::size_t k = 0; k < count; ++k) {
     const Controls& c = options[k];
-    const auto conflict = checker_->firstConflictMotion(*this, i, c, horizon);
+    const auto conflict = checkMotion(i, c, horizon);
     if (!conflict) {
       latest = std::numeric_limits<double>::infinity();
       in.fallback = c;
@@ -1029,6 +1029,22 @@ void Team::chooseFallback(std::size_t i) noexcept {
   // predictPose extrapolates the current controls: followers choosing after this one in the
   // same step must see the motion it has just committed to.
   followers_[i].controls = in.fallback;
+}
+
+std::optional<std::pair<int, double>> Team::checkPlan(std::size_t i, const control::AcquisitionPlan& plan) noexcept {
+  const std::int64_t w0 = checker_->work();
+  auto conflict = checker_->firstConflict(*this, i, plan);
+  ++stepChecks_;
+  stepWork_ += checker_->work() - w0;
+  return conflict;
+}
+
+std::optional<std::pair<int, double>> Team::checkMotion(std::size_t i, const Controls& c, double horizon) noexcept {
+  const std::int64_t w0 = checker_->work();
+  auto conflict = checker_->firstConflictMotion(*this, i, c, horizon);
+  ++stepChecks_;
+  stepWork_ += checker_->work() - w0;
+  return conflict;
 }
 
 geometry::Pose2 Team::slotPose(double s, double q) const noexcept {
@@ -1143,7 +1159,7 @@ Team::PlanResult Team::tryPlan(std::size_t i, bool replan) noexcept {
       plan = control::planAcquisition(path_, r);
     }
     if (plan) {
-      const auto conflict = checker_ ? checker_->firstConflict(*this, i, *plan) : std::nullopt;
+      const auto conflict = checker_ ? checkPlan(i, *plan) : std::nullopt;
       if (!conflict) {
         chosen = plan;
         break;
@@ -1190,7 +1206,7 @@ Team::PlanResult Team::tryPlan(std::size_t i, bool replan) noexcept {
       r.minLength = 1.0;
       const auto plan = control::planAcquisition(path_, r);
       if (!plan) continue;
-      const auto conflict = checker_->firstConflict(*this, i, *plan);
+      const auto conflict = checkPlan(i, *plan);
       if (!conflict) {
         chosen = plan;
         staging = k;
@@ -1327,6 +1343,8 @@ void Team::step(double dt) noexcept {
   const double t0 = t_;
   t_ = tBase_ + static_cast<double>(step_ - stepBase_) * dt;
   updateSchedule(dt);
+  stepChecks_ = 0;
+  stepWork_ = 0;
   updateAcquisitions();
 
   control::LeaderState st;

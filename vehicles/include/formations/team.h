@@ -168,6 +168,10 @@ class PlanChecker {
   /// its current speed) while the leader covers the next `horizon` metres.
   virtual std::optional<std::pair<int, double>> firstConflictMotion(const Team& team, std::size_t follower,
                                                                     const control::Controls& c, double horizon) = 0;
+  /// A deterministic measure of the checking work done so far (BulletPlanChecker: pose
+  /// evaluations plus weighted contact queries; same scene, same count), reported per step by
+  /// Team::stepCheckWork(); 0 when a checker does not measure it.
+  virtual std::int64_t work() const noexcept { return 0; }
 };
 
 /// A follower's state after a step.
@@ -261,6 +265,11 @@ class Team {
   /// than TeamSpec::parallelMinFollowers use one); results do not change. Throws ConfigError
   /// outside [0, 256].
   void setThreads(int threads);
+  /// Plan-checker queries made during the last step (curves, staging slots and fallback motions
+  /// alike).
+  int stepChecks() const noexcept { return stepChecks_; }
+  /// The checker's work (PlanChecker::work()) during the last step.
+  std::int64_t stepCheckWork() const noexcept { return stepWork_; }
   /// Follower control pieces that left their limits (must stay 0).
   std::int64_t limitViolations() const noexcept { return totals_[static_cast<int>(EventKind::kLimitViolation)]; }
 
@@ -346,6 +355,8 @@ class Team {
   PlanResult tryPlan(std::size_t i, bool replan) noexcept;
   control::Controls waitingControls(std::size_t i) noexcept;
   void chooseFallback(std::size_t i) noexcept;
+  std::optional<std::pair<int, double>> checkPlan(std::size_t i, const control::AcquisitionPlan& plan) noexcept;
+  std::optional<std::pair<int, double>> checkMotion(std::size_t i, const control::Controls& c, double horizon) noexcept;
   void advanceAcquiring(std::size_t i, double dBegin, double L, double uL, double dt) noexcept;
   template <class Fn>
   void advancePieces(std::size_t i, double a, double b, double uL, Fn&& unitControls) noexcept;
@@ -364,6 +375,8 @@ class Team {
   std::vector<PendingSwitch> pending_;  // sorted by start
   std::size_t nextPending_ = 0;
   PlanChecker* checker_ = nullptr;
+  int stepChecks_ = 0;          // checker queries so far in this step
+  std::int64_t stepWork_ = 0;   // checker work so far in this step
   Lock lock_;
   bool lockHeldReported_ = false;
   bool switchRunning_ = false;

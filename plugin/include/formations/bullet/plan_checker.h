@@ -57,6 +57,8 @@ class BulletPlanChecker final : public PlanChecker {
 
   /// Candidate curves checked so far.
   std::int64_t checks() const noexcept { return checks_; }
+  /// Pose evaluations plus kContactWork per contact query, so far (deterministic).
+  std::int64_t work() const noexcept override { return work_; }
   /// Pose samples (each a broadphase update plus a contact query) so far.
   std::int64_t samples() const noexcept { return samples_; }
   /// Vehicles left out of per-sample queries by the swept-box cull, summed over checks.
@@ -90,6 +92,7 @@ class BulletPlanChecker final : public PlanChecker {
   bool enabled_ = true;
   std::int64_t checks_ = 0;
   std::int64_t samples_ = 0;
+  std::int64_t work_ = 0;
 };
 
 }  // namespace formations::bullet
