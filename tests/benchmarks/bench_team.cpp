@@ -32,15 +32,21 @@ void checkClean(benchmark::State& state, const Team& team) {
 
 // Static followers: per step the leader's controls, clampLeader's pass over every follower, the
 // reacquire check (slotError) and the piecewise-exact step (Eq. 9) of each follower.
-void BM_FollowerStatic(benchmark::State& state) {
-  const int n = static_cast<int>(state.range(0));
-  Team team(warmStaticTeam(n, Layout::kTiled));
+// Steps `team` (n followers) for the benchmark's iterations and reports allocations per step,
+// items (follower updates) and the time per follower.
+void stepStatic(benchmark::State& state, Team& team, int n) {
   const std::int64_t allocs = allocations();
   for (auto _ : state) team.step(kDt);
   state.counters["allocs_per_step"] = static_cast<double>(allocations() - allocs) / static_cast<double>(state.iterations());
   checkClean(state, team);
   state.SetItemsProcessed(state.iterations() * n);
   state.counters["per_follower"] = perItem(n);
+}
+
+void BM_FollowerStatic(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  Team team(warmStaticTeam(n, Layout::kTiled));
+  stepStatic(state, team, n);
   state.counters["history_segments"] = static_cast<double>(team.path().size());
 }
 BENCHMARK(BM_FollowerStatic)->Arg(100)->Arg(1000)->Arg(10000)->Arg(100000)->Unit(benchmark::kMicrosecond);
@@ -50,12 +56,7 @@ BENCHMARK(BM_FollowerStatic)->Arg(100)->Arg(1000)->Arg(10000)->Arg(100000)->Unit
 void BM_FollowerStaticUnshared(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
   Team team(warmStaticTeam(n, Layout::kTiledStaggered));
-  const std::int64_t allocs = allocations();
-  for (auto _ : state) team.step(kDt);
-  state.counters["allocs_per_step"] = static_cast<double>(allocations() - allocs) / static_cast<double>(state.iterations());
-  checkClean(state, team);
-  state.SetItemsProcessed(state.iterations() * n);
-  state.counters["per_follower"] = perItem(n);
+  stepStatic(state, team, n);
 }
 BENCHMARK(BM_FollowerStaticUnshared)->Arg(1000)->Arg(10000)->Unit(benchmark::kMicrosecond);
 
@@ -66,12 +67,7 @@ void BM_FollowerStaticThreads(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
   Team team(warmStaticTeam(n, Layout::kTiled));
   team.setThreads(static_cast<int>(state.range(1)));
-  const std::int64_t allocs = allocations();
-  for (auto _ : state) team.step(kDt);
-  state.counters["allocs_per_step"] = static_cast<double>(allocations() - allocs) / static_cast<double>(state.iterations());
-  checkClean(state, team);
-  state.SetItemsProcessed(state.iterations() * n);
-  state.counters["per_follower"] = perItem(n);
+  stepStatic(state, team, n);
   state.counters["threads_used"] = team.threads();
 }
 BENCHMARK(BM_FollowerStaticThreads)
