@@ -77,6 +77,23 @@ double worstPoseGap(const Team& a, const Team& b) {
   return worst;
 }
 
+// Steps both teams `steps` times; the largest worstPoseGap after any step.
+double stepSideBySide(Team& near, Team& far, int steps) {
+  double gap = 0.0;
+  for (int k = 0; k < steps; ++k) {
+    near.step(kDt);
+    far.step(kDt);
+    gap = std::max(gap, worstPoseGap(near, far));
+  }
+  return gap;
+}
+
+void expectSameEventTotals(const Team& near, const Team& far) {
+  for (int k = 0; k < static_cast<int>(EventKind::kCount); ++k)
+    EXPECT_EQ(near.eventTotal(static_cast<EventKind>(k)), far.eventTotal(static_cast<EventKind>(k)))
+        << toString(static_cast<EventKind>(k));
+}
+
 }  // namespace
 
 TEST(LongRun, StaticErrorStaysAtMachinePrecisionAtLargeArcLengthAndHeading) {
@@ -217,12 +234,7 @@ TEST(LongRun, SwitchAtLargeArcLengthMatchesTheSameSwitchNearZero) {
     return s;
   };
   Team near(spec(0.0)), far(spec(1e7));
-  double gap = 0.0;
-  for (int k = 0; k < 4000; ++k) {
-    near.step(kDt);
-    far.step(kDt);
-    gap = std::max(gap, worstPoseGap(near, far));
-  }
+  const double gap = stepSideBySide(near, far, 4000);
   // Switching followers are integrated to second order over pieces cut at arc lengths, which
   // round differently on the two scales: equal to the order of the method's own error.
   EXPECT_LE(gap, 5e-6);
@@ -234,9 +246,7 @@ TEST(LongRun, SwitchAtLargeArcLengthMatchesTheSameSwitchNearZero) {
     for (const FollowerState& f : t->followers()) EXPECT_EQ(f.mode, FollowerMode::kStatic);
     EXPECT_LE(worstStaticError(*t), 1e-5) << "back in the vee after the switches";
   }
-  for (int k = 0; k < static_cast<int>(EventKind::kCount); ++k)
-    EXPECT_EQ(near.eventTotal(static_cast<EventKind>(k)), far.eventTotal(static_cast<EventKind>(k)))
-        << toString(static_cast<EventKind>(k));
+  expectSameEventTotals(near, far);
 }
 
 TEST(LongRun, AcquisitionAtLargeArcLengthMatchesTheSameAcquisitionNearZero) {
@@ -246,12 +256,7 @@ TEST(LongRun, AcquisitionAtLargeArcLengthMatchesTheSameAcquisitionNearZero) {
     return s;
   };
   Team near(spec(0.0)), far(spec(1e7));
-  double gap = 0.0;
-  for (int k = 0; k < 6000; ++k) {
-    near.step(kDt);
-    far.step(kDt);
-    gap = std::max(gap, worstPoseGap(near, far));
-  }
+  const double gap = stepSideBySide(near, far, 6000);
   EXPECT_LE(gap, 1e-6);
   for (const Team* t : {&near, &far}) {
     EXPECT_GE(t->eventTotal(EventKind::kAcquireCompleted), 1);
@@ -259,9 +264,7 @@ TEST(LongRun, AcquisitionAtLargeArcLengthMatchesTheSameAcquisitionNearZero) {
     EXPECT_LE(t->slotError(1).first, 5e-3) << "in its slot";
     EXPECT_EQ(t->limitViolations(), 0);
   }
-  for (int k = 0; k < static_cast<int>(EventKind::kCount); ++k)
-    EXPECT_EQ(near.eventTotal(static_cast<EventKind>(k)), far.eventTotal(static_cast<EventKind>(k)))
-        << toString(static_cast<EventKind>(k));
+  expectSameEventTotals(near, far);
 }
 
 TEST(LongRun, LeaderDistanceIsValidated) {
