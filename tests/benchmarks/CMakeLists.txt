@@ -19,5 +19,7 @@ add_executable(formations_benchmarks
   bench_main.cpp scenes.cpp bench_team.cpp bench_world.cpp bench_io.cpp bench_plan.cpp)
 target_link_libraries(formations_benchmarks PRIVATE
   Formations::bullet Formations::scenario benchmark::benchmark formations_warnings)
+# tests/sweep_scene.h: the collision sweep's scenes, shared with the planning benchmark.
+target_include_directories(formations_benchmarks PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_compile_definitions(formations_benchmarks PRIVATE FORMATIONS_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
 add_custom_target(benchmarks DEPENDS formations_benchmarks)

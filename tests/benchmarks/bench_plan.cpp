@@ -5,6 +5,7 @@
 // runs one scene of the collision sweep (50 aircraft at random poses) to the end: every step's
 // planning cost counted, per committed plan, and how many followers got into formation.
 #include "scenes.h"
+#include "sweep_scene.h"
 
 #include <formations/bullet/plan_checker.h>
 
@@ -109,50 +110,12 @@ void BM_AcquirePlan(benchmark::State& state, Start start, bool checked) {
   state.counters["worst_step_checks"] = worstChecks;  // checker queries in the slowest step
   state.counters["max_step_checks"] = maxChecks;      // most checker queries in any step
 }
-// The aircraft scene of the collision-regression sweep (tests/plugin/test_collision_regression.cpp,
-// same generator): n followers at random poses behind and beside the leader, a 7-wide grid
-// 60 m apart, the leader straight or turning.
-VehicleType aircraft() {
-  VehicleType t;
-  t.name = "aircraft";
-  t.limits = {30.0, 120.0, 0.01};
-  t.length = 17.0;
-  t.width = 17.0;
-  t.height = 4.0;
-  t.radius = 12.1;
-  return t;
-}
-
-TeamSpec sweepScene(int n, double K, std::uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  TeamSpec s;
-  s.vehicleTypes = {aircraft()};
-  s.leaderType = "aircraft";
-  s.controller = std::make_shared<control::ScriptController>(std::vector<control::ScriptSegment>{{1.0, 60.0, K}});
-  Formation g{"grid", {}};
-  for (int k = 0; k < n; ++k) g.slots.push_back({-60.0 * (k / 7 + 1), 60.0 * (k % 7 - 3)});
-  s.formations = {g};
-  s.schedule = {{0.0, "grid"}};
-  const double depth = 200.0 + 25.0 * n, halfWidth = 150.0 + 6.0 * n;
-  std::uniform_real_distribution<double> x(-depth, -60.0), y(-halfWidth, halfWidth), th(-1.3, 1.3);
-  std::vector<Eigen::Vector2d> placed{{0.0, 0.0}};
-  while (static_cast<int>(s.followers.size()) < n) {
-    const Eigen::Vector2d p(x(rng), y(rng));
-    bool ok = true;
-    for (const auto& q : placed) ok = ok && (p - q).norm() >= 3 * 17.0;
-    if (!ok) continue;
-    placed.push_back(p);
-    s.followers.push_back({"aircraft", geometry::Pose2{p.x(), p.y(), th(rng)}});
-  }
-  return s;
-}
-
 // One whole scene per iteration (at most 400 s simulated), checked. per_plan: time of all steps
 // (planning, checks, fallbacks and the motion itself) per committed curve; in_formation: the
 // fraction of followers static at the end; worst_step_ms: the slowest step.
 void BM_AcquireScene(benchmark::State& state, double K) {
   const int n = static_cast<int>(state.range(0));
-  const TeamSpec spec = sweepScene(n, K, 1000 + static_cast<std::uint64_t>(n));
+  const TeamSpec spec = formations::testing::benchmarkSweepScene(n, K);  // the sweep's scene (tests/sweep_scene.h)
   std::int64_t plans = 0, checks = 0, steps = 0, inFormation = 0, conflicts = 0, resolved = 0, maxWork = 0;
   int worstChecks = 0, worstCpuChecks = 0, maxChecks = 0;
   double worst = 0.0, worstCpu = 0.0;

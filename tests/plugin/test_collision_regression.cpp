@@ -7,6 +7,8 @@
 
 #include <btBulletDynamicsCommon.h>
 
+#include "sweep_scene.h"
+
 #include <array>
 #include <cstdlib>
 #include <limits>
@@ -16,17 +18,6 @@
 using namespace formations;
 
 namespace {
-
-VehicleType aircraft() {
-  VehicleType t;
-  t.name = "aircraft";
-  t.limits = {30.0, 120.0, 0.01};
-  t.length = 17.0;
-  t.width = 17.0;
-  t.height = 4.0;
-  t.radius = 12.1;  // circumradius of the 17 × 17 footprint
-  return t;
-}
 
 // Exact overlap of two oriented rectangles by separating axes (the independent truth).
 bool rectanglesOverlap(const geometry::Pose2& a, const geometry::Pose2& b, double hl, double hw) {
@@ -46,36 +37,9 @@ struct Scene {
   int followers = 0;
 };
 
-// 5–50 followers at random poses (at least `separation` apart), behind or beside the leader,
-// with random headings; the leader straight or turning.
-// n followers placed with `rng`, the leader's curvature K (1/m).
-Scene placeScene(std::mt19937_64& rng, int n, double K) {
-  Scene s;
-  s.followers = n;
-  s.spec.vehicleTypes = {aircraft()};
-  s.spec.leaderType = "aircraft";
-  s.spec.leaderPose = {0.0, 0.0, 0.0};
-  s.spec.controller = std::make_shared<control::ScriptController>(
-      std::vector<control::ScriptSegment>{{1.0, 60.0, K}});
-  // Slots: rows of up to 7, 60 m apart (the paper's spacing), behind the leader.
-  Formation grid{"grid", {}};
-  for (int k = 0; k < s.followers; ++k) grid.slots.push_back({-60.0 * (k / 7 + 1), 60.0 * (k % 7 - 3)});
-  s.spec.formations = {grid};
-  s.spec.schedule = {{0.0, "grid"}};
-  const double separation = 3 * 17.0;
-  const double depth = 200.0 + 25.0 * s.followers, halfWidth = 150.0 + 6.0 * s.followers;
-  std::uniform_real_distribution<double> x(-depth, -60.0), y(-halfWidth, halfWidth), th(-1.3, 1.3);
-  std::vector<Eigen::Vector2d> placed{{0.0, 0.0}};
-  while (static_cast<int>(s.spec.followers.size()) < s.followers) {
-    const Eigen::Vector2d p(x(rng), y(rng));
-    bool ok = true;
-    for (const auto& q : placed) ok = ok && (p - q).norm() >= separation;
-    if (!ok) continue;
-    placed.push_back(p);
-    s.spec.followers.push_back({"aircraft", geometry::Pose2{p.x(), p.y(), th(rng)}});
-  }
-  return s;
-}
+// 5–50 followers at random poses, behind or beside the leader, with random headings; the
+// leader straight or turning (tests/sweep_scene.h).
+Scene placeScene(std::mt19937_64& rng, int n, double K) { return {formations::testing::placeSweepScene(rng, n, K), n}; }
 
 Scene makeScene(std::uint64_t seed, int minFollowers, int maxFollowers) {
   std::mt19937_64 rng(seed);
@@ -83,12 +47,8 @@ Scene makeScene(std::uint64_t seed, int minFollowers, int maxFollowers) {
   return placeScene(rng, n, std::array<double, 3>{0.0, 0.0015, -0.0015}[seed % 3]);
 }
 
-// The scene of tests/benchmarks/bench_plan.cpp's BM_AcquireScene (same generator, seeded with
-// 1000 + n, n fixed).
-Scene benchmarkScene(int n, double K) {
-  std::mt19937_64 rng(1000 + static_cast<std::uint64_t>(n));
-  return placeScene(rng, n, K);
-}
+// The scene of tests/benchmarks/bench_plan.cpp's BM_AcquireScene.
+Scene benchmarkScene(int n, double K) { return {formations::testing::benchmarkSweepScene(n, K), n}; }
 
 struct Outcome {
   int contactSteps = 0;
@@ -268,13 +228,7 @@ TEST(KeptScene, BenchmarkStraight50EndsInFormation) { expectInFormation(1050, be
 TEST(CollisionChecking, CrossingCurvesCollideWithoutCheckingAndNotWithIt) {
   // Two followers mirrored about the leader's line, heading across it: their shortest Hermite
   // curves to the opposite-side slots cross at the same leader distance.
-  Scene s;
-  s.followers = 2;
-  s.spec.vehicleTypes = {aircraft()};
-  s.spec.leaderType = "aircraft";
-  s.spec.leaderPose = {0, 0, 0};
-  s.spec.controller = std::make_shared<control::ScriptController>(
-      std::vector<control::ScriptSegment>{{1.0, 60.0, 0.0}});
+  Scene s{formations::testing::sweepLeader(0.0), 2};
   s.spec.formations = {{"pair", {{-60.0, -60.0}, {-60.0, 60.0}}}};
   s.spec.schedule = {{0.0, "pair"}};
   s.spec.followers = {{"aircraft", geometry::Pose2{-300.0, 120.0, -0.6}},
@@ -302,13 +256,7 @@ TEST(CollisionChecking, BlockedSlotIsReachedThroughAStagingSlot) {
   // behind the formation: every direct curve (both end headings along the column) runs through
   // the slot behind it, so only a two-segment approach (a staging slot in the gaps, then a
   // short entry) gets it in without contact.
-  Scene s;
-  s.followers = 9;
-  s.spec.vehicleTypes = {aircraft()};
-  s.spec.leaderType = "aircraft";
-  s.spec.leaderPose = {0, 0, 0};
-  s.spec.controller = std::make_shared<control::ScriptController>(
-      std::vector<control::ScriptSegment>{{1.0, 60.0, 0.0}});
+  Scene s{formations::testing::sweepLeader(0.0), 9};
   Formation g{"grid", {}};
   for (int k = 0; k < 9; ++k) g.slots.push_back({-60.0 * (k / 3 + 1), 60.0 * (k % 3 - 1)});
   s.spec.formations = {g};
