@@ -32,6 +32,19 @@ bool rectanglesOverlap(const geometry::Pose2& a, const geometry::Pose2& b, doubl
   return true;
 }
 
+// A planning request for follower f of `team`: from its pose at `speed` into its reference slot.
+control::AcquisitionRequest acquisitionRequest(const Team& team, const FollowerState& f, double speed) {
+  control::AcquisitionRequest r;
+  r.follower = f.pose;
+  r.followerSpeed = speed;
+  r.limits = team.vehicleTypes()[f.type].limits;
+  r.p = f.reference.p;
+  r.q = f.reference.q;
+  r.uL = team.leaderControls().u;
+  r.KL = team.leaderControls().K;
+  return r;
+}
+
 struct Scene {
   TeamSpec spec;
   int followers = 0;
@@ -124,15 +137,7 @@ Outcome runScene(const Scene& scene, bool checking, double maxSeconds = 400.0) {
       const auto& f = t.followers()[i];
       if (f.mode == FollowerMode::kStatic) continue;
       const Eigen::Vector2d slot = t.path().pointAt(t.leaderDistance() + f.reference.p, f.reference.q);
-      control::AcquisitionRequest r;
-      r.follower = f.pose;
-      r.followerSpeed = f.controls.u;
-      r.limits = t.vehicleTypes()[f.type].limits;
-      r.p = f.reference.p;
-      r.q = f.reference.q;
-      r.uL = t.leaderControls().u;
-      r.KL = t.leaderControls().K;
-      const auto plan = control::planAcquisition(t.path(), r);
+      const auto plan = control::planAcquisition(t.path(), acquisitionRequest(t, f, f.controls.u));
       std::string why = "no plan";
       if (plan) {
         const auto c = checker.firstConflict(t, i, *plan);
@@ -294,15 +299,7 @@ TEST(CollisionChecking, CheckerFindsEveryOverlapThatBruteForceFinds) {
       for (std::size_t i = 0; i < team.followers().size(); ++i) {
         const auto& f = team.followers()[i];
         if (f.mode != FollowerMode::kAcquiring || team.acquisition(i)) continue;
-        control::AcquisitionRequest r;
-        r.follower = f.pose;
-        r.followerSpeed = std::clamp(f.controls.u, 30.2, 119.7);
-        r.limits = team.vehicleTypes()[f.type].limits;
-        r.p = f.reference.p;
-        r.q = f.reference.q;
-        r.uL = team.leaderControls().u;
-        r.KL = team.leaderControls().K;
-        const auto plan = control::planAcquisition(team.path(), r);
+        const auto plan = control::planAcquisition(team.path(), acquisitionRequest(team, f, std::clamp(f.controls.u, 30.2, 119.7)));
         if (!plan) continue;
         const auto conflict = checker.firstConflict(team, i, *plan);
         // The window the checker covers: the curve, and the slot while others' curves still run.
