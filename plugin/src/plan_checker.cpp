@@ -102,7 +102,6 @@ std::optional<std::pair<int, double>> BulletPlanChecker::check(const Team& team,
 
   const int self = static_cast<int>(follower);
   const int nv = static_cast<int>(team.followers().size()) + 1;  // leader first
-  auto poseOf = [&](int v, double d) { return v == self ? candidate(d) : team.predictPose(v, d); };
   // Cull per window chunk: every vehicle's positions every kCoarse metres of d, boxed over a
   // chunk of kChunk coarse intervals and padded by the distance it can cover between two coarse
   // samples (g·c·kCoarse/2) plus its bounding sphere. Vehicles whose boxes miss the candidate's
@@ -110,24 +109,52 @@ std::optional<std::pair<int, double>> BulletPlanChecker::check(const Team& team,
   constexpr double kCoarse = 10.0;
   constexpr int kChunk = 4;
   const int coarse = std::max(1, static_cast<int>(std::ceil((end - d0) / kCoarse)));
-  work_ += static_cast<std::int64_t>(nv) * (coarse + 1);
-  coarse_.resize(static_cast<std::size_t>(nv) * static_cast<std::size_t>(coarse + 1));
-  for (int v = -1; v + 1 < nv; ++v)
-    for (int k = 0; k <= coarse; ++k)
-      coarse_[static_cast<std::size_t>(v + 1) * static_cast<std::size_t>(coarse + 1) + static_cast<std::size_t>(k)] =
-          poseOf(v, std::min(d0 + k * kCoarse, end)).position();
+  // Grid points, each evaluated only when a chunk needs it. The other vehicles' points at
+  // d0 + k·kCoarse are kept across checks (the checks of a step share d0) for as long as their
+  // Team::predictionStamp is unchanged; the candidate's own and those at the window's end are
+  // this check's alone.
+  if (&team != gridTeam_ || d0 != gridD0_) {
+    gridTeam_ = &team;
+    gridD0_ = d0;
+    for (GridRow& row : grid_) row.stamp = 0;
+  }
+  grid_.resize(static_cast<std::size_t>(nv));
+  selfGrid_.clear();
+  auto gridPoint = [&](int v, int k) -> const Eigen::Vector2d& {
+    const std::size_t kk = static_cast<std::size_t>(k);
+    if (v == self) {
+      for (std::size_t m = selfGrid_.size(); m <= kk; ++m) {
+        selfGrid_.push_back(candidate(std::min(d0 + static_cast<double>(m) * kCoarse, end)).position());
+        ++work_;
+      }
+      return selfGrid_[kk];
+    }
+    if (!(d0 + k * kCoarse < end)) {
+      ++work_;
+      endPoint_ = team.predictPose(v, end).position();
+      return endPoint_;
+    }
+    GridRow& row = grid_[static_cast<std::size_t>(v + 1)];
+    const std::uint64_t stamp = team.predictionStamp(v);
+    if (row.stamp != stamp) {
+      row.stamp = stamp;
+      row.points.clear();
+    }
+    for (std::size_t m = row.points.size(); m <= kk; ++m) {
+      row.points.push_back(team.predictPose(v, d0 + static_cast<double>(m) * kCoarse).position());
+      ++work_;
+    }
+    return row.points[kk];
+  };
   auto chunkBox = [&](int v, int c, Eigen::Vector2d& lo, Eigen::Vector2d& hi) {
     lo.setConstant(std::numeric_limits<double>::infinity());
     hi = -lo;
-    const std::size_t row = static_cast<std::size_t>(v + 1) * static_cast<std::size_t>(coarse + 1);
     for (int k = c * kChunk; k <= std::min((c + 1) * kChunk, coarse); ++k) {
-      lo = lo.cwiseMin(coarse_[row + static_cast<std::size_t>(k)]);
-      hi = hi.cwiseMax(coarse_[row + static_cast<std::size_t>(k)]);
+      const Eigen::Vector2d& x = gridPoint(v, k);
+      lo = lo.cwiseMin(x);
+      hi = hi.cwiseMax(x);
     }
-    btVector3 center;
-    btScalar r;
-    objects_[static_cast<std::size_t>(v + 1)]->getCollisionShape()->getBoundingSphere(center, r);
-    const double pad = 0.5 * g * corner_ * kCoarse + r;
+    const double pad = 0.5 * g * corner_ * kCoarse + radius_[static_cast<std::size_t>(v + 1)];
     lo.array() -= pad;
     hi.array() += pad;
   };

@@ -332,3 +332,61 @@ TEST(CollisionChecking, CheckerFindsEveryOverlapThatBruteForceFinds) {
   std::printf("checker vs brute force: %d overlapping candidates (all found), %d free (%d reported, inflation)\n",
               overlapping, free, conservative);
 }
+
+TEST(CollisionChecking, KeptGridPointsNeverGoStale) {
+  // The checker keeps the other vehicles' cull-grid points across checks for as long as their
+  // Team::predictionStamp is unchanged. Its answers must be those of a new checker, which keeps
+  // nothing: after the team's own planning in a step, and right after a disturbance moved a
+  // vehicle within the step (a waiting follower put onto the candidate's start: a conflict with
+  // it from the first sample, where its old points lie far away).
+  int compared = 0, moved = 0;
+  for (std::uint64_t seed : {3u, 7u}) {
+    const Scene scene = makeScene(seed, 20, 30);
+    Team team(scene.spec);
+    bullet::BulletPlanChecker checker(team);
+    team.setPlanChecker(&checker);
+    auto sameAsFresh = [&](std::size_t i, const control::AcquisitionPlan& plan) {
+      bullet::BulletPlanChecker fresh(team);
+      const auto kept = checker.firstConflict(team, i, plan);
+      const auto none = fresh.firstConflict(team, i, plan);
+      EXPECT_EQ(kept.has_value(), none.has_value()) << "seed " << seed << " follower " << i;
+      if (kept && none) {
+        EXPECT_EQ(kept->first, none->first);
+        EXPECT_EQ(kept->second, none->second);
+      }
+      ++compared;
+      return none;
+    };
+    for (int k = 1; k <= 2 * 180; ++k) {
+      team.step(1.0 / 60.0);
+      if (k % 180 != 0) continue;
+      for (std::size_t i = 0; i < team.followers().size(); ++i) {
+        const auto& f = team.followers()[i];
+        if (f.mode != FollowerMode::kAcquiring || team.acquisition(i)) continue;
+        const auto plan = control::planAcquisition(team.path(), acquisitionRequest(team, f, std::clamp(f.controls.u, 30.2, 119.7)));
+        if (!plan) continue;
+        sameAsFresh(i, *plan);
+        // The waiting follower farthest from this one, moved onto its start.
+        std::size_t far = i;
+        double farthest = 0.0;
+        for (std::size_t j = 0; j < team.followers().size(); ++j) {
+          const auto& o = team.followers()[j];
+          const double dist = (o.pose.position() - f.pose.position()).norm();
+          if (j != i && o.mode == FollowerMode::kAcquiring && !team.acquisition(j) && dist > farthest) {
+            far = j;
+            farthest = dist;
+          }
+        }
+        if (far == i || farthest < 500.0) continue;
+        const Eigen::Vector2d shift = f.pose.position() - team.followers()[far].pose.position();
+        team.disturb(far, shift.x(), shift.y(), 0.0);
+        const auto conflict = sameAsFresh(i, *plan);
+        if (conflict && conflict->first == static_cast<int>(far) && conflict->second == plan->d0) ++moved;
+      }
+    }
+  }
+  EXPECT_GT(compared, 10);
+  EXPECT_GT(moved, 0) << "no disturbance reached a check: the test proves nothing";
+  std::printf("kept grid points vs a new checker: %d checks compared, %d right after a vehicle was moved\n", compared,
+              moved);
+}

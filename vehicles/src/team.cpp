@@ -1107,6 +1107,7 @@ void Team::chooseFallback(std::size_t i) noexcept {
   // While it waits, a follower drives a constant motion that the checker found free of the
   // others' predicted motion over the next few seconds: the waiting motion itself, else the
   // first of a few simple manoeuvres, else the one whose first conflict comes latest.
+  touch(i);  // its prediction changes below; its own checks never read it
   Internal& in = internal_[i];
   const bool held = in.holdFallback;
   in.holdFallback = false;
@@ -1253,6 +1254,7 @@ void Team::disturb(std::size_t i, double dx, double dy, double dtheta) noexcept 
   Internal& in = internal_[i];
   in.exact = false;
   allExact_ = false;
+  touch(i);
   if (in.acquiring) {
     // A curve or a held staging slot starts from where the follower was: plan again from here.
     in.planned = false;
@@ -1264,6 +1266,8 @@ void Team::disturb(std::size_t i, double dx, double dy, double dtheta) noexcept 
 }
 
 Team::PlanResult Team::tryPlan(std::size_t i, bool replan) noexcept {
+  // Its prediction may change below; its own checks never read it (it is their candidate).
+  touch(i);
   Internal& in = internal_[i];
   FollowerState& f = followers_[i];
   const double d = path_.endS();
@@ -1420,6 +1424,7 @@ void Team::updateAcquisitions() noexcept {
         in.episodeReported = false;
         in.waited = 0;
         f.mode = FollowerMode::kAcquiring;
+        touch(i);
       }
     }
     if (in.acquiring) acquiringOrder_.push_back(i);
@@ -1506,6 +1511,7 @@ void Team::step(double dt) noexcept {
   updateSchedule(dt);
   stepChecks_ = 0;
   stepWork_ = 0;
+  newGeneration();  // the switch schedule and the last advance changed predictions
   updateAcquisitions();
 
   control::LeaderState st;
@@ -1523,6 +1529,7 @@ void Team::step(double dt) noexcept {
   }
   const Controls c = clampLeader(req, dt);
   leaderControls_ = c;
+  newGeneration();  // predictions extrapolate the leader's controls
   for (std::size_t i : acquiringOrder_) {
     Internal& in = internal_[i];
     if (!in.speedMismatch) continue;
@@ -1548,6 +1555,7 @@ void Team::step(double dt) noexcept {
     report(EventKind::kSwitchEnded, -1, path_.endS(), 0.0);
   }
   path_.trimBefore(path_.endS() + minP_ - spec_.historyMargin);
+  newGeneration();  // everything moved
 }
 
 }  // namespace formations

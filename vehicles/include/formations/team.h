@@ -8,6 +8,7 @@
 #include <formations/events.h>
 #include <formations/geometry/leader_path.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <limits>
@@ -215,6 +216,12 @@ class Team {
   /// assuming the leader keeps its current controls: static followers hold their slots, switching
   /// ones follow their profile, acquiring ones their committed curve, others keep their controls.
   geometry::Pose2 predictPose(int v, double d) const noexcept;
+  /// A stamp of what predictPose(v, ·) depends on: it changes whenever that prediction may have
+  /// changed (a step, a committed curve, a new waiting motion, a disturbance), so that a checker
+  /// may keep predicted poses while it is unchanged. Never 0.
+  std::uint64_t predictionStamp(int v) const noexcept {
+    return v < 0 ? generation_ : std::max(generation_, internal_[static_cast<std::size_t>(v)].stamp);
+  }
   /// Pose of the point at leader arc length s (m) and offset q (m), heading along the path:
   /// on the recorded path where s <= leaderDistance(), on the arc of the leader's current
   /// controls beyond it.
@@ -312,6 +319,7 @@ class Team {
     double safeUntil = 0.0;         // leader distance (m) up to which its checked fallback motion is free
     control::Controls fallback;
     control::AcquisitionPlan plan;
+    std::uint64_t stamp = 0;        // predictionStamp: set by touch() when its own prediction changes
   };
   struct Lock {
     bool active = false;
@@ -325,6 +333,10 @@ class Team {
   };
 
   void report(EventKind kind, int follower, double a = 0.0, double b = 0.0) noexcept;
+  /// Marks follower i's prediction as changed (predictionStamp).
+  void touch(std::size_t i) noexcept { internal_[i].stamp = ++stampClock_; }
+  /// Marks every prediction as changed (predictionStamp).
+  void newGeneration() noexcept { generation_ = ++stampClock_; }
   /// Followers of a range of the advance, counted as it goes.
   struct AdvanceCounts {
     std::size_t nonStatic = 0;  ///< left acquiring or switching
@@ -464,6 +476,8 @@ class Team {
   std::vector<StaticPiece> rowPieces_;      ///< this step's pieces of every row
   std::vector<LimitBounds> typeBounds_;     ///< limitBounds() per vehicle type
   bool allExact_ = false;                   ///< after the last advance every follower was exact, none acquiring
+  std::uint64_t stampClock_ = 1;            ///< last stamp handed out (predictionStamp)
+  std::uint64_t generation_ = 1;            ///< stamp of the last change to every prediction
 };
 
 }  // namespace formations

@@ -37,7 +37,9 @@ namespace formations::bullet {
 /// coarse samples plus its bounding sphere, and compared with the candidate's box in that chunk;
 /// vehicles whose boxes do not meet are parked far away for the chunk, and chunks with nobody
 /// near are not sampled at all, so the per-sample work (Bullet's broadphase and narrowphase) is
-/// only for the vehicles that can be near at that part of the window. Within a chunk, samples
+/// only for the vehicles that can be near at that part of the window. The other vehicles' grid
+/// positions are kept from check to check (a step's checks share the window's start) until
+/// Team::predictionStamp says that vehicle's prediction changed. Within a chunk, samples
 /// where the inflated boxes' bounding spheres are apart by G skip the next G/(2g) metres of d
 /// (conservative advancement: no centre moves faster than g), so Bullet is asked only where
 /// two bodies can touch.
@@ -85,7 +87,15 @@ class BulletPlanChecker final : public PlanChecker {
   double corner_ = 1.0;     // c = max(1 + r·K_max)
   double lastStep_ = 0.0;
   std::vector<int> near_;
-  std::vector<Eigen::Vector2d> coarse_;  // scratch: every vehicle's positions on the cull grid
+  struct GridRow {
+    std::uint64_t stamp = 0;              // Team::predictionStamp the points are valid for (0: none)
+    std::vector<Eigen::Vector2d> points;  // positions at gridD0_ + k·kCoarse, k = 0, 1, ...
+  };
+  std::vector<GridRow> grid_;             // per vehicle (leader first): its points on the cull grid
+  const Team* gridTeam_ = nullptr;        // the team and window start grid_ holds points for
+  double gridD0_ = 0.0;
+  std::vector<Eigen::Vector2d> selfGrid_; // scratch: the candidate's points on the cull grid
+  Eigen::Vector2d endPoint_;              // scratch: a vehicle's position at the window's end
   std::vector<geometry::Pose2> nearPoses_;  // scratch: poses of the near vehicles at a sample
   std::vector<double> radius_;           // bounding-sphere radius of every inflated box, m
   std::int64_t culled_ = 0;
