@@ -27,6 +27,20 @@ struct AnyPenetration : btCollisionWorld::ContactResultCallback {
 // and narrowphase), in pose evaluations: a rough calibration of work() on this machine.
 constexpr std::int64_t kContactWork = 4;
 
+// The largest gap between two rectangles (half extents hx, hy about their centres, x axes
+// along ta and tb, centre of b at `between` from a's) along their four edge normals: a lower
+// bound on their distance, as every projection onto an axis is 1-Lipschitz; <= 0 if they meet.
+double separatingGap(const Eigen::Vector2d& between, const Eigen::Vector2d& ta, const Footprint& a,
+                     const Eigen::Vector2d& tb, const Footprint& b) {
+  const Eigen::Vector2d na(-ta.y(), ta.x()), nb(-tb.y(), tb.x());
+  auto gapAlong = [&](const Eigen::Vector2d& axis) {
+    const double ea = a.hx * std::abs(ta.dot(axis)) + a.hy * std::abs(na.dot(axis));
+    const double eb = b.hx * std::abs(tb.dot(axis)) + b.hy * std::abs(nb.dot(axis));
+    return std::abs(between.dot(axis)) - ea - eb;
+  };
+  return std::max(std::max(gapAlong(ta), gapAlong(na)), std::max(gapAlong(tb), gapAlong(nb)));
+}
+
 btTransform transformOf(const geometry::Pose2& p) {
   btTransform t;
   t.setIdentity();
@@ -64,6 +78,8 @@ BulletPlanChecker::BulletPlanChecker(const Team& team, double clearance, double 
     btScalar r;
     shape->getBoundingSphere(center, r);
     radius_.push_back(r);
+    const Footprint fp{0.5 * vt.length + grow, 0.5 * vt.width + grow};
+    footprint_.push_back({fp.hx, fp.hy, 1.0 + std::hypot(fp.hx, fp.hy) * vt.limits.K_max});
     shapes_.push_back(std::move(shape));
     objects_.push_back(std::move(obj));
   }
@@ -203,19 +219,29 @@ std::optional<std::pair<int, double>> BulletPlanChecker::check(const Team& team,
     if (near.empty()) continue;
     ++samples_;
     work_ += static_cast<std::int64_t>(near.size()) + 1;
-    // Conservative advancement: while the bounding spheres of the inflated boxes are apart by
-    // a gap G, no two bodies can overlap before d + G/(2g) (each centre moves at most g per
-    // metre of d), so those samples need no query; never past this chunk (new vehicles may be
-    // near in the next).
+    // Conservative advancement: two bodies cannot overlap for the next `clear` metres of d,
+    // the larger of two bounds: the bounding spheres of the inflated boxes apart by G, whose
+    // centres move at most g per metre of d (G/2g); and the footprints apart by at least F
+    // along one of their edge normals (a separating axis), whose points move at most g·c_i
+    // (c_i = 1 + ρ_i·K_max,i for a point ρ_i from the centre), F/(g·(c_a + c_b)). Those samples
+    // need no query; never past this chunk (new vehicles may be near in the next).
     const geometry::Pose2 selfPose = candidate(d);
-    double gap = std::numeric_limits<double>::infinity();
+    const Footprint& selfFp = footprint_[follower + 1];
+    const Eigen::Vector2d selfT(std::cos(selfPose.theta), std::sin(selfPose.theta));
+    double clear = std::numeric_limits<double>::infinity();
     for (std::size_t m = 0; m < near.size(); ++m) {
       nearPoses_[m] = team.predictPose(near[m], d);
-      const double sum = radius_[follower + 1] + radius_[static_cast<std::size_t>(near[m] + 1)];
-      gap = std::min(gap, (nearPoses_[m].position() - selfPose.position()).norm() - sum);
+      const std::size_t o = static_cast<std::size_t>(near[m] + 1);
+      const Eigen::Vector2d between = nearPoses_[m].position() - selfPose.position();
+      const double bySpheres = (between.norm() - (radius_[follower + 1] + radius_[o])) / (2.0 * g);
+      if (bySpheres >= clear) continue;  // this pair cannot lower `clear`
+      const Footprint& fp = footprint_[o];
+      const Eigen::Vector2d t(std::cos(nearPoses_[m].theta), std::sin(nearPoses_[m].theta));
+      const double byAxes = separatingGap(between, selfT, selfFp, t, fp) / (g * (selfFp.rate + fp.rate));
+      clear = std::min(clear, std::max(bySpheres, byAxes));
     }
-    if (gap > 0.0) {
-      const int skip = static_cast<int>(std::floor(gap / (2.0 * g * step)));
+    if (clear > 0.0) {
+      const int skip = static_cast<int>(std::floor(clear / step));
       const double chunkEnd = d0 + (chunk + 1) * chunkLength;
       const int lastInChunk = static_cast<int>(std::ceil((chunkEnd - d0) / step)) - 1;
       k = std::max(k, std::min(k + skip, lastInChunk));

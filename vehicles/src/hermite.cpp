@@ -63,7 +63,11 @@ struct Candidate {
   bool ok = false;
 };
 
-Candidate evaluate(const geometry::LeaderPath& path, const AcquisitionRequest& r, double length, int samples) {
+// The curve of Δd = `length` into the request's slot, checked at τ = k/samples (k = 0..samples).
+// `failTau`: the τ where the last check failed, tried first (curves of nearby Δd mostly fail at
+// the same τ), and updated on a failure; the result does not depend on it.
+Candidate evaluate(const geometry::LeaderPath& path, const AcquisitionRequest& r, double length, int samples,
+                   double& failTau) {
   Candidate c;
   AcquisitionPlan& plan = c.plan;
   const double d0 = path.endS();
@@ -84,12 +88,21 @@ Candidate evaluate(const geometry::LeaderPath& path, const AcquisitionRequest& r
 
   const double kLim = r.limits.K_max * (1.0 - kAcquisitionMargin);
   double hMin = std::numeric_limits<double>::infinity(), hMax = 0.0;
-  for (int k = 0; k <= samples; ++k) {
-    const auto u = hermiteControls(1.0, plan.curve, length, static_cast<double>(k) / samples);
-    if (!u || std::abs(u->K) > kLim) return c;
+  auto admits = [&](int k) {
+    const double tau = static_cast<double>(k) / samples;
+    const auto u = hermiteControls(1.0, plan.curve, length, tau);
+    if (!u || std::abs(u->K) > kLim) {
+      failTau = tau;
+      return false;
+    }
     hMin = std::min(hMin, u->u);
     hMax = std::max(hMax, u->u);
-  }
+    return true;
+  };
+  const int first = std::clamp(static_cast<int>(std::lround(failTau * samples)), 0, samples);
+  if (!admits(first)) return c;
+  for (int k = 0; k <= samples; ++k)
+    if (k != first && !admits(k)) return c;
   plan.hMin = hMin;
   plan.hMax = hMax;
   // The current leader speed must keep the follower inside its speed limits all along.
@@ -105,16 +118,16 @@ std::optional<AcquisitionPlan> planAcquisition(const geometry::LeaderPath& path,
   if (!(r.uL > 0.0) || !(r.minLength > 0.0)) return std::nullopt;
   constexpr int kCoarse = 32, kFine = 256;
   constexpr double kGrowth = 1.1;
-  double prev = 0.0;
+  double prev = 0.0, failTau = 0.0;
   for (double length = r.minLength; length <= r.maxLength; prev = length, length *= kGrowth) {
-    if (!evaluate(path, r, length, kCoarse).ok) continue;
-    Candidate best = evaluate(path, r, length, kFine);
+    if (!evaluate(path, r, length, kCoarse, failTau).ok) continue;
+    Candidate best = evaluate(path, r, length, kFine, failTau);
     if (!best.ok) continue;
     // Bisect towards the shortest feasible Δd between the last failure and this success.
     double lo = prev > 0.0 ? prev : length / kGrowth, hi = length;
     for (int it = 0; it < 12; ++it) {
       const double mid = 0.5 * (lo + hi);
-      Candidate c = evaluate(path, r, mid, kFine);
+      Candidate c = evaluate(path, r, mid, kFine, failTau);
       if (c.ok) {
         hi = mid;
         best = c;

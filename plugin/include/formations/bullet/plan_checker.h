@@ -43,6 +43,12 @@ namespace formations::bullet {
 /// where the inflated boxes' bounding spheres are apart by G skip the next G/(2g) metres of d
 /// (conservative advancement: no centre moves faster than g), so Bullet is asked only where
 /// two bodies can touch.
+/// A vehicle's inflated box seen from above, as the checker's conservative advancement uses it.
+struct Footprint {
+  double hx = 0.0, hy = 0.0;  ///< half extents along and across the heading, m
+  double rate = 1.0;          ///< 1 + (corner distance)·K_max: its points' speed per unit speed of its centre
+};
+
 class BulletPlanChecker final : public PlanChecker {
  public:
   /// Builds the checker's collision world for `team`'s vehicles. `clearance` (m) is added to
@@ -98,6 +104,7 @@ class BulletPlanChecker final : public PlanChecker {
   Eigen::Vector2d endPoint_;              // scratch: a vehicle's position at the window's end
   std::vector<geometry::Pose2> nearPoses_;  // scratch: poses of the near vehicles at a sample
   std::vector<double> radius_;           // bounding-sphere radius of every inflated box, m
+  std::vector<Footprint> footprint_;     // every inflated box seen from above
   std::int64_t culled_ = 0;
   bool enabled_ = true;
   std::int64_t checks_ = 0;
