@@ -230,6 +230,16 @@ INSTANTIATE_TEST_SUITE_P(Kept, KeptRegression, ::testing::ValuesIn(kRegressionSe
 // with it for ever (every curve into its slot and every staging slot near it blocked).
 TEST(KeptScene, BenchmarkStraight50EndsInFormation) { expectInFormation(1050, benchmarkScene(50, 0.0)); }
 
+// Followers packed side by side in a block, as on a parking apron: the first to plan sits inside
+// the block, where every curve out meets a neighbour that is still waiting.
+TEST(KeptScene, PackedBlockEndsInFormation) {
+  for (int n : {14, 35, 50})
+    for (double K : {0.0, 0.0015}) {
+      SCOPED_TRACE("packed block of " + std::to_string(n) + ", K = " + std::to_string(K));
+      expectInFormation(2000 + n, Scene{formations::testing::packedSweepScene(n, K), n});
+    }
+}
+
 TEST(CollisionChecking, CrossingCurvesCollideWithoutCheckingAndNotWithIt) {
   // Two followers mirrored about the leader's line, heading across it: their shortest Hermite
   // curves to the opposite-side slots cross at the same leader distance.
