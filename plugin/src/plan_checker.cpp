@@ -136,6 +136,16 @@ std::optional<std::pair<int, double>> BulletPlanChecker::check(const Team& team,
   }
   grid_.resize(static_cast<std::size_t>(nv));
   selfGrid_.clear();
+  auto rowOf = [&](int v) -> GridRow& {
+    GridRow& row = grid_[static_cast<std::size_t>(v + 1)];
+    const std::uint64_t stamp = team.predictionStamp(v);
+    if (row.stamp != stamp) {
+      row.stamp = stamp;
+      row.points.clear();
+      row.boxes.clear();
+    }
+    return row;
+  };
   auto gridPoint = [&](int v, int k) -> const Eigen::Vector2d& {
     const std::size_t kk = static_cast<std::size_t>(k);
     if (v == self) {
@@ -150,25 +160,35 @@ std::optional<std::pair<int, double>> BulletPlanChecker::check(const Team& team,
       endPoint_ = team.predictPose(v, end).position();
       return endPoint_;
     }
-    GridRow& row = grid_[static_cast<std::size_t>(v + 1)];
-    const std::uint64_t stamp = team.predictionStamp(v);
-    if (row.stamp != stamp) {
-      row.stamp = stamp;
-      row.points.clear();
-    }
+    GridRow& row = rowOf(v);
     for (std::size_t m = row.points.size(); m <= kk; ++m) {
       row.points.push_back(team.predictPose(v, d0 + static_cast<double>(m) * kCoarse).position());
       ++work_;
     }
     return row.points[kk];
   };
-  auto chunkBox = [&](int v, int c, Eigen::Vector2d& lo, Eigen::Vector2d& hi) {
+  auto pointsBox = [&](int v, int c, Eigen::Vector2d& lo, Eigen::Vector2d& hi) {
     lo.setConstant(std::numeric_limits<double>::infinity());
     hi = -lo;
     for (int k = c * kChunk; k <= std::min((c + 1) * kChunk, coarse); ++k) {
       const Eigen::Vector2d& x = gridPoint(v, k);
       lo = lo.cwiseMin(x);
       hi = hi.cwiseMax(x);
+    }
+  };
+  auto chunkBox = [&](int v, int c, Eigen::Vector2d& lo, Eigen::Vector2d& hi) {
+    // Another vehicle's box over a whole chunk inside the window is kept with its points.
+    const int last = (c + 1) * kChunk;
+    if (v == self || last > coarse || !(d0 + last * kCoarse < end)) {
+      pointsBox(v, c, lo, hi);
+    } else {
+      GridRow& row = rowOf(v);
+      while (static_cast<int>(row.boxes.size()) <= c) {
+        pointsBox(v, static_cast<int>(row.boxes.size()), lo, hi);
+        row.boxes.push_back({lo, hi});
+      }
+      lo = row.boxes[static_cast<std::size_t>(c)][0];
+      hi = row.boxes[static_cast<std::size_t>(c)][1];
     }
     const double pad = 0.5 * g * corner_ * kCoarse + radius_[static_cast<std::size_t>(v + 1)];
     lo.array() -= pad;

@@ -3,6 +3,7 @@
 /// Collision checking of acquisition curves with Bullet's collision world.
 #include <formations/team.h>
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -96,6 +97,7 @@ class BulletPlanChecker final : public PlanChecker {
   struct GridRow {
     std::uint64_t stamp = 0;              // Team::predictionStamp the points are valid for (0: none)
     std::vector<Eigen::Vector2d> points;  // positions at gridD0_ + k·kCoarse, k = 0, 1, ...
+    std::vector<std::array<Eigen::Vector2d, 2>> boxes;  // lower and upper corner over chunk 0, 1, ... (unpadded)
   };
   std::vector<GridRow> grid_;             // per vehicle (leader first): its points on the cull grid
   const Team* gridTeam_ = nullptr;        // the team and window start grid_ holds points for
