@@ -110,13 +110,14 @@ void BM_AcquirePlan(benchmark::State& state, Start start, bool checked) {
   state.counters["worst_step_checks"] = worstChecks;  // checker queries in the slowest step
   state.counters["max_step_checks"] = maxChecks;      // most checker queries in any step
 }
-// One whole scene per iteration (at most 400 s simulated), checked. per_plan: time of all steps
+// One whole scene per iteration (at most 400 s simulated), checked. swaps: slot trades
+// (kSlotsSwapped) per run. per_plan: time of all steps
 // (planning, checks, fallbacks and the motion itself) per committed curve; in_formation: the
 // fraction of followers static at the end; worst_step_ms: the slowest step.
-void BM_AcquireScene(benchmark::State& state, double K) {
+void BM_AcquireScene(benchmark::State& state, TeamSpec (*scene)(int n)) {
   const int n = static_cast<int>(state.range(0));
-  const TeamSpec spec = formations::testing::benchmarkSweepScene(n, K);  // the sweep's scene (tests/sweep_scene.h)
-  std::int64_t plans = 0, checks = 0, steps = 0, inFormation = 0, conflicts = 0, resolved = 0, maxWork = 0;
+  const TeamSpec spec = scene(n);
+  std::int64_t plans = 0, checks = 0, steps = 0, inFormation = 0, conflicts = 0, resolved = 0, swaps = 0, maxWork = 0;
   int worstChecks = 0, worstCpuChecks = 0, maxChecks = 0;
   double worst = 0.0, worstCpu = 0.0;
   for (auto _ : state) {
@@ -152,6 +153,7 @@ void BM_AcquireScene(benchmark::State& state, double K) {
     checks += checker->checks();
     conflicts += team->eventTotal(EventKind::kAcquireConflict);
     resolved += team->eventTotal(EventKind::kConflictResolved);
+    swaps += team->eventTotal(EventKind::kSlotsSwapped);
     for (const auto& f : team->followers()) inFormation += f.mode == FollowerMode::kStatic;
     team.reset();
     checker.reset();
@@ -165,6 +167,7 @@ void BM_AcquireScene(benchmark::State& state, double K) {
   state.counters["in_formation"] = static_cast<double>(inFormation) / (runs * n);
   state.counters["conflicts"] = static_cast<double>(conflicts) / runs;
   state.counters["resolved"] = static_cast<double>(resolved) / runs;
+  state.counters["swaps"] = static_cast<double>(swaps) / runs;
   state.counters["worst_step_ms"] = 1e3 * worst;
   state.counters["worst_step_checks"] = worstChecks;  // checker queries in the slowest step (wall clock)
   state.counters["worst_cpu_step_ms"] = 1e3 * worstCpu;  // this thread's CPU time: less sensitive to load
@@ -173,8 +176,14 @@ void BM_AcquireScene(benchmark::State& state, double K) {
   state.counters["max_step_work"] = static_cast<double>(maxWork);
   state.counters["mean_step_ms"] = Counter(static_cast<double>(steps), Counter::kIsRate | Counter::kInvert);
 }
-BENCHMARK_CAPTURE(BM_AcquireScene, straight, 0.0)->Arg(kPlanFollowers)->Iterations(1)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_AcquireScene, turning, 0.0015)->Arg(kPlanFollowers)->Iterations(1)->Unit(benchmark::kMillisecond);
+// The sweep's scene (tests/sweep_scene.h), leader straight or turning; and BM_AcquirePlan's
+// packed block of cars run to the end.
+TeamSpec sweepStraight(int n) { return formations::testing::benchmarkSweepScene(n, 0.0); }
+TeamSpec sweepTurning(int n) { return formations::testing::benchmarkSweepScene(n, 0.0015); }
+TeamSpec packedCars(int n) { return acquisitionSpec(n, Start::kPacked); }
+BENCHMARK_CAPTURE(BM_AcquireScene, straight, sweepStraight)->Arg(kPlanFollowers)->Iterations(1)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_AcquireScene, turning, sweepTurning)->Arg(kPlanFollowers)->Iterations(1)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_AcquireScene, packed_cars, packedCars)->Arg(kPlanFollowers)->Iterations(1)->Unit(benchmark::kMillisecond);
 
 BENCHMARK_CAPTURE(BM_AcquirePlan, spread_checked, Start::kSpread, true)->Arg(kPlanFollowers)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_AcquirePlan, spread_unchecked, Start::kSpread, false)->Arg(kPlanFollowers)->Unit(benchmark::kMillisecond);

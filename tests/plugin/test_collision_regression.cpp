@@ -11,6 +11,7 @@
 
 #include <array>
 #include <cstdlib>
+#include <functional>
 #include <limits>
 #include <ostream>
 #include <random>
@@ -76,7 +77,8 @@ struct Outcome {
   double seconds = 0.0;
 };
 
-Outcome runScene(const Scene& scene, bool checking, double maxSeconds = 400.0) {
+Outcome runScene(const Scene& scene, bool checking, double maxSeconds = 400.0,
+                 const std::function<void(const Event&)>& onEvent = {}) {
   btDefaultCollisionConfiguration config;
   btCollisionDispatcher dispatcher(&config);
   btDbvtBroadphase broadphase;
@@ -110,6 +112,7 @@ Outcome runScene(const Scene& scene, bool checking, double maxSeconds = 400.0) {
       ++o.contactSteps;
     }
     for (const Event& e : t.events()) {
+      if (onEvent) onEvent(e);
       if (e.kind == EventKind::kAcquireCompleted) o.maxCompletionErr = std::max(o.maxCompletionErr, e.value[0]);
       if (e.kind == EventKind::kAcquireStarted || e.kind == EventKind::kAcquireReplanned) {
         ++o.plans;
@@ -288,6 +291,31 @@ TEST(CollisionChecking, BlockedSlotIsReachedThroughAStagingSlot) {
   EXPECT_GE(o.plans, 2);  // the staging segment and the entry
   std::printf("blocked slot: %lld plans, %lld resolved by staging, in formation after %.1f s\n",
               static_cast<long long>(o.plans), static_cast<long long>(o.staged), o.seconds);
+}
+
+TEST(CollisionChecking, EnclosedSlotIsReachedBySwappingWithANeighbour) {
+  // Two dense rows of five slots (22 m apart across for 17 m aircraft, 24 m between the rows),
+  // every slot held but the middle of the front row, whose follower starts far out to the side.
+  // Every way into that slot passes a neighbour (the staging gaps are too narrow), so only
+  // trading slots along the row gets it in: the neighbour between moves one slot inwards, the
+  // newcomer takes the slot it left, and so on to the open end of the row.
+  Scene s{formations::testing::sweepLeader(0.0), 10};
+  Formation rows{"rows", {}};
+  for (int k = 0; k < 10; ++k) rows.slots.push_back({-40.0 - 24.0 * (k / 5), 22.0 * (k % 5 - 2)});
+  s.spec.formations = {rows};
+  s.spec.schedule = {{0.0, "rows"}};
+  for (int k = 0; k < 10; ++k) s.spec.followers.push_back({"aircraft", std::nullopt});
+  s.spec.followers[2].pose = geometry::Pose2{-40.0, 300.0, 0.0};  // slot 2: p = −40, q = 0
+  int swaps = 0;
+  const Outcome o = runScene(s, true, 300.0, [&](const Event& e) { swaps += e.kind == EventKind::kSlotsSwapped; });
+  EXPECT_EQ(o.contactSteps, 0);
+  EXPECT_EQ(o.bruteOverlaps, 0);
+  EXPECT_EQ(o.violations, 0);
+  EXPECT_EQ(o.inSlot, 10);
+  EXPECT_LE(o.maxCompletionErr, 1e-2);
+  EXPECT_GE(swaps, 1) << "the slot was expected to be reachable only by a swap";
+  std::printf("enclosed slot: %d swaps, %lld plans, in formation after %.1f s\n", swaps,
+              static_cast<long long>(o.plans), o.seconds);
 }
 
 TEST(CollisionChecking, CheckerFindsEveryOverlapThatBruteForceFinds) {

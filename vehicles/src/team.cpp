@@ -23,6 +23,8 @@ constexpr double kLimitSlack = 1e-9;  // relative, for rounding in limit checks
 constexpr double kPlanMargin = 1e-6;  // relative, switch plans keep this far inside the limits
 constexpr int kRetrySteps = 30;       // steps between acquisition planning attempts after a failure
 constexpr int kMaxWaitSteps = 1200;   // longest a follower waits for earlier ones before planning anyway
+constexpr int kSwapSteps = 600;      // steps of failed curve searches after which a follower may trade slots with a static neighbour
+constexpr double kSwapReach = 1.75;  // slots at most this many times the nearest-slot distance from a follower's own are its neighbours for swapSlots
 constexpr int kTrappedSteps = 3600;   // steps waiting for a curve after which a follower drifts back out of a gap
 constexpr double kCompletionTolerance = 5e-3;  // m: a curve that ends farther from its slot is followed by another
 constexpr int kPlanBudget = 6;  // first-plan attempts (tryPlan) per step; the rest wait a step while their motion is safe
@@ -110,6 +112,7 @@ const char* toString(EventKind kind) noexcept {
     case EventKind::kReacquire: return "reacquire";
     case EventKind::kAcquireMissed: return "acquire_missed";
     case EventKind::kInvalidStep: return "invalid_step";
+    case EventKind::kSlotsSwapped: return "slots_swapped";
     case EventKind::kCount: break;
   }
   return "unknown";
@@ -1402,6 +1405,70 @@ Team::PlanResult Team::tryPlan(std::size_t i, bool replan) noexcept {
   return PlanResult::kPlanned;
 }
 
+void Team::swapSlots(std::size_t i) noexcept {
+  // Follower i has searched for a conflict-free curve into its slot for kSwapSteps and found
+  // none: typically it is outside a dense formation, beside or behind a row whose slots are
+  // held, and every way in passes a neighbour. It takes instead the slot of a static neighbour
+  // of its type next to its own in its row or column (at most kSwapReach slot spacings away) that is nearer to it, and that
+  // neighbour moves one slot over into the freed slot: first holding its old slot as a staging
+  // slot (static, Eq. 9), then by an ordinary checked curve. i's target comes one slot nearer;
+  // repeated, it works outwards until a curve is free.
+  Internal& in = internal_[i];
+  in.swapMark = in.waited;
+  if (switchRunning_) return;
+  FollowerState& f = followers_[i];
+  if (in.neighbour < 0.0) waitingControls(i);  // caches the slot spacing
+  const double d = path_.endS();
+  const Eigen::Vector2d mine = slotPose(d + in.slot.p, in.slot.q).position();
+  const double own = (mine - f.pose.position()).norm();
+  std::size_t best = i;
+  double bestDistance = own - 0.5 * in.neighbour;  // a real step nearer, not a tie
+  for (std::size_t j = 0; j < followers_.size(); ++j) {
+    const Internal& o = internal_[j];
+    if (j == i || o.acquiring || o.sw.active || followers_[j].type != f.type) continue;
+    // Only along a row or a column: a diagonal move would cross the lanes of two other slots.
+    if (o.slot.p != in.slot.p && o.slot.q != in.slot.q) continue;
+    if (std::hypot(o.slot.p - in.slot.p, o.slot.q - in.slot.q) > kSwapReach * in.neighbour) continue;
+    const Eigen::Vector2d theirs = slotPose(d + o.slot.p, o.slot.q).position();
+    const double dist = (theirs - f.pose.position()).norm();
+    // The neighbour's slot must lie between i and i's slot (i beyond it, seen from i's slot):
+    // its move into i's slot then leads away from i, not through it.
+    const Eigen::Vector2d across = theirs - mine;
+    if (!((f.pose.position() - mine).dot(across) > across.squaredNorm())) continue;
+    if (dist < bestDistance) {
+      best = j;
+      bestDistance = dist;
+    }
+  }
+  if (best == i) return;
+  Internal& o = internal_[best];
+  FollowerState& of = followers_[best];
+  std::swap(f.slot, of.slot);
+  std::swap(in.slot, o.slot);
+  in.neighbour = -1.0;
+  o.neighbour = -1.0;
+  in.conflictReported = false;
+  in.episodeReported = false;
+  // The neighbour holds where it is (its old slot) as a staging slot, then plans into i's old slot.
+  o.acquiring = true;
+  o.staged = true;
+  o.stage = in.slot;
+  o.planned = false;
+  o.holdFallback = false;
+  o.exact = false;
+  o.retryIn = 0;
+  o.waited = 0;
+  o.swapMark = 0;
+  o.episodeReported = false;
+  o.conflictReported = false;
+  o.cursor = path_.find(d + o.stage.p);
+  of.mode = FollowerMode::kAcquiring;
+  touch(best);
+  touch(i);
+  report(EventKind::kSlotsSwapped, static_cast<int>(i), static_cast<double>(best),
+         std::hypot(o.slot.p - in.slot.p, o.slot.q - in.slot.q));
+}
+
 void Team::updateAcquisitions() noexcept {
   const double d = path_.endS();
   const bool reacquire = spec_.reacquireDistance > 0.0 || spec_.reacquireHeading > 0.0;
@@ -1423,6 +1490,7 @@ void Team::updateAcquisitions() noexcept {
         in.staged = false;
         in.episodeReported = false;
         in.waited = 0;
+        in.swapMark = 0;
         f.mode = FollowerMode::kAcquiring;
         touch(i);
       }
@@ -1467,6 +1535,7 @@ void Team::updateAcquisitions() noexcept {
         --budget;
         r = tryPlan(i, false);
       }
+      if (r == PlanResult::kConflict && !in.staged && in.waited - in.swapMark >= kSwapSteps) swapSlots(i);
       if (r != PlanResult::kPlanned) {
         in.retryIn = kRetrySteps;
         in.blocking = r != PlanResult::kNoProjection;

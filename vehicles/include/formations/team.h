@@ -320,6 +320,7 @@ class Team {
     control::Controls fallback;
     control::AcquisitionPlan plan;
     std::uint64_t stamp = 0;        // predictionStamp: set by touch() when its own prediction changes
+    int swapMark = 0;               // `waited` at its last slot swap (swapSlots)
   };
   struct Lock {
     bool active = false;
@@ -420,6 +421,7 @@ class Team {
   PlanResult tryPlan(std::size_t i, bool replan) noexcept;
   control::Controls waitingControls(std::size_t i) noexcept;
   void chooseFallback(std::size_t i) noexcept;
+  void swapSlots(std::size_t i) noexcept;
   std::optional<std::pair<int, double>> checkPlan(std::size_t i, const control::AcquisitionPlan& plan) noexcept;
   std::optional<std::pair<int, double>> checkMotion(std::size_t i, const control::Controls& c, double horizon) noexcept;
   void advanceAcquiring(std::size_t i, double dBegin, double L, double uL, double dt) noexcept;

@@ -19,6 +19,13 @@ class btBroadphaseInterface;
 
 namespace formations::bullet {
 
+/// A vehicle's inflated box seen from above, as the checker's conservative advancement uses it.
+struct Footprint {
+  double hx = 0.0;    ///< half extent along the heading, m
+  double hy = 0.0;    ///< half extent across the heading, m
+  double rate = 1.0;  ///< 1 + (corner distance)·K_max: its points' speed per unit speed of its centre
+};
+
 /// Checks a candidate acquisition curve against every other vehicle's predicted motion
 /// (Team::predictPose: committed curves, slots, the leader's arc, current controls) over the
 /// whole window of the curve, with Bullet's own collision world (dbvt broadphase, then the
@@ -44,12 +51,6 @@ namespace formations::bullet {
 /// where the inflated boxes' bounding spheres are apart by G skip the next G/(2g) metres of d
 /// (conservative advancement: no centre moves faster than g), so Bullet is asked only where
 /// two bodies can touch.
-/// A vehicle's inflated box seen from above, as the checker's conservative advancement uses it.
-struct Footprint {
-  double hx = 0.0, hy = 0.0;  ///< half extents along and across the heading, m
-  double rate = 1.0;          ///< 1 + (corner distance)·K_max: its points' speed per unit speed of its centre
-};
-
 class BulletPlanChecker final : public PlanChecker {
  public:
   /// Builds the checker's collision world for `team`'s vehicles. `clearance` (m) is added to
