@@ -229,3 +229,84 @@ TEST(Acquisition, NarrowSpeedRangeStillPlansSafely) {
   }
   EXPECT_EQ(team.eventTotal(EventKind::kReacquire), 1);
 }
+
+namespace {
+
+// A plan checker that watches Team::predictionStamp: at every query it compares each vehicle's
+// predicted poses with those it saw under the same stamp before (bit for bit), and it reports
+// a conflict for two queries in three, so that the team also reshapes curves, stages and chooses
+// fallback motions between queries.
+class StampSpy final : public PlanChecker {
+ public:
+  std::optional<std::pair<int, double>> firstConflict(const Team& team, std::size_t follower,
+                                                      const control::AcquisitionPlan&) override {
+    return watch(team, follower);
+  }
+  std::optional<std::pair<int, double>> firstConflictMotion(const Team& team, std::size_t follower,
+                                                            const control::Controls&, double) override {
+    return watch(team, follower);
+  }
+  int queries = 0, compared = 0, stale = 0, changed = 0;
+
+ private:
+  struct Seen {
+    std::uint64_t stamp = 0;
+    std::vector<double> d;
+    std::vector<geometry::Pose2> poses;
+  };
+  std::optional<std::pair<int, double>> watch(const Team& team, std::size_t follower) {
+    ++queries;
+    const int n = static_cast<int>(team.followers().size());
+    seen_.resize(static_cast<std::size_t>(n) + 1);
+    for (int v = -1; v < n; ++v) {
+      Seen& s = seen_[static_cast<std::size_t>(v + 1)];
+      const std::uint64_t stamp = team.predictionStamp(v);
+      EXPECT_NE(stamp, 0u);
+      if (stamp == s.stamp) {
+        for (std::size_t k = 0; k < s.d.size(); ++k) {
+          const geometry::Pose2 p = team.predictPose(v, s.d[k]);
+          ++compared;
+          if (p.x != s.poses[k].x || p.y != s.poses[k].y || p.theta != s.poses[k].theta) ++stale;
+        }
+        continue;
+      }
+      ++changed;
+      s.stamp = stamp;
+      s.d.clear();
+      s.poses.clear();
+      for (double ahead : {0.0, 37.0, 250.0, 1200.0}) {
+        s.d.push_back(team.leaderDistance() + ahead);
+        s.poses.push_back(team.predictPose(v, s.d.back()));
+      }
+    }
+    if (queries % 3 != 0) return std::make_pair(static_cast<int>(follower) == 0 ? 1 : 0, team.leaderDistance() + 1.0);
+    return std::nullopt;
+  }
+  std::vector<Seen> seen_;
+};
+
+}  // namespace
+
+TEST(Acquisition, PredictionStampChangesWheneverAPredictionDoes) {
+  // A turning leader and five followers acquiring from scattered poses, one disturbed every
+  // 15 s: every prediction a checker sees under an unchanged stamp must be what it saw before.
+  TeamSpec spec = ft::basicSpec(std::make_shared<control::ScriptController>(
+      std::vector<control::ScriptSegment>{{3.0, 60.0, 0.0}, {5.0, 60.0, 0.002}, {100.0, 60.0, -0.001}}));
+  spec.leaderPose = {0, 0, 0};
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> x(-600.0, -100.0), y(-300.0, 300.0), th(-1.0, 1.0);
+  for (auto& f : spec.followers) f.pose = geometry::Pose2{x(rng), y(rng), th(rng)};
+  Team team(spec);
+  StampSpy spy;
+  team.setPlanChecker(&spy);
+  for (int k = 0; k < 60 * 60; ++k) {
+    if (k % 900 == 400) team.disturb(static_cast<std::size_t>(k / 900), 5.0, -3.0, 0.2);
+    team.step(1.0 / 60.0);
+  }
+  EXPECT_EQ(spy.stale, 0) << "a prediction changed under an unchanged stamp";
+  EXPECT_GT(spy.compared, 1000) << "too few predictions compared under kept stamps: the test proves little";
+  EXPECT_GT(spy.changed, 40);
+  EXPECT_GT(team.eventTotal(EventKind::kAcquireConflict), 0);
+  std::printf("prediction stamps: %d queries, %d kept predictions compared (%d stale), %d stamp changes\n", spy.queries,
+              spy.compared, spy.stale, spy.changed);
+}

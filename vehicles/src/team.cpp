@@ -1110,7 +1110,7 @@ void Team::chooseFallback(std::size_t i) noexcept {
   // While it waits, a follower drives a constant motion that the checker found free of the
   // others' predicted motion over the next few seconds: the waiting motion itself, else the
   // first of a few simple manoeuvres, else the one whose first conflict comes latest.
-  touch(i);  // its prediction changes below; its own checks never read it
+  const TouchOnExit touched{*this, i};  // its prediction changes below
   Internal& in = internal_[i];
   const bool held = in.holdFallback;
   in.holdFallback = false;
@@ -1257,7 +1257,6 @@ void Team::disturb(std::size_t i, double dx, double dy, double dtheta) noexcept 
   Internal& in = internal_[i];
   in.exact = false;
   allExact_ = false;
-  touch(i);
   if (in.acquiring) {
     // A curve or a held staging slot starts from where the follower was: plan again from here.
     in.planned = false;
@@ -1265,12 +1264,12 @@ void Team::disturb(std::size_t i, double dx, double dy, double dtheta) noexcept 
     in.holdFallback = false;
     in.retryIn = 0;
   }
+  touch(i);
   report(EventKind::kDisturbed, static_cast<int>(i), dx, dy);
 }
 
 Team::PlanResult Team::tryPlan(std::size_t i, bool replan) noexcept {
-  // Its prediction may change below; its own checks never read it (it is their candidate).
-  touch(i);
+  const TouchOnExit touched{*this, i};  // its prediction may change below
   Internal& in = internal_[i];
   FollowerState& f = followers_[i];
   const double d = path_.endS();

@@ -336,6 +336,12 @@ class Team {
   void report(EventKind kind, int follower, double a = 0.0, double b = 0.0) noexcept;
   /// Marks follower i's prediction as changed (predictionStamp).
   void touch(std::size_t i) noexcept { internal_[i].stamp = ++stampClock_; }
+  /// Marks follower i's prediction as changed when the scope ends, after whatever changed it.
+  struct TouchOnExit {
+    Team& team;
+    std::size_t i;
+    ~TouchOnExit() { team.touch(i); }
+  };
   /// Marks every prediction as changed (predictionStamp).
   void newGeneration() noexcept { generation_ = ++stampClock_; }
   /// Followers of a range of the advance, counted as it goes.
