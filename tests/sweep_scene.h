@@ -60,8 +60,8 @@ inline TeamSpec placeSweepScene(std::mt19937_64& rng, int n, double K) {
   return s;
 }
 
-/// n followers packed in a block of rows of 7 (centres 1.5 vehicle lengths apart across and 2
-/// along, headings 0.1 rad with jitter from `seed`), 300 m behind and 200 m beside the leader,
+/// n followers packed in a block of rows of 7 (centres 1.2 vehicle lengths apart across and
+/// 1.35 along, headings 0.1 rad with jitter from `seed`), 300 m behind and 200 m beside the leader,
 /// acquiring placeSweepScene's grid; the leader on curvature K (1/m).
 inline TeamSpec packedSweepScene(int n, double K, std::uint64_t seed = 7) {
   TeamSpec s = sweepLeader(K);
@@ -72,8 +72,8 @@ inline TeamSpec packedSweepScene(int n, double K, std::uint64_t seed = 7) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> jitter(-1.0, 1.0);
   for (int k = 0; k < n; ++k) {
-    const double x = -300.0 - 2.0 * 17.0 * (k / 7) + jitter(rng);
-    const double y = 200.0 + 1.5 * 17.0 * (k % 7 - 3) + jitter(rng);
+    const double x = -300.0 - 1.35 * 17.0 * (k / 7) + jitter(rng);
+    const double y = 200.0 + 1.2 * 17.0 * (k % 7 - 3) + jitter(rng);
     s.followers.push_back({"aircraft", geometry::Pose2{x, y, 0.1 + 0.02 * jitter(rng)}});
   }
   return s;

@@ -66,6 +66,39 @@ BulletPlanChecker::BulletPlanChecker(const Team& team, double clearance, double 
     corner_ = std::max(corner_, 1.0 + vt.radius * vt.limits.K_max);
   }
   inflation_ = inflationFraction * minHalf;
+  // Bodies that start closer together than two inflations (a packed block) could not be told
+  // apart: their inflated boxes would meet from the first sample on, and every motion of
+  // either would conflict. The inflation is then 0.4 of the smallest gap between two
+  // footprints (with the clearance), at least 5% of the smallest half-width. Pairs are found by
+  // a sweep along x over the bodies' circumradii.
+  {
+    struct Body {
+      Eigen::Vector2d x, t;
+      Footprint fp;
+      double r;
+    };
+    std::vector<Body> bodies;
+    auto add = [&](const geometry::Pose2& p, int type) {
+      const VehicleType& vt = types[type];
+      const Footprint fp{0.5 * vt.length + clearance, 0.5 * vt.width + clearance, 1.0};
+      bodies.push_back({p.position(), Eigen::Vector2d(std::cos(p.theta), std::sin(p.theta)), fp, std::hypot(fp.hx, fp.hy)});
+    };
+    add(team.leaderPose(), team.leaderType());
+    for (const auto& f : team.followers()) add(f.pose, f.type);
+    std::sort(bodies.begin(), bodies.end(), [](const Body& a, const Body& b) { return a.x.x() < b.x.x(); });
+    double rMax = 0.0;
+    for (const Body& b : bodies) rMax = std::max(rMax, b.r);
+    double gap = std::numeric_limits<double>::infinity();
+    const double reach = 2.0 * inflation_;
+    for (std::size_t a = 0; a < bodies.size(); ++a)
+      for (std::size_t b = a + 1; b < bodies.size() && bodies[b].x.x() - bodies[a].x.x() <= 2.0 * rMax + reach; ++b) {
+        const Eigen::Vector2d between = bodies[b].x - bodies[a].x;
+        if (between.norm() > bodies[a].r + bodies[b].r + reach) continue;
+        const double g = separatingGap(between, bodies[a].t, bodies[a].fp, bodies[b].t, bodies[b].fp);
+        if (g > 0.0) gap = std::min(gap, g);  // bodies that start overlapping say nothing of the packing
+      }
+    if (gap < reach) inflation_ = std::max(0.4 * gap, 0.05 * minHalf);
+  }
   for (std::size_t k = 0; k < typeOf.size(); ++k) {
     const VehicleType& vt = types[typeOf[k]];
     const double grow = clearance + inflation_;

@@ -9,6 +9,7 @@
 
 #include "sweep_scene.h"
 
+#include <algorithm>
 #include <array>
 #include <cstdlib>
 #include <functional>
@@ -233,8 +234,9 @@ INSTANTIATE_TEST_SUITE_P(Kept, KeptRegression, ::testing::ValuesIn(kRegressionSe
 // with it for ever (every curve into its slot and every staging slot near it blocked).
 TEST(KeptScene, BenchmarkStraight50EndsInFormation) { expectInFormation(1050, benchmarkScene(50, 0.0)); }
 
-// Followers packed side by side in a block, as on a parking apron: the first to plan sits inside
-// the block, where every curve out meets a neighbour that is still waiting.
+// Followers packed in a block (3.4 m between wingtips, 6 m nose to tail), as on an apron: the
+// first to plan sits inside the block, where every curve out meets a neighbour that is still
+// waiting, and the gaps are narrower than two default inflations of the checker's boxes.
 TEST(KeptScene, PackedBlockEndsInFormation) {
   for (int n : {14, 35, 50})
     for (double K : {0.0, 0.0015}) {
@@ -291,6 +293,53 @@ TEST(CollisionChecking, BlockedSlotIsReachedThroughAStagingSlot) {
   EXPECT_GE(o.plans, 2);  // the staging segment and the entry
   std::printf("blocked slot: %lld plans, %lld resolved by staging, in formation after %.1f s\n",
               static_cast<long long>(o.plans), static_cast<long long>(o.staged), o.seconds);
+}
+
+// Distance between two disjoint rectangles (half extents h × h about their poses), brute force
+// over vertex–edge pairs; 0 if they overlap.
+double rectangleDistance(const geometry::Pose2& a, const geometry::Pose2& b, double h) {
+  if (rectanglesOverlap(a, b, h, h)) return 0.0;
+  auto corners = [&](const geometry::Pose2& p) {
+    std::array<Eigen::Vector2d, 4> c;
+    for (int k = 0; k < 4; ++k)
+      c[k] = p.position() + ((k & 1) ? h : -h) * p.tangent() + ((k & 2) ? h : -h) * p.normal();
+    return std::array<Eigen::Vector2d, 4>{c[0], c[1], c[3], c[2]};  // in order around the rectangle
+  };
+  auto toSegment = [](const Eigen::Vector2d& x, const Eigen::Vector2d& s0, const Eigen::Vector2d& s1) {
+    const double t = std::clamp((x - s0).dot(s1 - s0) / (s1 - s0).squaredNorm(), 0.0, 1.0);
+    return (x - (s0 + t * (s1 - s0))).norm();
+  };
+  const auto ca = corners(a), cb = corners(b);
+  double d = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < 4; ++k)
+    for (int e = 0; e < 4; ++e) {
+      d = std::min(d, toSegment(ca[k], cb[e], cb[(e + 1) % 4]));
+      d = std::min(d, toSegment(cb[k], ca[e], ca[(e + 1) % 4]));
+    }
+  return d;
+}
+
+TEST(CollisionChecking, InflationShrinksBelowTheGapsOfAPackedStart) {
+  // The default inflation (a quarter of the 8.5 m half-width) where vehicles start far apart;
+  // in the packed block, inflated boxes must not meet at the start (2δ below every gap, found
+  // by brute force over all pairs), and δ is 0.4 of the smallest gap.
+  {
+    const Scene s = makeScene(4, 20, 30);
+    Team team(s.spec);
+    EXPECT_EQ(bullet::BulletPlanChecker(team).inflation(), 0.25 * 8.5);
+  }
+  const TeamSpec spec = formations::testing::packedSweepScene(35, 0.0);
+  Team team(spec);
+  const bullet::BulletPlanChecker checker(team);
+  std::vector<geometry::Pose2> poses{team.leaderPose()};
+  for (const auto& f : team.followers()) poses.push_back(f.pose);
+  double gap = std::numeric_limits<double>::infinity();
+  for (std::size_t a = 0; a < poses.size(); ++a)
+    for (std::size_t b = a + 1; b < poses.size(); ++b) gap = std::min(gap, rectangleDistance(poses[a], poses[b], 8.5));
+  ASSERT_LT(gap, 2.0 * 0.25 * 8.5) << "the block is not packed tighter than the default inflation";
+  EXPECT_LT(2.0 * checker.inflation(), gap);
+  EXPECT_GT(checker.inflation(), 0.3 * gap);  // not needlessly small (0.4 of a lower bound of the gap)
+  std::printf("packed start: smallest gap %.3f m, inflation %.3f m (default %.3f m)\n", gap, checker.inflation(), 0.25 * 8.5);
 }
 
 TEST(CollisionChecking, EnclosedSlotIsReachedBySwappingWithANeighbour) {

@@ -54,7 +54,10 @@ struct Footprint {
 class BulletPlanChecker final : public PlanChecker {
  public:
   /// Builds the checker's collision world for `team`'s vehicles. `clearance` (m) is added to
-  /// every box as a safety distance (0: bodies may touch but not overlap).
+  /// every box as a safety distance (0: bodies may touch but not overlap). The inflation δ is
+  /// `inflationFraction` of the smallest half-width, or less where two vehicles start closer
+  /// than 2δ (a packed block): 0.4 of the smallest gap between their footprints, at least 5%
+  /// of the smallest half-width, so that inflated boxes do not meet from the first sample on.
   explicit BulletPlanChecker(const Team& team, double clearance = 0.0, double inflationFraction = 0.25);
   ~BulletPlanChecker() override;
   BulletPlanChecker(const BulletPlanChecker&) = delete;
