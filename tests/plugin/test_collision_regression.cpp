@@ -47,6 +47,22 @@ control::AcquisitionRequest acquisitionRequest(const Team& team, const FollowerS
   return r;
 }
 
+// Steps `team` for `moments` × 3 s; at the end of each 3 s, calls visit(i, plan) for every
+// acquiring follower i without a committed curve, with the curve it would plan from there now.
+template <class Visit>
+void forEachWaitingCandidate(Team& team, int moments, Visit&& visit) {
+  for (int k = 1; k <= moments * 180; ++k) {
+    team.step(1.0 / 60.0);
+    if (k % 180 != 0) continue;
+    for (std::size_t i = 0; i < team.followers().size(); ++i) {
+      const auto& f = team.followers()[i];
+      if (f.mode != FollowerMode::kAcquiring || team.acquisition(i)) continue;
+      const auto plan = control::planAcquisition(team.path(), acquisitionRequest(team, f, std::clamp(f.controls.u, 30.2, 119.7)));
+      if (plan) visit(i, *plan);
+    }
+  }
+}
+
 struct Scene {
   TeamSpec spec;
   int followers = 0;
@@ -380,39 +396,31 @@ TEST(CollisionChecking, CheckerFindsEveryOverlapThatBruteForceFinds) {
     bullet::BulletPlanChecker checker(team);
     team.setPlanChecker(&checker);
     const double half = 8.5, grown = half + checker.inflation();
-    for (int k = 1; k <= 3 * 180; ++k) {
-      team.step(1.0 / 60.0);
-      if (k % 180 != 0) continue;
-      for (std::size_t i = 0; i < team.followers().size(); ++i) {
-        const auto& f = team.followers()[i];
-        if (f.mode != FollowerMode::kAcquiring || team.acquisition(i)) continue;
-        const auto plan = control::planAcquisition(team.path(), acquisitionRequest(team, f, std::clamp(f.controls.u, 30.2, 119.7)));
-        if (!plan) continue;
-        const auto conflict = checker.firstConflict(team, i, *plan);
-        // The window the checker covers: the curve, and the slot while others' curves still run.
-        double end = plan->d0 + plan->length;
-        for (std::size_t j = 0; j < team.followers().size(); ++j)
-          if (const auto* o = team.acquisition(j); o && j != i) end = std::max(end, o->d0 + o->length);
-        const double d1 = plan->d0 + plan->length;
-        auto self = [&](double d) { return d <= d1 ? plan->poseAt(d) : team.slotPose(d + plan->p, plan->q); };
-        bool overlap = false;
-        for (double d = plan->d0; d <= end && !overlap; d += 0.1)
-          for (int v = -1; v < static_cast<int>(team.followers().size()) && !overlap; ++v)
-            if (v != static_cast<int>(i)) overlap = rectanglesOverlap(self(d), team.predictPose(v, d), half, half);
-        if (overlap) {
-          ++overlapping;
-          EXPECT_TRUE(conflict.has_value()) << "seed " << seed << " follower " << i << ": overlap missed";
-        } else {
-          ++free;
-          if (conflict) ++conservative;
-        }
-        if (conflict) {
-          EXPECT_TRUE(rectanglesOverlap(self(conflict->second), team.predictPose(conflict->first, conflict->second),
-                                        grown, grown))
-              << "seed " << seed << " follower " << i << ": reported conflict is not an inflated overlap";
-        }
+    forEachWaitingCandidate(team, 3, [&](std::size_t i, const control::AcquisitionPlan& plan) {
+      const auto conflict = checker.firstConflict(team, i, plan);
+      // The window the checker covers: the curve, and the slot while others' curves still run.
+      double end = plan.d0 + plan.length;
+      for (std::size_t j = 0; j < team.followers().size(); ++j)
+        if (const auto* o = team.acquisition(j); o && j != i) end = std::max(end, o->d0 + o->length);
+      const double d1 = plan.d0 + plan.length;
+      auto self = [&](double d) { return d <= d1 ? plan.poseAt(d) : team.slotPose(d + plan.p, plan.q); };
+      bool overlap = false;
+      for (double d = plan.d0; d <= end && !overlap; d += 0.1)
+        for (int v = -1; v < static_cast<int>(team.followers().size()) && !overlap; ++v)
+          if (v != static_cast<int>(i)) overlap = rectanglesOverlap(self(d), team.predictPose(v, d), half, half);
+      if (overlap) {
+        ++overlapping;
+        EXPECT_TRUE(conflict.has_value()) << "seed " << seed << " follower " << i << ": overlap missed";
+      } else {
+        ++free;
+        if (conflict) ++conservative;
       }
-    }
+      if (conflict) {
+        EXPECT_TRUE(rectanglesOverlap(self(conflict->second), team.predictPose(conflict->first, conflict->second),
+                                      grown, grown))
+            << "seed " << seed << " follower " << i << ": reported conflict is not an inflated overlap";
+      }
+    });
   }
   EXPECT_GT(overlapping, 0) << "no overlapping candidate: the test proves nothing";
   EXPECT_GT(free, 0);
@@ -444,33 +452,26 @@ TEST(CollisionChecking, KeptGridPointsNeverGoStale) {
       ++compared;
       return none;
     };
-    for (int k = 1; k <= 2 * 180; ++k) {
-      team.step(1.0 / 60.0);
-      if (k % 180 != 0) continue;
-      for (std::size_t i = 0; i < team.followers().size(); ++i) {
-        const auto& f = team.followers()[i];
-        if (f.mode != FollowerMode::kAcquiring || team.acquisition(i)) continue;
-        const auto plan = control::planAcquisition(team.path(), acquisitionRequest(team, f, std::clamp(f.controls.u, 30.2, 119.7)));
-        if (!plan) continue;
-        sameAsFresh(i, *plan);
-        // The waiting follower farthest from this one, moved onto its start.
-        std::size_t far = i;
-        double farthest = 0.0;
-        for (std::size_t j = 0; j < team.followers().size(); ++j) {
-          const auto& o = team.followers()[j];
-          const double dist = (o.pose.position() - f.pose.position()).norm();
-          if (j != i && o.mode == FollowerMode::kAcquiring && !team.acquisition(j) && dist > farthest) {
-            far = j;
-            farthest = dist;
-          }
+    forEachWaitingCandidate(team, 2, [&](std::size_t i, const control::AcquisitionPlan& plan) {
+      const auto& f = team.followers()[i];
+      sameAsFresh(i, plan);
+      // The waiting follower farthest from this one, moved onto its start.
+      std::size_t far = i;
+      double farthest = 0.0;
+      for (std::size_t j = 0; j < team.followers().size(); ++j) {
+        const auto& o = team.followers()[j];
+        const double dist = (o.pose.position() - f.pose.position()).norm();
+        if (j != i && o.mode == FollowerMode::kAcquiring && !team.acquisition(j) && dist > farthest) {
+          far = j;
+          farthest = dist;
         }
-        if (far == i || farthest < 500.0) continue;
-        const Eigen::Vector2d shift = f.pose.position() - team.followers()[far].pose.position();
-        team.disturb(far, shift.x(), shift.y(), 0.0);
-        const auto conflict = sameAsFresh(i, *plan);
-        if (conflict && conflict->first == static_cast<int>(far) && conflict->second == plan->d0) ++moved;
       }
-    }
+      if (far == i || farthest < 500.0) return;
+      const Eigen::Vector2d shift = f.pose.position() - team.followers()[far].pose.position();
+      team.disturb(far, shift.x(), shift.y(), 0.0);
+      const auto conflict = sameAsFresh(i, plan);
+      if (conflict && conflict->first == static_cast<int>(far) && conflict->second == plan.d0) ++moved;
+    });
   }
   EXPECT_GT(compared, 10);
   EXPECT_GT(moved, 0) << "no disturbance reached a check: the test proves nothing";
