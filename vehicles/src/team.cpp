@@ -1408,10 +1408,10 @@ void Team::swapSlots(std::size_t i) noexcept {
   // Follower i has searched for a conflict-free curve into its slot for kSwapSteps and found
   // none: typically it is outside a dense formation, beside or behind a row whose slots are
   // held, and every way in passes a neighbour. It takes instead the slot of a static neighbour
-  // of its type next to its own in its row or column (at most kSwapReach slot spacings away) that is nearer to it, and that
-  // neighbour moves one slot over into the freed slot: first holding its old slot as a staging
-  // slot (static, Eq. 9), then by an ordinary checked curve. i's target comes one slot nearer;
-  // repeated, it works outwards until a curve is free.
+  // of its type next to its own in its row or column (at most kSwapReach slot spacings away)
+  // that is nearer to it, and that neighbour moves one slot over into the freed slot: first
+  // holding its old slot as a staging slot (static, Eq. 9), then by an ordinary checked curve.
+  // i's target comes one slot nearer; repeated, it works outwards until a curve is free.
   Internal& in = internal_[i];
   in.swapMark = in.waited;
   if (switchRunning_) return;
@@ -1533,8 +1533,9 @@ void Team::updateAcquisitions() noexcept {
       } else {
         --budget;
         r = tryPlan(i, false);
+        // Its search found curves, all in conflict, and so has every search for kSwapSteps.
+        if (r == PlanResult::kConflict && !in.staged && in.waited - in.swapMark >= kSwapSteps) swapSlots(i);
       }
-      if (r == PlanResult::kConflict && !in.staged && in.waited - in.swapMark >= kSwapSteps) swapSlots(i);
       if (r != PlanResult::kPlanned) {
         in.retryIn = kRetrySteps;
         in.blocking = r != PlanResult::kNoProjection;
