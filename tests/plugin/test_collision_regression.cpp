@@ -12,7 +12,6 @@
 #include <algorithm>
 #include <array>
 #include <cstdlib>
-#include <functional>
 #include <limits>
 #include <ostream>
 #include <random>
@@ -89,13 +88,13 @@ struct Outcome {
   double maxCompletionErr = 0.0;
   std::int64_t conflicts = 0, resolved = 0, unresolved = 0;
   std::int64_t checks = 0, samples = 0;
+  std::int64_t swaps = 0;  // slot trades (kSlotsSwapped)
   std::int64_t plans = 0, staged = 0;  // committed curves; conflicts resolved by a staging slot
   double dMin = std::numeric_limits<double>::infinity(), dMax = 0.0, dSum = 0.0;  // Δd of committed curves, m
   double seconds = 0.0;
 };
 
-Outcome runScene(const Scene& scene, bool checking, double maxSeconds = 400.0,
-                 const std::function<void(const Event&)>& onEvent = {}) {
+Outcome runScene(const Scene& scene, bool checking, double maxSeconds = 400.0) {
   btDefaultCollisionConfiguration config;
   btCollisionDispatcher dispatcher(&config);
   btDbvtBroadphase broadphase;
@@ -129,7 +128,6 @@ Outcome runScene(const Scene& scene, bool checking, double maxSeconds = 400.0,
       ++o.contactSteps;
     }
     for (const Event& e : t.events()) {
-      if (onEvent) onEvent(e);
       if (e.kind == EventKind::kAcquireCompleted) o.maxCompletionErr = std::max(o.maxCompletionErr, e.value[0]);
       if (e.kind == EventKind::kAcquireStarted || e.kind == EventKind::kAcquireReplanned) {
         ++o.plans;
@@ -176,6 +174,7 @@ Outcome runScene(const Scene& scene, bool checking, double maxSeconds = 400.0,
   o.conflicts = t.eventTotal(EventKind::kAcquireConflict);
   o.resolved = t.eventTotal(EventKind::kConflictResolved);
   o.unresolved = t.eventTotal(EventKind::kConflictUnresolved);
+  o.swaps = t.eventTotal(EventKind::kSlotsSwapped);
   o.checks = checker.checks();
   o.samples = checker.samples();
   world.removeAction(&action);
@@ -224,12 +223,12 @@ void expectInFormation(std::uint64_t seed, const Scene& scene) {
   ::testing::Test::RecordProperty("completion_err_max_m", std::to_string(o.maxCompletionErr));
   std::printf("seed %llu: %d followers, in formation after %.1f s, conflicts %lld resolved %lld (%lld by staging) "
               "unresolved %lld, completion error %.2g m, %lld plans with dd %.0f/%.0f/%.0f m (min/mean/max), "
-              "%lld checks, %lld samples\n",
+              "%lld swaps, %lld checks, %lld samples\n",
               static_cast<unsigned long long>(seed), scene.followers, o.seconds,
               static_cast<long long>(o.conflicts), static_cast<long long>(o.resolved),
               static_cast<long long>(o.staged), static_cast<long long>(o.unresolved), o.maxCompletionErr,
               static_cast<long long>(o.plans), o.dMin, o.plans ? o.dSum / static_cast<double>(o.plans) : 0.0, o.dMax,
-              static_cast<long long>(o.checks), static_cast<long long>(o.samples));
+              static_cast<long long>(o.swaps), static_cast<long long>(o.checks), static_cast<long long>(o.samples));
 }
 
 }  // namespace
@@ -371,15 +370,14 @@ TEST(CollisionChecking, EnclosedSlotIsReachedBySwappingWithANeighbour) {
   s.spec.schedule = {{0.0, "rows"}};
   for (int k = 0; k < 10; ++k) s.spec.followers.push_back({"aircraft", std::nullopt});
   s.spec.followers[2].pose = geometry::Pose2{-40.0, 300.0, 0.0};  // slot 2: p = −40, q = 0
-  int swaps = 0;
-  const Outcome o = runScene(s, true, 300.0, [&](const Event& e) { swaps += e.kind == EventKind::kSlotsSwapped; });
+  const Outcome o = runScene(s, true, 300.0);
   EXPECT_EQ(o.contactSteps, 0);
   EXPECT_EQ(o.bruteOverlaps, 0);
   EXPECT_EQ(o.violations, 0);
   EXPECT_EQ(o.inSlot, 10);
   EXPECT_LE(o.maxCompletionErr, 1e-2);
-  EXPECT_GE(swaps, 1) << "the slot was expected to be reachable only by a swap";
-  std::printf("enclosed slot: %d swaps, %lld plans, in formation after %.1f s\n", swaps,
+  EXPECT_GE(o.swaps, 1) << "the slot was expected to be reachable only by a swap";
+  std::printf("enclosed slot: %lld swaps, %lld plans, in formation after %.1f s\n", static_cast<long long>(o.swaps),
               static_cast<long long>(o.plans), o.seconds);
 }
 
