@@ -196,6 +196,10 @@ constexpr Kept kRegressionSeeds[] = {
     // followers). Each takes 1–8 s of CPU (scripts/collision-sweep's 100 scenes: 180 s).
     {2, 5, 50},  {5, 5, 50},  {15, 5, 50}, {20, 5, 50}, {22, 5, 50}, {25, 5, 50}, {34, 5, 50}, {38, 5, 50},
     {54, 5, 50}, {57, 5, 50}, {69, 5, 50}, {72, 5, 50}, {81, 5, 50}, {89, 5, 50}, {90, 5, 50}, {96, 5, 50},
+    // Found by sweeping seeds 101–300 after slot swaps came in: after a swap, the blocked
+    // follower staged in the very slot its swap partner was heading for, each then holding the
+    // other's slot (fixed by Team::tradeStages).
+    {108, 5, 50},
 };
 
 // FORMATIONS_COLLISION_SWEEP: the full sweep (5–50 followers, 100 seeds), a separate command

@@ -1468,6 +1468,35 @@ void Team::swapSlots(std::size_t i) noexcept {
          std::hypot(o.slot.p - in.slot.p, o.slot.q - in.slot.q));
 }
 
+bool Team::tradeStages(std::size_t i) noexcept {
+  // Two followers each holding, as a staging slot, the slot the other is to take (after a swap,
+  // one may stage in the slot the other then heads for): neither can enter while the other is
+  // there. They trade slots and are in them already: both static from here.
+  Internal& in = internal_[i];
+  for (std::size_t j = 0; j < followers_.size(); ++j) {
+    Internal& o = internal_[j];
+    if (j == i || !o.acquiring || !o.staged || o.planned) continue;
+    if (o.stage.p != in.slot.p || o.stage.q != in.slot.q || in.stage.p != o.slot.p || in.stage.q != o.slot.q) continue;
+    std::swap(followers_[i].slot, followers_[j].slot);
+    std::swap(in.slot, o.slot);
+    const double d = path_.endS();
+    for (std::size_t k : {i, j}) {
+      Internal& x = internal_[k];
+      x.acquiring = false;
+      x.staged = false;
+      x.holdFallback = false;
+      x.neighbour = -1.0;
+      x.cursor = path_.find(d + x.slot.p);
+      followers_[k].mode = FollowerMode::kStatic;
+      touch(k);
+    }
+    report(EventKind::kSlotsSwapped, static_cast<int>(i), static_cast<double>(j),
+           std::hypot(in.slot.p - o.slot.p, in.slot.q - o.slot.q));
+    return true;
+  }
+  return false;
+}
+
 void Team::updateAcquisitions() noexcept {
   const double d = path_.endS();
   const bool reacquire = spec_.reacquireDistance > 0.0 || spec_.reacquireHeading > 0.0;
@@ -1512,6 +1541,7 @@ void Team::updateAcquisitions() noexcept {
   const double soon = 3.0 * std::max(leaderControls_.u, 1e-9) * lastDt_;  // m of leader distance
   for (std::size_t i : acquiringOrder_) {
     Internal& in = internal_[i];
+    if (!in.acquiring) continue;  // static again since the order was made (tradeStages)
     if (in.retryIn > 0) {
       --in.retryIn;
       in.waited += 1;
@@ -1535,6 +1565,8 @@ void Team::updateAcquisitions() noexcept {
         r = tryPlan(i, false);
         // Its search found curves, all in conflict, and so has every search for kSwapSteps.
         if (r == PlanResult::kConflict && !in.staged && in.waited - in.swapMark >= kSwapSteps) swapSlots(i);
+        // Held in a staging slot that another follower, staged in this one's slot, is to take.
+        if (r == PlanResult::kConflict && in.staged && tradeStages(i)) continue;
       }
       if (r != PlanResult::kPlanned) {
         in.retryIn = kRetrySteps;

@@ -428,6 +428,7 @@ class Team {
   control::Controls waitingControls(std::size_t i) noexcept;
   void chooseFallback(std::size_t i) noexcept;
   void swapSlots(std::size_t i) noexcept;
+  bool tradeStages(std::size_t i) noexcept;
   std::optional<std::pair<int, double>> checkPlan(std::size_t i, const control::AcquisitionPlan& plan) noexcept;
   std::optional<std::pair<int, double>> checkMotion(std::size_t i, const control::Controls& c, double horizon) noexcept;
   void advanceAcquiring(std::size_t i, double dBegin, double L, double uL, double dt) noexcept;
