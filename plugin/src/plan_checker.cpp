@@ -111,8 +111,8 @@ BulletPlanChecker::BulletPlanChecker(const Team& team, double clearance, double 
     btScalar r;
     shape->getBoundingSphere(center, r);
     radius_.push_back(r);
-    const Footprint fp{0.5 * vt.length + grow, 0.5 * vt.width + grow};
-    footprint_.push_back({fp.hx, fp.hy, 1.0 + std::hypot(fp.hx, fp.hy) * vt.limits.K_max});
+    const double hx = 0.5 * vt.length + grow, hy = 0.5 * vt.width + grow;
+    footprint_.push_back({hx, hy, 1.0 + std::hypot(hx, hy) * vt.limits.K_max});
     shapes_.push_back(std::move(shape));
     objects_.push_back(std::move(obj));
   }

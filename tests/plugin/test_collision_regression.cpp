@@ -215,13 +215,30 @@ constexpr std::uint64_t kSeeds = 100;
 class CollisionRegression : public ::testing::TestWithParam<std::uint64_t> {};
 class KeptRegression : public ::testing::TestWithParam<Kept> {};
 
-void expectInFormation(std::uint64_t seed, const Scene& scene) {
-  const Outcome o = runScene(scene, true);
+// What every scene must end with: no contact (Bullet's, and brute force), no limit violation,
+// all `followers` in their slots, completion errors <= 1e-2 m.
+void expectAllInSlots(const Outcome& o, int followers) {
   EXPECT_EQ(o.contactSteps, 0) << "Bullet reported vehicle contacts";
   EXPECT_EQ(o.bruteOverlaps, 0) << "brute-force footprint overlaps";
   EXPECT_EQ(o.violations, 0);
-  EXPECT_EQ(o.inSlot, scene.followers) << "followers not in their slots after " << o.seconds << " s";
+  EXPECT_EQ(o.inSlot, followers) << "followers not in their slots after " << o.seconds << " s";
   EXPECT_LE(o.maxCompletionErr, 1e-2);
+}
+
+// Aircraft holding `slots` (the only formation), all in their slots but `newcomer`, which
+// starts at `start`.
+Scene heldSlots(const std::vector<Slot>& slots, std::size_t newcomer, const geometry::Pose2& start) {
+  Scene s{formations::testing::sweepLeader(0.0), static_cast<int>(slots.size())};
+  s.spec.formations = {{"held", slots}};
+  s.spec.schedule = {{0.0, "held"}};
+  s.spec.followers.assign(slots.size(), {"aircraft", std::nullopt});
+  s.spec.followers[newcomer].pose = start;
+  return s;
+}
+
+void expectInFormation(std::uint64_t seed, const Scene& scene) {
+  const Outcome o = runScene(scene, true);
+  expectAllInSlots(o, scene.followers);
   ::testing::Test::RecordProperty("followers", scene.followers);
   ::testing::Test::RecordProperty("conflicts", std::to_string(o.conflicts));
   ::testing::Test::RecordProperty("completion_err_max_m", std::to_string(o.maxCompletionErr));
@@ -295,19 +312,10 @@ TEST(CollisionChecking, BlockedSlotIsReachedThroughAStagingSlot) {
   // behind the formation: every direct curve (both end headings along the column) runs through
   // the slot behind it, so only a two-segment approach (a staging slot in the gaps, then a
   // short entry) gets it in without contact.
-  Scene s{formations::testing::sweepLeader(0.0), 9};
-  Formation g{"grid", {}};
-  for (int k = 0; k < 9; ++k) g.slots.push_back({-60.0 * (k / 3 + 1), 60.0 * (k % 3 - 1)});
-  s.spec.formations = {g};
-  s.spec.schedule = {{0.0, "grid"}};
-  for (int k = 0; k < 9; ++k) s.spec.followers.push_back({"aircraft", std::nullopt});
-  s.spec.followers[4].pose = geometry::Pose2{-500.0, 0.0, 0.0};  // slot 4: p = −120, q = 0
-  const Outcome o = runScene(s, true, 200.0);
-  EXPECT_EQ(o.contactSteps, 0);
-  EXPECT_EQ(o.bruteOverlaps, 0);
-  EXPECT_EQ(o.violations, 0);
-  EXPECT_EQ(o.inSlot, 9);
-  EXPECT_LE(o.maxCompletionErr, 1e-2);
+  std::vector<Slot> grid;
+  for (int k = 0; k < 9; ++k) grid.push_back({-60.0 * (k / 3 + 1), 60.0 * (k % 3 - 1)});
+  const Outcome o = runScene(heldSlots(grid, 4, {-500.0, 0.0, 0.0}), true, 200.0);  // slot 4: p = −120, q = 0
+  expectAllInSlots(o, 9);
   EXPECT_GE(o.staged, 1) << "the direct curve was expected to be blocked";
   EXPECT_GE(o.plans, 2);  // the staging segment and the entry
   std::printf("blocked slot: %lld plans, %lld resolved by staging, in formation after %.1f s\n",
@@ -367,19 +375,10 @@ TEST(CollisionChecking, EnclosedSlotIsReachedBySwappingWithANeighbour) {
   // Every way into that slot passes a neighbour (the staging gaps are too narrow), so only
   // trading slots along the row gets it in: the neighbour between moves one slot inwards, the
   // newcomer takes the slot it left, and so on to the open end of the row.
-  Scene s{formations::testing::sweepLeader(0.0), 10};
-  Formation rows{"rows", {}};
-  for (int k = 0; k < 10; ++k) rows.slots.push_back({-40.0 - 24.0 * (k / 5), 22.0 * (k % 5 - 2)});
-  s.spec.formations = {rows};
-  s.spec.schedule = {{0.0, "rows"}};
-  for (int k = 0; k < 10; ++k) s.spec.followers.push_back({"aircraft", std::nullopt});
-  s.spec.followers[2].pose = geometry::Pose2{-40.0, 300.0, 0.0};  // slot 2: p = −40, q = 0
-  const Outcome o = runScene(s, true, 300.0);
-  EXPECT_EQ(o.contactSteps, 0);
-  EXPECT_EQ(o.bruteOverlaps, 0);
-  EXPECT_EQ(o.violations, 0);
-  EXPECT_EQ(o.inSlot, 10);
-  EXPECT_LE(o.maxCompletionErr, 1e-2);
+  std::vector<Slot> rows;
+  for (int k = 0; k < 10; ++k) rows.push_back({-40.0 - 24.0 * (k / 5), 22.0 * (k % 5 - 2)});
+  const Outcome o = runScene(heldSlots(rows, 2, {-40.0, 300.0, 0.0}), true, 300.0);  // slot 2: p = −40, q = 0
+  expectAllInSlots(o, 10);
   EXPECT_GE(o.swaps, 1) << "the slot was expected to be reachable only by a swap";
   std::printf("enclosed slot: %lld swaps, %lld plans, in formation after %.1f s\n", static_cast<long long>(o.swaps),
               static_cast<long long>(o.plans), o.seconds);
