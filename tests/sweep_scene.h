@@ -36,14 +36,19 @@ inline TeamSpec sweepLeader(double K) {
   return s;
 }
 
-/// n followers placed with `rng` at random poses behind and beside the leader (at least three
-/// vehicle lengths apart, random headings in ±1.3 rad), acquiring a grid of rows of up to 7
-/// slots 60 m apart (the paper's spacing); the leader on curvature K (1/m).
-inline TeamSpec placeSweepScene(std::mt19937_64& rng, int n, double K) {
-  TeamSpec s = sweepLeader(K);
+/// The sweep's formation "grid": n slots in rows of up to 7, 60 m apart (the paper's spacing).
+inline Formation sweepGrid(int n) {
   Formation grid{"grid", {}};
   for (int k = 0; k < n; ++k) grid.slots.push_back({-60.0 * (k / 7 + 1), 60.0 * (k % 7 - 3)});
-  s.formations = {grid};
+  return grid;
+}
+
+/// n followers placed with `rng` at random poses behind and beside the leader (at least three
+/// vehicle lengths apart, random headings in ±1.3 rad), acquiring sweepGrid(n); the leader on
+/// curvature K (1/m).
+inline TeamSpec placeSweepScene(std::mt19937_64& rng, int n, double K) {
+  TeamSpec s = sweepLeader(K);
+  s.formations = {sweepGrid(n)};
   s.schedule = {{0.0, "grid"}};
   const double separation = 3 * 17.0;
   const double depth = 200.0 + 25.0 * n, halfWidth = 150.0 + 6.0 * n;
@@ -62,12 +67,10 @@ inline TeamSpec placeSweepScene(std::mt19937_64& rng, int n, double K) {
 
 /// n followers packed in a block of rows of 7 (centres 1.2 vehicle lengths apart across and
 /// 1.35 along, headings 0.1 rad with jitter from `seed`), 300 m behind and 200 m beside the leader,
-/// acquiring placeSweepScene's grid; the leader on curvature K (1/m).
+/// acquiring sweepGrid(n); the leader on curvature K (1/m).
 inline TeamSpec packedSweepScene(int n, double K, std::uint64_t seed = 7) {
   TeamSpec s = sweepLeader(K);
-  Formation grid{"grid", {}};
-  for (int k = 0; k < n; ++k) grid.slots.push_back({-60.0 * (k / 7 + 1), 60.0 * (k % 7 - 3)});
-  s.formations = {grid};
+  s.formations = {sweepGrid(n)};
   s.schedule = {{0.0, "grid"}};
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> jitter(-1.0, 1.0);

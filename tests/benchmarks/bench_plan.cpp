@@ -110,10 +110,10 @@ void BM_AcquirePlan(benchmark::State& state, Start start, bool checked) {
   state.counters["worst_step_checks"] = worstChecks;  // checker queries in the slowest step
   state.counters["max_step_checks"] = maxChecks;      // most checker queries in any step
 }
-// One whole scene per iteration (at most 400 s simulated), checked. swaps: slot trades
-// (kSlotsSwapped) per run. per_plan: time of all steps
+// One whole scene per iteration (at most 400 s simulated), checked. per_plan: time of all steps
 // (planning, checks, fallbacks and the motion itself) per committed curve; in_formation: the
-// fraction of followers static at the end; worst_step_ms: the slowest step.
+// fraction of followers static at the end; worst_step_ms: the slowest step; swaps: slot trades
+// (kSlotsSwapped) per run.
 void BM_AcquireScene(benchmark::State& state, TeamSpec (*scene)(int n)) {
   const int n = static_cast<int>(state.range(0));
   const TeamSpec spec = scene(n);

@@ -31,7 +31,7 @@ enum class EventKind : std::uint8_t {
   kReacquire,             ///< a static follower left its slot by more than the tolerance; value = {err_pos, err_theta}
   kAcquireMissed,         ///< a curve ended more than 5 mm from the slot (the leader turned and no replan was possible); it plans again; value = {err_pos, 0}
   kInvalidStep,           ///< step() was called with dt <= 0 or not finite; nothing moved; value = {dt, 0}
-  kSlotsSwapped,          ///< a follower long blocked from its slot took the neighbouring slot of a static follower nearer to it, which moves into the freed slot; value = {other follower, slot distance}
+  kSlotsSwapped,          ///< a follower long blocked from its slot took the neighbouring slot of a static follower nearer to it, which moves into the freed slot; or two staged followers, each holding the other's slot, traded; value = {other follower, slot distance}
   kCount
 };
 
