@@ -1065,6 +1065,22 @@ void Team::advanceAcquiring(std::size_t i, double dBegin, double L, double uL, d
   }
 }
 
+double Team::slotSpacing(std::size_t i) noexcept {
+  Internal& in = internal_[i];
+  if (in.neighbour < 0.0) {
+    const FollowerState& f = followers_[i];
+    in.neighbour = std::numeric_limits<double>::infinity();
+    const Formation& fm = spec_.formations[formation_];
+    for (const FollowerState& o : followers_) {
+      if (&o == &f) continue;
+      const Slot& os = fm.slots[o.slot];
+      in.neighbour = std::min(in.neighbour, std::hypot(os.p - in.slot.p, os.q - in.slot.q));
+    }
+    if (!std::isfinite(in.neighbour)) in.neighbour = 4.0 * spec_.vehicleTypes[f.type].length;
+  }
+  return in.neighbour;
+}
+
 Controls Team::waitingControls(std::size_t i) noexcept {
   Internal& in = internal_[i];
   const FollowerState& f = followers_[i];
@@ -1084,20 +1100,10 @@ Controls Team::waitingControls(std::size_t i) noexcept {
     // half the distance to the nearest other slot off to the follower's side, so that it
     // neither waits in line behind the follower in the next slot back nor ploughs through the
     // rows; the next plan then starts short and clear. Speed: the slot's plus a catch-up term.
-    if (in.neighbour < 0.0) {
-      in.neighbour = std::numeric_limits<double>::infinity();
-      const Formation& fm = spec_.formations[formation_];
-      for (const FollowerState& o : followers_) {
-        if (&o == &f) continue;
-        const Slot& os = fm.slots[o.slot];
-        in.neighbour = std::min(in.neighbour, std::hypot(os.p - in.slot.p, os.q - in.slot.q));
-      }
-      if (!std::isfinite(in.neighbour)) in.neighbour = 4.0 * spec_.vehicleTypes[f.type].length;
-    }
+    const double spacing = slotSpacing(i);
     const geometry::Pose2 slot = slotPose(path_.endS() + in.slot.p, in.slot.q);
     const double side = (f.pose.position() - slot.position()).dot(slot.normal()) >= 0.0 ? 1.0 : -1.0;
-    const Eigen::Vector2d corridor =
-        slot.position() + 0.5 * in.neighbour * (side * slot.normal() - slot.tangent());
+    const Eigen::Vector2d corridor = slot.position() + 0.5 * spacing * (side * slot.normal() - slot.tangent());
     const Eigen::Vector2d aim = corridor + slot.tangent() / lim.K_max;
     const double along = (corridor - f.pose.position()).dot(slot.tangent());
     const double N = 1.0 - in.slot.q * leaderControls_.K;
@@ -1351,8 +1357,7 @@ Team::PlanResult Team::tryPlan(std::size_t i, bool replan) noexcept {
       qHi = std::max(qHi, os.q);
       pLo = std::min(pLo, os.p);
     }
-    if (in.neighbour < 0.0) waitingControls(i);  // caches the slot spacing
-    const double h = 0.5 * std::min(in.neighbour, 4.0 * spec_.vehicleTypes[f.type].length);
+    const double h = 0.5 * std::min(slotSpacing(i), 4.0 * spec_.vehicleTypes[f.type].length);
     const double pMin = std::max(pLo - h, minP_ - 0.5 * spec_.historyMargin);
     const geometry::Pose2 slotPoseNow = slotPose(d + in.slot.p, in.slot.q);
     const double side = (f.pose.position() - slotPoseNow.position()).dot(slotPoseNow.normal()) >= 0.0 ? 1.0 : -1.0;
@@ -1416,18 +1421,18 @@ void Team::swapSlots(std::size_t i) noexcept {
   in.swapMark = in.waited;
   if (switchRunning_) return;
   FollowerState& f = followers_[i];
-  if (in.neighbour < 0.0) waitingControls(i);  // caches the slot spacing
+  const double spacing = slotSpacing(i);
   const double d = path_.endS();
   const Eigen::Vector2d mine = slotPose(d + in.slot.p, in.slot.q).position();
   const double own = (mine - f.pose.position()).norm();
   std::size_t best = i;
-  double bestDistance = own - 0.5 * in.neighbour;  // a real step nearer, not a tie
+  double bestDistance = own - 0.5 * spacing;  // a real step nearer, not a tie
   for (std::size_t j = 0; j < followers_.size(); ++j) {
     const Internal& o = internal_[j];
     if (j == i || o.acquiring || o.sw.active || followers_[j].type != f.type) continue;
     // Only along a row or a column: a diagonal move would cross the lanes of two other slots.
     if (o.slot.p != in.slot.p && o.slot.q != in.slot.q) continue;
-    if (std::hypot(o.slot.p - in.slot.p, o.slot.q - in.slot.q) > kSwapReach * in.neighbour) continue;
+    if (std::hypot(o.slot.p - in.slot.p, o.slot.q - in.slot.q) > kSwapReach * spacing) continue;
     const Eigen::Vector2d theirs = slotPose(d + o.slot.p, o.slot.q).position();
     const double dist = (theirs - f.pose.position()).norm();
     // The neighbour's slot must lie between i and i's slot (i beyond it, seen from i's slot):

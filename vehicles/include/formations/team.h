@@ -426,6 +426,8 @@ class Team {
   enum class PlanResult : std::uint8_t { kPlanned, kNoProjection, kInfeasible, kConflict };
   PlanResult tryPlan(std::size_t i, bool replan) noexcept;
   control::Controls waitingControls(std::size_t i) noexcept;
+  /// Distance from follower i's slot to the nearest other follower's slot (m), cached in `neighbour`.
+  double slotSpacing(std::size_t i) noexcept;
   void chooseFallback(std::size_t i) noexcept;
   void swapSlots(std::size_t i) noexcept;
   bool tradeStages(std::size_t i) noexcept;
