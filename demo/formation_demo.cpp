@@ -373,6 +373,7 @@ int run(const Options& options) {
   std::fprintf(stderr, "%s: max err_pos %.3g m static, %.3g m switching, %.3g m acquiring; max |err_theta| %.3g rad static\n",
                kProgram, summary.maxErrPos(FollowerMode::kStatic), summary.maxErrPos(FollowerMode::kSwitching),
                summary.maxErrPos(FollowerMode::kAcquiring), summary.maxErrThetaStatic());
+  std::fprintf(stderr, "%s: %s\n", kProgram, formations::demo::formationReport(summary.formationTime()).c_str());
   std::string events;
   std::int64_t totalEvents = 0;
   for (int k = 0; k < static_cast<int>(formations::EventKind::kCount); ++k) {

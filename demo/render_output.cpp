@@ -139,6 +139,12 @@ render::VehicleKind vehicleKind(const VehicleType& type) {
   return fr::VehicleKind::kCar;
 }
 
+std::string formationHudLine(double formationTime) {
+  char line[64];
+  std::snprintf(line, sizeof line, "in formation at t = %.2f s", formationTime);
+  return line;
+}
+
 // ----------------------------------------------------------------------------- the output
 
 RenderOutput::RenderOutput(const RenderSettings& settings, const fs::path& out, const scenario::Scenario& scenario,
@@ -410,9 +416,13 @@ void RenderOutput::buildScene() {
     if (acquiring > 0) busy += (busy.empty() ? "" : ", ") + std::to_string(acquiring) + " acquiring";
     s.hudLines.push_back(busy);
   }
+  // Every follower static now: since when (summary.json's formation_time if it stays so).
+  if (!followers.empty())
+    if (const std::optional<double> formed = formation_.formationTime()) s.hudLines.push_back(formationHudLine(*formed));
 }
 
 void RenderOutput::observe() {
+  if (frames_ || plots_) formation_.observe(action_.team());
   if (!frames_) return;
   const Team& team = action_.team();
   trackSwitches();
@@ -473,6 +483,8 @@ void RenderOutput::finish(bool interrupted) {
     po.csvPath = (out_ / "telemetry.csv").string();
     po.outDir = (out_ / "plots").string();
     po.title = scenario_.name;
+    if (const std::optional<double> formed = formation_.formationTime(); formed && formation_.followers() > 0)
+      po.markTime = *formed;
     const auto t0 = Clock::now();
     const fr::ToolResult r = fr::makePlots(po);
     report(r, "plots", seconds(Clock::now() - t0));

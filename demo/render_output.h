@@ -11,6 +11,7 @@
 #include <formations/render/renderer.h>
 #include <formations/render/scene.h>
 #include <formations/scenario/scenario.h>
+#include <formations/scenario/telemetry.h>
 
 #include <chrono>
 #include <cstdint>
@@ -71,6 +72,10 @@ const std::vector<RenderFlag>& renderFlags();
 /// The first problem of `settings` (a bad value, or flags that contradict each other), as a
 /// message that names the flag and what would be valid; std::nullopt when they are usable.
 std::optional<std::string> validate(const RenderSettings& settings);
+
+/// The HUD line of a team whose every follower is static since `formationTime` (s):
+/// "in formation at t = 6.25 s".
+std::string formationHudLine(double formationTime);
 
 /// Which mesh draws vehicles of `type`: from the mesh file's name ("car.obj", "aircraft.obj"),
 /// else from the type's name; a car when neither says.
@@ -134,6 +139,7 @@ class RenderOutput {
   render::SceneSnapshot scene_;
   std::vector<Trail> trails_;         // leader first, then followers
   std::vector<render::VehicleKind> kinds_;  // per vehicle type
+  scenario::FormationTime formation_; // for the HUD's "in formation at t = …" and the plots' mark
   bool switching_ = false;            // a formation switch is running
   int target_ = 0;                    // formation the team is in, or is switching to
   std::size_t nextEntry_ = 1;         // schedule entry of the next switch to start

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <charconv>
+#include <cstdio>
 #include <stdexcept>
 #include <system_error>
 
@@ -89,6 +90,23 @@ std::optional<std::string> checkSelection(const VehicleSelection& selection, std
   if (selection.all || selection.followers.empty() || selection.followers.back() < followers) return std::nullopt;
   const std::string have = followers == 0 ? "it has no followers" : "its followers are f0.." + ("f" + std::to_string(followers - 1));
   return std::string(kVehiclesFlag) + ": f" + std::to_string(selection.followers.back()) + " is not in this scenario: " + have;
+}
+
+std::string formationReport(const scenario::FormationTime& formation) {
+  constexpr std::size_t kMaxIds = 10;
+  char text[64];
+  if (const std::optional<double> t = formation.formationTime()) {
+    std::snprintf(text, sizeof text, "in formation at t = %.6g s", *t);
+    return text;
+  }
+  std::string ids;
+  std::size_t busy = 0;
+  for (std::size_t i = 0; i < formation.followers(); ++i) {
+    if (formation.acquiredAt(i)) continue;
+    if (++busy <= kMaxIds) ids += (ids.empty() ? "f" : ", f") + std::to_string(i);
+  }
+  if (busy > kMaxIds) ids += " and " + std::to_string(busy - kMaxIds) + " more";
+  return "not in formation at the end of the run: " + ids + " not static";
 }
 
 // ----------------------------------------------------------------------------- Telemetry

@@ -48,6 +48,11 @@ std::optional<std::string> validate(const TelemetrySettings& settings);
 /// --telemetry-vehicles and the valid ids when it lists a follower the team does not have.
 std::optional<std::string> checkSelection(const VehicleSelection& selection, std::size_t followers);
 
+/// What the demo prints about the formation time: "in formation at t = 6.25 s", or, when some
+/// followers are not static at the end, "not in formation at the end of the run: f2, f4 not
+/// static" (at most 10 ids, then the count).
+std::string formationReport(const scenario::FormationTime& formation);
+
 /// The demo's telemetry: a scenario::TelemetryWriter with the flags' selection and step filter.
 class Telemetry {
  public:

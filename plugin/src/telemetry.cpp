@@ -178,9 +178,44 @@ void TelemetryWriter::close() {
   commit(tmp_, path_);
 }
 
+// ----------------------------------------------------------------------------- FormationTime
+
+void FormationTime::observe(const Team& team) {
+  const auto& fs = team.followers();
+  const double t = team.time();
+  if (!started_) {
+    started_ = true;
+    start_ = t;
+  }
+  if (lastNotStatic_.size() != fs.size()) {
+    lastNotStatic_.resize(fs.size(), start_);
+    notStaticNow_.resize(fs.size(), 0);
+  }
+  for (std::size_t i = 0; i < fs.size(); ++i) {
+    const bool busy = fs[i].mode != FollowerMode::kStatic;
+    notStaticNow_[i] = busy;
+    if (busy) lastNotStatic_[i] = t;
+  }
+}
+
+std::optional<double> FormationTime::acquiredAt(std::size_t i) const noexcept {
+  if (i >= lastNotStatic_.size() || notStaticNow_[i]) return std::nullopt;
+  return lastNotStatic_[i];
+}
+
+std::optional<double> FormationTime::formationTime() const noexcept {
+  double latest = start_;
+  for (std::size_t i = 0; i < lastNotStatic_.size(); ++i) {
+    if (notStaticNow_[i]) return std::nullopt;
+    latest = std::max(latest, lastNotStatic_[i]);
+  }
+  return latest;
+}
+
 // ----------------------------------------------------------------------------- SummaryBuilder
 
 void SummaryBuilder::observe(const Team& team) {
+  formation_.observe(team);
   const auto& fs = team.followers();
   if (followers_.size() != fs.size()) followers_.resize(fs.size());
   for (std::size_t i = 0; i < fs.size(); ++i) {
@@ -251,6 +286,8 @@ void SummaryBuilder::write(const std::filesystem::path& path, const Team& team, 
     f["max_err_pos_switching"] = s.maxErrPosSwitching;
     f["max_err_pos_acquiring"] = s.maxErrPosAcquiring;
     f["max_err_theta_static"] = s.maxErrThetaStatic;
+    const std::optional<double> acquired = formation_.acquiredAt(i);
+    f["acquired_at"] = acquired ? Json(*acquired) : Json(nullptr);
     followers.push_back(std::move(f));
     maxPos = std::max(maxPos, s.maxErrPos);
     maxPosStatic = std::max(maxPosStatic, s.maxErrPosStatic);
@@ -262,6 +299,8 @@ void SummaryBuilder::write(const std::filesystem::path& path, const Team& team, 
   j["max_err_pos_switching"] = maxPosSwitching;
   j["max_err_theta"] = maxTheta;
   j["max_err_theta_static"] = maxErrThetaStatic();
+  const std::optional<double> formed = formation_.formationTime();
+  j["formation_time"] = formed ? Json(*formed) : Json(nullptr);
   j["followers"] = std::move(followers);
 
   Json events = Json::object();

@@ -174,6 +174,14 @@ ToolResult makePlots(const PlotOptions& options) {
     return cmd + "\n";
   };
   std::vector<std::string> outputs;
+  if (followers > 0 && std::isfinite(options.markTime)) {
+    // A dashed line across each error plot at the marked time, labelled just left of it.
+    char t[32];
+    std::snprintf(t, sizeof t, "%.17g", options.markTime);
+    gp << "set arrow 1 from " << t << ", graph 0 to " << t << ", graph 1 nohead dt 2 lw 1.2 lc rgb '#404040'\n"
+       << "set label 1 " << quote(options.markLabel) << " at " << t
+       << ", graph 0.95 right offset -0.6,0 tc rgb '#404040'\n";
+  }
   if (followers > 0) {
     outputs.push_back((out / "err_pos.png").string());
     gp << "set output " << quote(outputs.back()) << "\n"
@@ -187,6 +195,7 @@ ToolResult makePlots(const PlotOptions& options) {
        << followerPlot(5, "err_theta");
   }
   outputs.push_back((out / "paths.png").string());
+  gp << "unset arrow 1\nunset label 1\n";
   gp << "set output " << quote(outputs.back()) << "\n"
      << "set title " << quote(prefix + "paths (top view)") << "\n"
      << "set xlabel 'x [m]'\nset ylabel 'y [m]'\nset size ratio -1\nset yrange [*:*]\nplot ";

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -71,6 +72,30 @@ class TelemetryWriter {
   std::int64_t rows_ = 0;
 };
 
+/// Formation time (summary.json's `formation_time` and each follower's `acquired_at`): the end
+/// of the last step in which a follower's mode was not static, that is the t of the last
+/// observed state (telemetry row) whose mode is not `static`; every later state has it static
+/// in its slot. A follower never seen out of static mode has the time of the first observed
+/// state (0 for a run from the start); one not static in the last observed state has none.
+class FormationTime {
+ public:
+  /// Records the followers' modes in the team's current state (call it once per step, step 0 included).
+  void observe(const Team& team);
+  /// Follower i's time (s), or std::nullopt if it is not static in the last observed state.
+  std::optional<double> acquiredAt(std::size_t i) const noexcept;
+  /// The latest acquiredAt over all followers (s; the first observed time without followers),
+  /// or std::nullopt if some follower is not static in the last observed state.
+  std::optional<double> formationTime() const noexcept;
+  /// Followers observed so far.
+  std::size_t followers() const noexcept { return lastNotStatic_.size(); }
+
+ private:
+  std::vector<double> lastNotStatic_;  // t of the last state not static, s (the first observed t if none)
+  std::vector<char> notStaticNow_;     // not static in the last observed state
+  double start_ = 0.0;                 // t of the first observed state, s
+  bool started_ = false;
+};
+
 /// Running statistics for summary.json.
 class SummaryBuilder {
  public:
@@ -83,8 +108,12 @@ class SummaryBuilder {
   double maxErrTheta() const noexcept;
   /// Largest |err_theta| (rad) observed over all followers in static mode.
   double maxErrThetaStatic() const noexcept;
+  /// The formation time of the states observed so far (FormationTime): summary.json's
+  /// `formation_time` and the followers' `acquired_at`.
+  const FormationTime& formationTime() const noexcept { return formation_; }
   /// Writes `path` atomically: per follower max and final err_pos, err_theta (rad, the final one
-  /// signed) and max err_pos by mode; event totals by toString(EventKind); vehicle contact steps
+  /// signed), max err_pos by mode and `acquired_at` (s or null); `formation_time` (s or null);
+  /// event totals by toString(EventKind); vehicle contact steps
   /// and pairs; leader clamp and lock-held steps; limit violations; steps; simulated and wall
   /// time (s); whether the run was interrupted. Throws std::runtime_error naming the file.
   void write(const std::filesystem::path& path, const Team& team, const std::string& scenarioName,
@@ -98,6 +127,7 @@ class SummaryBuilder {
     double maxErrThetaStatic = 0.0;
   };
   std::vector<PerFollower> followers_;
+  FormationTime formation_;
   std::int64_t observed_ = 0;
 };
 

@@ -3,6 +3,7 @@
 /// Error and path plots (as in the paper's Figs. 4–6) from telemetry, drawn by gnuplot.
 #include <formations/render/tool_result.h>
 
+#include <limits>
 #include <string>
 
 namespace formations::render {
@@ -15,11 +16,15 @@ struct PlotOptions {
   int width = 1000;     ///< PNG width, pixels
   int height = 620;     ///< PNG height, pixels
   std::string gnuplot = "gnuplot";  ///< program name or path
+  /// A time to mark on the error plots with a dashed vertical line and `markLabel`, s (NaN: none);
+  /// the demo marks the formation time.
+  double markTime = std::numeric_limits<double>::quiet_NaN();
+  std::string markLabel = "in formation";  ///< label beside the mark
 };
 
 /// Writes per-follower position error vs time (err_pos.png), heading error vs time
 /// (err_theta.png, degrees) and the top view of all paths (paths.png) with gnuplot's pngcairo
-/// terminal, in the renderer's follower colours. The script and data go to OUT/plots.gp and
+/// terminal, in the renderer's follower colours; both error plots mark `markTime` when it is finite. The script and data go to OUT/plots.gp and
 /// OUT/plot_data/. A missing gnuplot gives kToolMissing; a malformed CSV gives kBadInput naming
 /// the file, line and column.
 ToolResult makePlots(const PlotOptions& options);
