@@ -74,5 +74,5 @@ write_basic_package_version_file("${PROJECT_BINARY_DIR}/FormationsConfigVersion.
         COMPATIBILITY SameMinorVersion)
 install(FILES "${PROJECT_BINARY_DIR}/FormationsConfig.cmake"
               "${PROJECT_BINARY_DIR}/FormationsConfigVersion.cmake"
-              cmake/FormationsBullet.cmake
+              cmake/FormationsBullet.cmake cmake/FormationsScenarioTest.cmake
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/Formations)

@@ -10,3 +10,18 @@ target_compile_definitions(formations_demo PRIVATE FORMATIONS_ASSETS_DIR="${PROJ
 # Frames, plots and video (render_output.h): on by default, --no-render turns them off.
 target_sources(formations_demo PRIVATE render_output.cpp)
 target_link_libraries(formations_demo PRIVATE Formations::render)
+
+# formation_check: runs a scenario headless as formation_demo does and checks what the command
+# line states (contacts, limits, formation time, error bounds, golden telemetry); installed and
+# exported as Formations::formation_check for formations_add_scenario_test
+# (cmake/FormationsScenarioTest.cmake).
+add_executable(formations_check formation_check.cpp scenario_check.cpp golden.cpp render_output.cpp)
+add_executable(Formations::formation_check ALIAS formations_check)
+set_target_properties(formations_check PROPERTIES
+  OUTPUT_NAME formation_check EXPORT_NAME formation_check
+  RUNTIME_OUTPUT_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
+target_link_libraries(formations_check PRIVATE Formations::scenario Formations::bullet Formations::render formations_warnings)
+target_compile_definitions(formations_check PRIVATE FORMATIONS_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
+install(TARGETS formations_check EXPORT FormationsTargets RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# formations_add_scenario_test() for the project's own scenes (tests/demo/scenarios.cmake).
+include(FormationsScenarioTest)

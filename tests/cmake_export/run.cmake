@@ -81,3 +81,6 @@ endif()
 run("build" "${CMAKE_COMMAND}" --build "${build}" --config "${CONFIG}")
 find_program(consumer formations_consumer PATHS "${build}" "${build}/${CONFIG}" NO_DEFAULT_PATH REQUIRED)
 run("run" "${consumer}")
+
+# formations_add_scenario_test from the same prefix: a second user project (scenarios.cmake).
+include("${CMAKE_CURRENT_LIST_DIR}/scenarios.cmake")

@@ -25,3 +25,14 @@ target_compile_definitions(formations_soak PRIVATE FORMATIONS_ASSETS_DIR="${PROJ
 formations_add_test(formations_demo_threads_tests SOURCES test_threads.cpp LIBS nlohmann_json::nlohmann_json)
 target_compile_definitions(formations_demo_threads_tests PRIVATE FORMATIONS_DEMO_EXE="$<TARGET_FILE:formations_demo>")
 add_dependencies(formations_demo_threads_tests formations_demo)
+# The shipped scenes through formations_add_scenario_test (formation_check from the build tree).
+include("${CMAKE_CURRENT_SOURCE_DIR}/scenarios.cmake")
+# formation_check (demo/formation_check.cpp) and the formation time, through the real binaries;
+# the golden files' hash also as a unit.
+formations_add_test(formations_check_tests SOURCES test_check.cpp test_formation_time.cpp test_golden.cpp
+                    ${PROJECT_SOURCE_DIR}/demo/golden.cpp ${PROJECT_SOURCE_DIR}/demo/scenario_check.cpp
+                    LIBS nlohmann_json::nlohmann_json Formations::bullet Formations::scenario)
+target_include_directories(formations_check_tests PRIVATE ${PROJECT_SOURCE_DIR}/demo)
+target_compile_definitions(formations_check_tests PRIVATE FORMATIONS_DEMO_EXE="$<TARGET_FILE:formations_demo>"
+  FORMATIONS_CHECK_EXE="$<TARGET_FILE:formations_check>" FORMATIONS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(formations_check_tests formations_demo formations_check)
