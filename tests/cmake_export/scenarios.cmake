@@ -7,11 +7,10 @@
 #     is the documented one for that cause.
 set(scenes_build "${WORK_DIR}/scenarios-build")
 file(REMOVE_RECURSE "${scenes_build}")
-set(scenes_args -S "${CMAKE_CURRENT_LIST_DIR}/scenarios" -B "${scenes_build}" "-DCMAKE_BUILD_TYPE=${CONFIG}"
-    "-DCMAKE_PREFIX_PATH=${prefix}" -DCMAKE_FIND_USE_PACKAGE_REGISTRY=OFF
+set(scenes_common "-DCMAKE_BUILD_TYPE=${CONFIG}" "-DCMAKE_PREFIX_PATH=${prefix}" -DCMAKE_FIND_USE_PACKAGE_REGISTRY=OFF
     -DCMAKE_FIND_USE_SYSTEM_PACKAGE_REGISTRY=OFF "-DCMAKE_IGNORE_PREFIX_PATH=/usr/local")
-append_toolchain(scenes_args)
-run("configure (scenarios)" "${CMAKE_COMMAND}" ${scenes_args})
+append_toolchain(scenes_common)
+run("configure (scenarios)" "${CMAKE_COMMAND}" -S "${CMAKE_CURRENT_LIST_DIR}/scenarios" -B "${scenes_build}" ${scenes_common})
 file(STRINGS "${scenes_build}/CMakeCache.txt" found REGEX "^Formations_DIR:")
 string(FIND "${found}" "${prefix}/" at)
 if(NOT at GREATER -1)
@@ -92,3 +91,18 @@ foreach(entry IN LISTS expect_fail)
   endif()
   message(STATUS "cmake_export (scenarios): ${name} fails as it must (exit ${code})")
 endforeach()
+
+# A typo in a bound fails the configure step, naming the argument and what would be valid.
+set(bad_source "${WORK_DIR}/scenarios-bad")
+file(REMOVE_RECURSE "${bad_source}" "${bad_source}-build")
+file(MAKE_DIRECTORY "${bad_source}")
+file(WRITE "${bad_source}/CMakeLists.txt"
+  "cmake_minimum_required(VERSION 3.25)\nproject(Bad LANGUAGES CXX)\nfind_package(Formations 0.1 REQUIRED)\n"
+  "enable_testing()\nformations_add_scenario_test(NAME typo SCENARIO \"${CMAKE_CURRENT_LIST_DIR}/scenarios/vee_acquire.json\" "
+  "FORMATION_BY 12s)\n")
+execute_process(COMMAND "${CMAKE_COMMAND}" -S "${bad_source}" -B "${bad_source}-build" ${scenes_common}
+                OUTPUT_VARIABLE out ERROR_VARIABLE err RESULT_VARIABLE rc)
+if(rc EQUAL 0 OR NOT err MATCHES "formations_add_scenario_test\\(typo\\): FORMATION_BY must be a number >= 0")
+  message(FATAL_ERROR "cmake_export (scenarios): FORMATION_BY 12s was not refused at configure time (${rc}):\n${err}")
+endif()
+message(STATUS "cmake_export (scenarios): FORMATION_BY 12s refused at configure time")
