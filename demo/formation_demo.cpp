@@ -20,6 +20,7 @@
 
 #include <signal.h>
 
+#include <algorithm>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
@@ -169,6 +170,21 @@ std::optional<std::string> parseArgs(int argc, char** argv, Options& o) {
 
 // ----------------------------------------------------------------------------- helpers
 
+/// Testing aid (README, exit codes): FORMATIONS_DEBUG_FORCE_LIMIT_VIOLATION=STEP counts one
+/// follower limit violation once the run has taken STEP steps, so that tests can reach exit code
+/// 4 and its precedence without a defect. Unset: none. Sets `error` for a value that is no step.
+std::optional<std::int64_t> forcedLimitViolation(std::string& error) {
+  const char* v = std::getenv("FORMATIONS_DEBUG_FORCE_LIMIT_VIOLATION");
+  if (!v) return std::nullopt;
+  const std::string s = v;
+  const bool digits = !s.empty() && s.size() <= 12 && std::all_of(s.begin(), s.end(), [](char c) { return c >= '0' && c <= '9'; });
+  if (!digits || std::stoll(s) < 1) {
+    error = "FORMATIONS_DEBUG_FORCE_LIMIT_VIOLATION: must be a step number >= 1 (a testing aid), got '" + s + "'";
+    return std::nullopt;
+  }
+  return std::stoll(s);
+}
+
 fs::path assetsDir() {
   const char* env = std::getenv("FORMATIONS_ASSETS_DIR");  // also where the renderer looks for meshes/
   return fs::path(env && *env ? env : FORMATIONS_ASSETS_DIR);
@@ -258,7 +274,7 @@ std::int64_t printEvents(formations::Team& team, std::int64_t printedSoFar, Prog
 
 // ----------------------------------------------------------------------------- the run
 
-int run(const Options& options) {
+int run(const Options& options, std::optional<std::int64_t> forcedViolationStep) {
   const fs::path scenarioFile = options.scenario ? *options.scenario : assetsDir() / kDefaultScenario;
   Scenario sc;
   try {
@@ -397,6 +413,11 @@ int run(const Options& options) {
                  static_cast<long long>(team.limitViolations()));
     code = kExitLimitViolation;
   }
+  if (forcedViolationStep && done >= *forcedViolationStep) {
+    std::fprintf(stderr, "%s: *** LIMIT VIOLATION forced at step %lld by FORMATIONS_DEBUG_FORCE_LIMIT_VIOLATION (a testing aid) ***\n",
+                 kProgram, static_cast<long long>(*forcedViolationStep));
+    code = kExitLimitViolation;
+  }
   std::printf("%s: wrote %s (%lld rows) and %s\n", kProgram, csvPath.string().c_str(),
               static_cast<long long>(telemetry->rows()), summaryPath.string().c_str());
   render->printOutputs();
@@ -427,8 +448,14 @@ int main(int argc, char** argv) {
     std::fputs(usage().c_str(), stdout);
     return kExitOk;
   }
+  std::string forcedError;
+  const std::optional<std::int64_t> forced = forcedLimitViolation(forcedError);
+  if (!forcedError.empty()) {
+    std::fprintf(stderr, "%s: %s\n", kProgram, forcedError.c_str());
+    return kExitUsage;
+  }
   try {
-    return run(options);
+    return run(options, forced);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "%s: %s\n", kProgram, e.what());
     return kExitFailure;

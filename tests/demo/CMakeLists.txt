@@ -2,7 +2,9 @@
 find_package(nlohmann_json 3 REQUIRED)
 formations_add_test(formations_demo_tests SOURCES test_demo.cpp LIBS nlohmann_json::nlohmann_json)
 formations_add_test(formations_acceptance_tests SOURCES test_acceptance.cpp LIBS nlohmann_json::nlohmann_json)
-foreach(test formations_demo_tests formations_acceptance_tests)
+# Every exit code and their precedence (FORMATIONS_DEBUG_FORCE_LIMIT_VIOLATION forces 4).
+formations_add_test(formations_demo_exit_tests SOURCES test_exit_codes.cpp LIBS nlohmann_json::nlohmann_json)
+foreach(test formations_demo_tests formations_acceptance_tests formations_demo_exit_tests)
   target_compile_definitions(${test} PRIVATE FORMATIONS_DEMO_EXE="$<TARGET_FILE:formations_demo>")
   add_dependencies(${test} formations_demo)
 endforeach()

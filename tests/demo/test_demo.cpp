@@ -1,5 +1,5 @@
 // formation_demo end to end: the real binary on small scenarios written by the tests.
-#include "demo_process.h"
+#include "telemetry_truth.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -56,23 +56,30 @@ TEST(Demo, SmallScenarioEndToEnd) {
   EXPECT_EQ(header, kHeader);
   const std::size_t steps = 600, vehicles = 4;
   ASSERT_EQ(rows.size(), (steps + 1) * vehicles);
-  double maxErr = 0.0, maxTheta = 0.0;
   for (std::size_t k = 0; k < rows.size(); ++k) {
     const Row& row = rows[k];
     EXPECT_EQ(row.step, static_cast<long long>(k / vehicles));
     const std::size_t v = k % vehicles;
     EXPECT_EQ(row.id, v == 0 ? std::string("leader") : "f" + std::to_string(v - 1));
     EXPECT_EQ(row.role, v == 0 ? "leader" : "follower");
-    if (v == 0) {
-      EXPECT_EQ(row.mode, "leader");
-      continue;
-    }
-    EXPECT_EQ(row.mode, "static");
-    maxErr = std::max(maxErr, row.errPos);
-    maxTheta = std::max(maxTheta, std::abs(row.errTheta));
+    EXPECT_EQ(row.mode, v == 0 ? "leader" : "static");
   }
+  // Errors from the scenario's slots on the leader's path rebuilt from its rows (not the
+  // err_pos column, which is the library's own ground truth), and limits from the poses.
+  const Json sc = Json::parse(smallScenario());
+  const Recorded rec = readRecorded(out / "telemetry.csv", 3);
+  EXPECT_LT(rec.path.maxLeaderMismatch(), 1e-9);
+  double maxErr = 0.0, maxTheta = 0.0;
+  for (std::size_t s = 0; s <= rec.steps; ++s)
+    for (std::size_t i = 0; i < 3; ++i) {
+      const double p = sc["formations"]["vee"][i][0].get<double>(), q = sc["formations"]["vee"][i][1].get<double>();
+      maxErr = std::max(maxErr, rec.slotError(s, i, p, q));
+      maxTheta = std::max(maxTheta, std::abs(wrapAngle(rec.follower(s, i).theta - rec.path.at(rec.follower(s, i).d + p, s).theta)));
+    }
   EXPECT_LT(maxErr, 1e-6);
   EXPECT_LT(maxTheta, 1e-9);
+  const MotionChecker motion = checkMotion(rec, sc);
+  EXPECT_TRUE(motion.ok()) << motion.report();
   // Initial state at step 0: the leader where the scenario put it.
   EXPECT_EQ(rows[0].x, 10.0);
   EXPECT_EQ(rows[0].y, -5.0);
@@ -271,8 +278,27 @@ TEST(Demo, BuiltInDefaultScenarioRuns) {
   EXPECT_TRUE(fs::exists(dir.path() / "out" / "default" / "telemetry.csv"));
   const Json s = Json::parse(readFile(dir.path() / "out" / "default" / "summary.json"));
   EXPECT_GE(s["events"]["switch_started"].get<int>(), 1) << "the default scenario shows a switch";
-  EXPECT_GE(s["max_err_pos_switching"].get<double>(), 0.0);
   EXPECT_LT(s["max_err_pos"].get<double>(), 1e-3);
+  // The switching error recomputed from the telemetry: the schedule's own timing and slots on
+  // the leader's path rebuilt from its rows. The summary must report that value, and it is a real
+  // (nonzero, small) error.
+  const Json sc = Json::parse(readFile(fs::path(FORMATIONS_ASSETS_DIR) / "scenarios" / "default.json"));
+  const Schedule schedule(sc);
+  const Recorded rec = readRecorded(dir.path() / "out" / "default" / "telemetry.csv", sc["followers"].size());
+  double switchingErr = 0.0;
+  std::size_t switchingRows = 0;
+  for (std::size_t t = 0; t <= rec.steps; ++t)
+    for (std::size_t i = 0; i < rec.followers; ++i) {
+      if (rec.follower(t, i).mode != "switching") continue;
+      bool switching = false;
+      const SlotPQ ref = schedule.at(rec.follower(t, i).d, i, switching);
+      switchingErr = std::max(switchingErr, rec.slotError(t, i, ref.p, ref.q));
+      ++switchingRows;
+    }
+  EXPECT_GT(switchingRows, 1000u);
+  EXPECT_GT(switchingErr, 0.0);
+  EXPECT_LT(switchingErr, 1e-3);
+  EXPECT_NEAR(s["max_err_pos_switching"].get<double>(), switchingErr, 1e-8);
 }
 
 TEST(Demo, AssetsFolderFromEnvironment) {
@@ -325,11 +351,77 @@ TEST(Demo, VirtualLeaderHasNoBody) {
   EXPECT_EQ(virt.exitCode, 0) << virt.err;
 }
 
+TEST(Demo, DisturbancesAndReacquireFromTheScenario) {
+  // Follower 1 knocked 0.58 m and 0.05 rad out of its slot at t = 2 s: the scenario's
+  // "disturbances" move it before step 121 (when t + dt/2 has passed 2 s), and its "reacquire"
+  // distance decides whether it then re-acquires the slot.
+  for (const bool reacquire : {true, false}) {
+    TempDir dir;
+    Json j = Json::parse(smallScenario(4.0));
+    j["disturbances"] = Json::parse(R"([{"t": 2, "follower": 1, "offset": [0.5, -0.3, 0.05]}])");
+    if (reacquire) j["reacquire"] = Json::parse(R"({"distance": 0.3})");
+    writeFile(dir.path() / "d.json", j.dump());
+    const DemoResult r = runDemo({"d.json", "--out", "run", "--no-render"}, dir.path());
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    const Json s = Json::parse(readFile(dir.path() / "run" / "summary.json"));
+    EXPECT_EQ(s["events"]["disturbed"], 1);
+    EXPECT_EQ(s["events"]["reacquire"], reacquire ? 1 : 0);
+    const Recorded rec = readRecorded(dir.path() / "run" / "telemetry.csv", 3);
+    ASSERT_EQ(rec.steps, 240u);
+    // The poses alone show the jump: the only motion no car could make is f1's at step 121.
+    const MotionChecker strict = checkMotion(rec, j);
+    ASSERT_FALSE(strict.ok());
+    for (const MotionBreach& b : strict.breaches()) {
+      EXPECT_EQ(b.vehicle, 2) << b.what;
+      EXPECT_EQ(b.step, 121) << b.what;
+    }
+    const MotionChecker exempt = checkMotion(rec, j, {{2, 121}});
+    EXPECT_TRUE(exempt.ok()) << exempt.report();
+    EXPECT_EQ(rec.follower(120, 1).mode, "static");
+    EXPECT_EQ(rec.follower(121, 1).mode, reacquire ? "acquiring" : "static");
+    // Off its slot by about the offset right after the jump.
+    const double p = j["formations"]["vee"][1][0].get<double>(), q = j["formations"]["vee"][1][1].get<double>();
+    EXPECT_LT(rec.slotError(120, 1, p, q), 1e-6);
+    EXPECT_NEAR(rec.slotError(121, 1, p, q), std::hypot(0.5, 0.3), 0.05);
+  }
+}
+
+TEST(Demo, CollisionCheckingFieldDecidesWhetherCrossingCurvesCollide) {
+  // Two aircraft mirrored about the leader's line, each heading for the slot on the other side
+  // (no slot assignment): their shortest curves cross at the same time. Unchecked they touch
+  // (exit 3); checked, the second waits or reshapes and both arrive (exit 0).
+  const Json base = Json::parse(R"({
+    "name": "crossing", "dt": 0.016666666666666666, "duration": 60,
+    "vehicle_types": {"aircraft": {"u_min": 30, "u_max": 120, "K_max": 0.01, "length": 17, "width": 17, "radius": 12.1}},
+    "leader": {"type": "aircraft", "pose": [0, 0, 0], "controller": {"kind": "script", "segments": [[1, 60, 0]]}},
+    "formations": {"pair": [[-60, -60], [-60, 60]]},
+    "followers": [{"type": "aircraft", "pose": [-300, 120, -0.6]}, {"type": "aircraft", "pose": [-300, -120, 0.6]}],
+    "schedule": [{"at": 0, "formation": "pair"}],
+    "assign_slots": false
+  })");
+  for (const bool checking : {false, true}) {
+    TempDir dir;
+    Json j = base;
+    j["collision_checking"] = checking;
+    writeFile(dir.path() / "c.json", j.dump());
+    const DemoResult r = runDemo({"c.json", "--out", "run", "--no-render"}, dir.path());
+    EXPECT_EQ(r.exitCode, checking ? 0 : 3) << r.err;
+    const Json s = Json::parse(readFile(dir.path() / "run" / "summary.json"));
+    if (checking) {
+      EXPECT_GE(s["events"]["acquire_conflict"].get<int>(), 1);
+      EXPECT_EQ(s["events"]["acquire_completed"], 2);
+    } else {
+      EXPECT_EQ(s["events"]["acquire_conflict"], 0) << "nothing checks the curves";
+      EXPECT_GT(s["vehicle_contacts"]["steps"].get<int>(), 0);
+    }
+  }
+}
+
 // Starts a long run, waits until it is stepping (its telemetry has reached the disk), and
 // sends `signo`; the demo must stop at the next step and leave complete files.
 void interruptLongRun(int signo, int expectedExit) {
   TempDir dir;
-  writeFile(dir.path() / "long.json", smallScenario(3600.0, 1));  // 216000 steps: far longer than the test waits
+  writeFile(dir.path() / "long.json", smallScenario(360000.0, 1));  // 2.16e7 steps: far longer than the test waits
   DemoProcess p({"long.json", "--out", "run", "--no-render"}, dir.path(), dir.path());
   const fs::path tmp = dir.path() / "run" / "telemetry.csv.tmp";
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
@@ -353,7 +445,7 @@ void interruptLongRun(int signo, int expectedExit) {
   ASSERT_GT(rows.size(), 2u);
   EXPECT_EQ(rows.size() % 2, 0u) << "leader and follower rows of every step";
   const long long lastStep = rows.back().step;
-  EXPECT_LT(lastStep, 216000);
+  EXPECT_LT(lastStep, 21600000);
   EXPECT_EQ(rows.size(), static_cast<std::size_t>(lastStep + 1) * 2);
 
   const Json s = Json::parse(readFile(dir.path() / "run" / "summary.json"));

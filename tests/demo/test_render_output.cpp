@@ -1,6 +1,7 @@
 // formation_demo's frames, plots and video, through the real binary: PNGs read back with
 // stb_image, frame counts, determinism, bad render flags, missing tools, interruption.
 #include "demo_process.h"
+#include "external_tools.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -222,28 +223,28 @@ TEST(DemoRender, EveryCameraModeRenders) {
 }
 
 TEST(DemoRender, PlotsAndVideoByDefaultWhereTheToolsExist) {
+  FORMATIONS_REQUIRE_TOOL(onPath("gnuplot"), "gnuplot");
+  FORMATIONS_REQUIRE_TOOL(onPath("ffmpeg") && onPath("ffprobe"), "ffmpeg (with ffprobe)");
   TempDir dir;
   writeFile(dir.path() / "small.json", carScenario(1.0));
   const DemoResult r = runDemo(args({"small.json", "--out", "run"}), dir.path());
   ASSERT_EQ(r.exitCode, 0) << r.err;
   const fs::path run = dir.path() / "run";
   EXPECT_EQ(framesIn(run).size(), 10u);
-  if (onPath("gnuplot")) {
-    for (const char* plot : {"err_pos.png", "err_theta.png", "paths.png"}) {
-      const Png png = readPng(run / "plots" / plot);
-      EXPECT_TRUE(png.ok) << plot;
-      EXPECT_GT(png.width, 100) << plot;
-    }
-    EXPECT_NE(r.out.find("plots: "), std::string::npos) << r.out;
-  } else {
-    EXPECT_NE(r.err.find("gnuplot"), std::string::npos) << r.err;
+  for (const char* plot : {"err_pos.png", "err_theta.png", "paths.png"}) {
+    const Png png = readPng(run / "plots" / plot);
+    EXPECT_TRUE(png.ok) << plot;
+    EXPECT_GT(png.width, 100) << plot;
   }
-  if (onPath("ffmpeg")) {
-    EXPECT_GT(fs::file_size(run / "run.mp4"), 0u);
-    EXPECT_NE(r.out.find("video: "), std::string::npos) << r.out;
-  } else {
-    EXPECT_NE(r.err.find("ffmpeg"), std::string::npos) << r.err;
-  }
+  EXPECT_NE(r.out.find("plots: "), std::string::npos) << r.out;
+  // The video decodes to the frames: 10 of them (1 s at the default 10 per second), 160 × 96.
+  const auto video = probeVideo((run / "run.mp4").string());
+  ASSERT_TRUE(video.has_value()) << "ffprobe cannot read run.mp4";
+  EXPECT_EQ(video->frames, 10);
+  EXPECT_EQ(video->width, 160);
+  EXPECT_EQ(video->height, 96);
+  EXPECT_EQ(video->codec, "h264");
+  EXPECT_NE(r.out.find("video: "), std::string::npos) << r.out;
 }
 
 TEST(DemoRender, WithoutFfmpegOrGnuplotTheRunStillSucceeds) {
@@ -261,7 +262,7 @@ TEST(DemoRender, WithoutFfmpegOrGnuplotTheRunStillSucceeds) {
 }
 
 TEST(DemoRender, NoRenderWritesNoFramesButPlotsOnRequest) {
-  if (!onPath("gnuplot")) GTEST_SKIP() << "gnuplot is not installed";
+  FORMATIONS_REQUIRE_TOOL(onPath("gnuplot"), "gnuplot");
   TempDir dir;
   writeFile(dir.path() / "small.json", carScenario(0.5));
   const DemoResult a = runDemo({"small.json", "--out", "a", "--no-render"}, dir.path());

@@ -197,7 +197,7 @@ TEST(TelemetryFlags, HelpListsBoth) {
 // summary.json reports.
 TEST(TelemetryFlags, InterruptedRunWritesItsLastStep) {
   TempDir dir;
-  writeFile(dir.path() / "long.json", scenario(36000.0));  // 2.16 million steps: far longer than the test waits
+  writeFile(dir.path() / "long.json", scenario(3.6e6));  // 2.16e8 steps: far longer than the test waits, on any machine
   DemoProcess p({"long.json", "--no-render", "--out", "run", "--telemetry-every", "1000000"}, dir.path(), dir.path());
   // Stepping once the progress line shows (after a second of wall time).
   const fs::path err = dir.path() / "demo.stderr";
@@ -208,10 +208,12 @@ TEST(TelemetryFlags, InterruptedRunWritesItsLastStep) {
   const DemoResult r = p.wait();
   ASSERT_EQ(r.exitCode, 130) << r.err;
   const auto rows = readTelemetry(dir.path() / "run" / "telemetry.csv");
-  ASSERT_EQ(rows.size(), 8u) << "step 0 and the last step, four vehicles each";
-  EXPECT_EQ(rows.front().step, 0);
   const Json s = Json::parse(readFile(dir.path() / "run" / "summary.json"));
-  EXPECT_EQ(rows.back().step, s["steps"].get<long long>());
+  const long long last = s["steps"].get<long long>();
+  // Step 0, every millionth step a fast machine reached, and the last step; four vehicles each.
+  ASSERT_EQ(rows.size(), 4u * static_cast<std::size_t>(last / 1000000 + 1 + (last % 1000000 != 0)));
+  EXPECT_EQ(rows.front().step, 0);
+  EXPECT_EQ(rows.back().step, last);
   EXPECT_GT(rows.back().step, 0);
 }
 

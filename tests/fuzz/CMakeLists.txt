@@ -3,7 +3,8 @@
 # (cmake/FormationsSanitizers.cmake); the fuzzers add libFuzzer's main.
 #   formations_fuzz_scenario  parseScenario on arbitrary text: only ScenarioError may escape
 #   formations_fuzz_team      Team(TeamSpec) from arbitrary numbers: only ConfigError may escape,
-#                             then 300 steps with finite poses and controls
+#                             then 300 steps with finite poses and controls, within their
+#                             limits (the team's count and tests/motion_check.h on the poses)
 # scripts/fuzz [SECONDS] builds both and fuzzes each for SECONDS. Inputs that crashed are kept
 # under regressions/<name>/; ctest (label fuzz) replays them together with the seeds.
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
@@ -17,6 +18,7 @@ function(formations_add_fuzzer name source)
   set(target formations_fuzz_${name})
   add_executable(${target} ${source})
   target_link_libraries(${target} PRIVATE ${ARG_LIBS} formations_warnings)
+  target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # tests/motion_check.h
   target_link_options(${target} PRIVATE -fsanitize=fuzzer)
   add_test(NAME ${target}_replay
            COMMAND ${target} -runs=0 -timeout=10 "${CMAKE_CURRENT_SOURCE_DIR}/regressions/${name}" ${ARG_SEEDS})

@@ -3,14 +3,19 @@
 // schedule, tuning) whose numbers are either plausible or hostile (NaN, ±inf, huge, tiny,
 // zero, negative). Contract (vehicles/include/formations/team.h): Team's constructor and
 // requestSwitch throw only formations::ConfigError; once built, a few hundred steps keep every
-// pose and control finite. Anything else aborts, which libFuzzer records as a crash.
-// FORMATIONS_FUZZ_LIMITS=1 in the environment also aborts when a follower leaves its limits
-// (Team::limitViolations() > 0, which team.h says must stay 0). FORMATIONS_FUZZ_VERBOSE=1
-// prints the decoded spec and what happens (to reproduce a crash: formations_fuzz_team FILE).
+// pose and control finite, and every vehicle within its limits: the team's own count
+// (Team::limitViolations(), which team.h says must stay 0) and, independently, the poses of
+// every step (tests/motion_check.h: implied speed, curvature and sideways slip). Anything else
+// aborts, which libFuzzer records as a crash. FORMATIONS_FUZZ_LIMITS=0 in the environment turns
+// both limit checks off (to look for other crashes past a known limit defect).
+// FORMATIONS_FUZZ_VERBOSE=1 prints the decoded spec and what happens (to reproduce a crash:
+// formations_fuzz_team FILE).
 #include <formations/control/leader_controller.h>
 #include <formations/team.h>
 
 #include <fuzzer/FuzzedDataProvider.h>
+
+#include "motion_check.h"
 
 #include <algorithm>
 #include <cmath>
@@ -240,13 +245,15 @@ void check(const Team& team, int step) {
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   static const bool strictLimits = [] {
     const char* v = std::getenv("FORMATIONS_FUZZ_LIMITS");
-    return v != nullptr && std::string(v) == "1";
+    return v == nullptr || std::string(v) != "0";
   }();
   FuzzedDataProvider in(data, size);
   std::unique_ptr<Team> team;
+  std::vector<formations::testing::MotionLimits> limits;
   try {
     TeamSpec spec = makeSpec(in);
     if (verbose()) print(spec, describeController.c_str());
+    limits = formations::testing::limitsOf(spec);  // from the spec, before the team has it
     team = std::make_unique<Team>(std::move(spec));
   } catch (const ConfigError& e) {
     if (e.path().empty()) fail("ConfigError without a path", e.what());
@@ -262,6 +269,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const int switchAt = in.ConsumeIntegralInRange<int>(-1, kSteps - 1);  // -1: no request
   const int disturbAt = in.ConsumeIntegralInRange<int>(-1, kSteps - 1);
   if (verbose()) std::fprintf(stderr, "built; dt %.17g, switch request at step %d, disturbance at step %d\n", dt, switchAt, disturbAt);
+  formations::testing::MotionChecker motion(limits, dt);
+  motion.observe(0, formations::testing::posesOf(*team));
   for (int k = 0; k < kSteps; ++k) {
     if (k == switchAt) {
       formations::ScheduleEntry e;
@@ -282,6 +291,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       const std::size_t i = in.ConsumeIntegralInRange<std::size_t>(0, team->followers().size() - 1);
       team->disturb(i, in.ConsumeFloatingPointInRange<double>(-50.0, 50.0),
                     in.ConsumeFloatingPointInRange<double>(-50.0, 50.0), in.ConsumeFloatingPointInRange<double>(-3.0, 3.0));
+      motion.exempt(static_cast<int>(i) + 1, k + 1);  // moved from outside: not a motion of its own
     }
     team->step(dt);
     if (verbose())
@@ -289,8 +299,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
                    team->leaderPose().y, team->leaderPose().theta, team->leaderControls().u, team->leaderControls().K,
                    team->leaderDistance());
     check(*team, k);
+    motion.observe(k + 1, formations::testing::posesOf(*team));
   }
   if (strictLimits && team->limitViolations() > 0)
     fail("follower controls left their limits", std::to_string(team->limitViolations()) + " limit_violation events");
+  if (strictLimits && !motion.ok()) fail("a vehicle's poses left its limits", motion.report());
+  if (verbose()) std::fprintf(stderr, "motion: %s\n", motion.summary().c_str());
   return 0;
 }

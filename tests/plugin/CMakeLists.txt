@@ -3,6 +3,14 @@ if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/test_formation_action.cpp")
   formations_add_test(formations_bullet_tests SOURCES test_formation_action.cpp LIBS Formations::bullet)
 endif()
 
+# The adapter's documented Release behaviour (misuse reported, not asserted): its own source
+# compiled once more with NDEBUG for this test, since every CI build keeps the asserts.
+formations_add_test(formations_bullet_release_tests
+  SOURCES test_formation_action_release.cpp ${PROJECT_SOURCE_DIR}/plugin/src/formation_action.cpp
+  LIBS Formations::core Formations::BulletDouble)
+target_include_directories(formations_bullet_release_tests PRIVATE ${PROJECT_SOURCE_DIR}/plugin/include)
+target_compile_definitions(formations_bullet_release_tests PRIVATE NDEBUG)
+
 # Scenario loading, validation and telemetry tests.
 if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/test_scenario.cpp")
   formations_add_test(formations_scenario_tests SOURCES test_scenario.cpp LIBS Formations::scenario)
@@ -11,6 +19,8 @@ endif()
 # Collision-regression suite for acquisition (seeded random scenes in a real Bullet world): the
 # CI part, and the full sweep (label "sweep", left out of scripts/test; scripts/collision-sweep).
 formations_add_test(formations_collision_tests SOURCES test_collision_regression.cpp LIBS Formations::bullet)
+# BulletPlanChecker asked directly (clearance, inflation, firstConflictMotion).
+formations_add_test(formations_plan_checker_tests SOURCES test_plan_checker.cpp LIBS Formations::bullet)
 formations_add_test(formations_collision_sweep SOURCES test_collision_regression.cpp LIBS Formations::bullet
                     LABELS sweep)
 target_compile_definitions(formations_collision_sweep PRIVATE FORMATIONS_COLLISION_SWEEP)

@@ -1,20 +1,26 @@
 // Collision-regression suite for acquisition: seeded random scenes in a real Bullet world. Every
-// scene must end with every follower in its slot, zero vehicle contacts (Bullet's own contact
-// manifolds, plus an independent brute-force rectangle-overlap check) and zero limit violations.
+// scene must end with every follower in a slot of its own (checked against the leader's path
+// rebuilt here, tests/reference_geometry.h), zero vehicle contacts (Bullet's own contact
+// manifolds, plus an independent brute-force rectangle-overlap check) and zero limit violations
+// (the team's count, and every vehicle's motion from its poses alone, tests/motion_check.h).
 #include <formations/bullet/formation_action.h>
 #include <formations/bullet/plan_checker.h>
 #include <gtest/gtest.h>
 
 #include <btBulletDynamicsCommon.h>
 
+#include "motion_check.h"
+#include "reference_geometry.h"
 #include "sweep_scene.h"
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdlib>
 #include <limits>
 #include <ostream>
 #include <random>
+#include <string>
 
 using namespace formations;
 
@@ -84,7 +90,10 @@ struct Outcome {
   int contactSteps = 0;
   int bruteOverlaps = 0;
   std::int64_t violations = 0;
-  int inSlot = 0;
+  std::int64_t motionBreaches = 0;  // tests/motion_check.h on every vehicle's poses
+  std::string motionReport;
+  double leaderMismatch = 0.0;      // rebuilt leader path vs the leader's poses, m
+  int inSlot = 0;                   // followers within 1e-2 m of a slot no other follower is nearest to
   double maxCompletionErr = 0.0;
   std::int64_t conflicts = 0, resolved = 0, unresolved = 0;
   std::int64_t checks = 0, samples = 0;
@@ -109,9 +118,18 @@ Outcome runScene(const Scene& scene, bool checking, double maxSeconds = 400.0) {
   const double dt = 1.0 / 60.0;
   Outcome o;
   const Team& t = action.team();
+  formations::testing::MotionChecker motion(formations::testing::limitsOf(scene.spec), dt);
+  motion.observe(0, formations::testing::posesOf(t));
+  formations::testing::RefPath path({t.leaderPose().x, t.leaderPose().y, t.leaderPose().theta}, t.leaderDistance());
+  double d = t.leaderDistance();
   int k = 0;
   for (; k < static_cast<int>(maxSeconds / dt); ++k) {
     world.stepSimulation(dt, 1, dt);
+    motion.observe(k + 1, formations::testing::posesOf(t));
+    path.append(t.leaderControls().K, t.leaderControls().u * dt);
+    d += t.leaderControls().u * dt;
+    const formations::testing::RefPose end = path.poseAt(d);
+    o.leaderMismatch = std::max(o.leaderMismatch, std::hypot(end.x - t.leaderPose().x, end.y - t.leaderPose().y));
     if (!action.contacts().empty()) {
       if (o.contactSteps == 0 && std::getenv("FORMATIONS_DEBUG_CONTACTS")) {
         for (const auto& c : action.contacts()) {
@@ -168,8 +186,29 @@ Outcome runScene(const Scene& scene, bool checking, double maxSeconds = 400.0) {
                   why.c_str());
     }
   }
+  // In a slot: the nearest slot of the formation on the rebuilt path within 1e-2 m, and no two
+  // followers nearest to the same slot (whichever slot the team says each holds).
+  const std::vector<Slot>& slots = scene.spec.formations.front().slots;
+  std::vector<int> nearest(t.followers().size(), -1), claims(slots.size(), 0);
+  for (std::size_t i = 0; i < t.followers().size(); ++i) {
+    double best = std::numeric_limits<double>::infinity();
+    for (std::size_t s = 0; s < slots.size(); ++s) {
+      double x = 0.0, y = 0.0;
+      path.pointAt(d + slots[s].p, slots[s].q, x, y);
+      const double e = std::hypot(t.followers()[i].pose.x - x, t.followers()[i].pose.y - y);
+      if (e < best) {
+        best = e;
+        nearest[i] = static_cast<int>(s);
+      }
+    }
+    if (best <= 1e-2) ++claims[static_cast<std::size_t>(nearest[i])];
+    else nearest[i] = -1;
+  }
   for (std::size_t i = 0; i < t.followers().size(); ++i)
-    if (t.followers()[i].mode == FollowerMode::kStatic && t.slotError(i).first <= 1e-2) ++o.inSlot;
+    if (nearest[i] >= 0 && claims[static_cast<std::size_t>(nearest[i])] == 1 && t.followers()[i].mode == FollowerMode::kStatic)
+      ++o.inSlot;
+  o.motionBreaches = motion.breachCount();
+  o.motionReport = motion.report();
   o.violations = t.limitViolations();
   o.conflicts = t.eventTotal(EventKind::kAcquireConflict);
   o.resolved = t.eventTotal(EventKind::kConflictResolved);
@@ -221,6 +260,8 @@ void expectAllInSlots(const Outcome& o, int followers) {
   EXPECT_EQ(o.contactSteps, 0) << "Bullet reported vehicle contacts";
   EXPECT_EQ(o.bruteOverlaps, 0) << "brute-force footprint overlaps";
   EXPECT_EQ(o.violations, 0);
+  EXPECT_EQ(o.motionBreaches, 0) << o.motionReport;
+  EXPECT_LT(o.leaderMismatch, 1e-7);
   EXPECT_EQ(o.inSlot, followers) << "followers not in their slots after " << o.seconds << " s";
   EXPECT_LE(o.maxCompletionErr, 1e-2);
 }
@@ -298,6 +339,7 @@ TEST(CollisionChecking, CrossingCurvesCollideWithoutCheckingAndNotWithIt) {
   EXPECT_EQ(assigned.contactSteps, 0);
   EXPECT_EQ(assigned.inSlot, 2);
   EXPECT_GT(off.contactSteps, 0) << "the constructed scene should collide without checking";
+  EXPECT_EQ(off.motionBreaches + on.motionBreaches + assigned.motionBreaches, 0) << off.motionReport << on.motionReport;
   EXPECT_EQ(on.contactSteps, 0);
   EXPECT_EQ(on.bruteOverlaps, 0);
   EXPECT_GE(on.conflicts, 1);

@@ -17,6 +17,9 @@
 #include <set>
 #include <utility>
 
+#include "motion_check.h"
+#include "reference_geometry.h"
+
 // Counts C++ allocations while a test asks for it (Bullet's own objects use btAlignedAlloc,
 // which goes to malloc and is not counted: this watches the adapter and the core).
 namespace {
@@ -350,6 +353,21 @@ TEST_F(FormationActionTest, BodiesMoveAsTheCoreSays) {
                {{2.0, 2.0, 0.0}, {4.0, 2.0, 0.08}, {4.0, 1.8, -0.08}, {3.0, 2.2, 0.03}}, {5.0, -3.0, 0.4}),
       options);
   const Team& team = action.team();
+  // The bodies' own transforms, read from Bullet, move as simple cars within the car's limits
+  // (yaw unwrapped step by step).
+  const std::vector<btRigidBody*> bodies{action.leaderBody(), action.followerBody(0), action.followerBody(1),
+                                         action.followerBody(2)};
+  const testing::MotionLimits car{1.0, 3.0, 0.2};
+  testing::MotionChecker motion(std::vector<testing::MotionLimits>(4, car), kDt);
+  std::vector<testing::MotionPose> poses(4);
+  auto read = [&] {
+    for (std::size_t k = 0; k < bodies.size(); ++k) {
+      const btTransform& w = bodies[k]->getWorldTransform();
+      poses[k] = {w.getOrigin().x(), w.getOrigin().y(), poses[k].theta + geometry::wrapAngle(yawOf(w) - poses[k].theta)};
+    }
+    return poses;
+  };
+  motion.observe(0, read());
   for (int n = 1; n <= 900; ++n) {
     step();
     ASSERT_EQ(team.stepCount(), n);
@@ -358,7 +376,10 @@ TEST_F(FormationActionTest, BodiesMoveAsTheCoreSays) {
     for (std::size_t i = 0; i < team.followers().size(); ++i)
       expectBodyMatches(*action.followerBody(i), team.followers()[i].pose, team.followers()[i].controls, 0.75,
                         where + " follower " + std::to_string(i));
+    motion.observe(n, read());
   }
+  EXPECT_TRUE(motion.ok()) << motion.report();
+  EXPECT_EQ(motion.resolved(), 900 * 4);
   // The followers did drive (and turn): not a trivially static check.
   EXPECT_GT(std::abs(team.followers()[0].controls.K), 0.0);
   EXPECT_GT(team.leaderDistance(), 900 * kDt * 1.7);
@@ -560,9 +581,18 @@ TEST_F(FormationActionTest, DynamicBodiesStillFallAndRestWhileTheFormationRuns) 
   FormationAction& action =
       addFormation(makeSpec({{-6.0, 4.0}, {-6.0, -4.0}, {-12.0, 0.0}}, {{2.0, 2.0, 0.0}, {10.0, 2.0, 0.03}}), options);
   const Team& team = action.team();
+  // The slots on the leader's path rebuilt here from its applied controls (reference_geometry.h),
+  // which must pass through the leader's body.
+  testing::RefPath path({team.leaderPose().x, team.leaderPose().y, team.leaderPose().theta}, team.leaderDistance());
+  double d = team.leaderDistance();
   double maxError = 0.0, maxHeadingError = 0.0;
   for (int n = 1; n <= 900; ++n) {  // 15 s: the followers are well into the turn
     step();
+    path.append(team.leaderControls().K, team.leaderControls().u * kDt);
+    d += team.leaderControls().u * kDt;
+    const btVector3 lo = action.leaderBody()->getWorldTransform().getOrigin();
+    ASSERT_NEAR(path.poseAt(d).x, lo.x(), 1e-9);
+    ASSERT_NEAR(path.poseAt(d).y, lo.y(), 1e-9);
     const double z = sphere->getWorldTransform().getOrigin().z();
     if (n <= 30) {
       // Free fall, integrated by Bullet's semi-implicit Euler: z_n = z0 − g·dt²·n(n+1)/2.
@@ -570,10 +600,13 @@ TEST_F(FormationActionTest, DynamicBodiesStillFallAndRestWhileTheFormationRuns) 
     }
     for (std::size_t i = 0; i < team.followers().size(); ++i) {
       const FollowerState& f = team.followers()[i];
-      const double s = team.leaderDistance() + f.reference.p;
-      maxError = std::max(maxError, (f.pose.position() - team.path().pointAt(s, f.reference.q)).norm());
-      maxHeadingError = std::max(maxHeadingError, std::abs(geometry::wrapAngle(f.pose.theta - team.path().poseAt(s).theta)));
+      const Slot slot = team.formations()[0].slots[i];  // slot i: the followers start in their slots
+      double x = 0, y = 0;
+      path.pointAt(d + slot.p, slot.q, x, y);
       const btVector3 o = action.followerBody(i)->getWorldTransform().getOrigin();
+      maxError = std::max(maxError, std::hypot(o.x() - x, o.y() - y));
+      maxHeadingError = std::max(maxHeadingError,
+                                 std::abs(geometry::wrapAngle(yawOf(action.followerBody(i)->getWorldTransform()) - path.poseAt(d + slot.p).th)));
       ASSERT_NEAR(o.x(), f.pose.x, 1e-12);
       ASSERT_NEAR(o.y(), f.pose.y, 1e-12);
     }
@@ -826,25 +859,9 @@ TEST(FormationActionDeathTest, SteppingInAnotherWorldIsCaught) {
       },
       "called with another world");
 }
-#else
-// Without asserts the same misuses are reported and leave the world alone.
-TEST(FormationActionMisuse, SteppingAfterTheWorldIsGoneIsReported) {
-  std::vector<Misuse> reports;
-  ActionOptions options;
-  options.onMisuse = [&](Misuse kind, VehicleId) { reports.push_back(kind); };
-  DisposableWorld w;
-  auto& world = w.world;
-  btDiscreteDynamicsWorld* dangling = world.get();
-  auto action = std::make_unique<FormationAction>(
-      *world, std::make_unique<Team>(makeSpec({{-6.0, 0.0}}, {{5.0, 2.0, 0.0}})), options);
-  world.reset();
-  action->updateAction(dangling, kDt);
-  action->detectContactsNow();
-  EXPECT_EQ(action->team().stepCount(), 0);
-  action.reset();
-  EXPECT_EQ(reports, (std::vector<Misuse>{Misuse::kWorldGone, Misuse::kWorldGone, Misuse::kWorldGone}));
-}
 #endif
+// Without asserts the same misuses are reported: test_formation_action_release.cpp (built with
+// NDEBUG in every configuration).
 
 TEST(FormationActionMisuse, MisuseKindsHaveNames) {
   EXPECT_STREQ(toString(Misuse::kBodyRemoved), "body_removed");

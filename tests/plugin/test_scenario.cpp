@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
@@ -17,6 +18,8 @@
 #include <vector>
 
 #include <unistd.h>
+
+#include "reference_geometry.h"
 
 namespace {
 
@@ -107,28 +110,162 @@ TEST(ScenarioParse, OptionalFieldsAreRead) {
   EXPECT_EQ(sc.team.schedule[1].profile, formations::PProfile::kLinear);
 }
 
-TEST(ScenarioParse, WaypointControllerWithGains) {
+// The leader poses of `steps` steps of a team built from `spec`, with its controller replaced by
+// `controller` when one is given.
+std::vector<formations::geometry::Pose2> leaderRun(formations::TeamSpec spec, double dt, int steps,
+                                                   std::shared_ptr<formations::control::LeaderController> controller = nullptr) {
+  if (controller) spec.controller = std::move(controller);
+  formations::Team team(std::move(spec));
+  std::vector<formations::geometry::Pose2> poses;
+  for (int k = 0; k < steps; ++k) {
+    team.step(dt);
+    poses.push_back(team.leaderPose());
+  }
+  return poses;
+}
+
+bool sameRun(const std::vector<formations::geometry::Pose2>& a, const std::vector<formations::geometry::Pose2>& b) {
+  if (a.size() != b.size()) return false;
+  for (std::size_t k = 0; k < a.size(); ++k)
+    if (a[k].x != b[k].x || a[k].y != b[k].y || a[k].theta != b[k].theta) return false;
+  return true;
+}
+
+Json waypointScenario() {
   Json j = validScenario();
   j["leader"]["controller"] = Json::parse(R"({"kind": "waypoints", "targets": [[1000, 0], [1000, 1000]],
       "loop": true, "gains": [0.02, 0.001, 0.002], "arrive_radius": 300, "slow_radius": 900})");
-  const auto sc = parseScenario(j.dump(), kFile);
+  j["duration"] = 60;
+  return j;
+}
+
+TEST(ScenarioParse, WaypointControllerWithGains) {
+  // The parsed controller drives the leader exactly as one built here with the file's targets,
+  // gains, radii and loop flag; and a controller that differs in any one of them drives it
+  // differently within the run (so the comparison sees each field).
+  const auto sc = parseScenario(waypointScenario().dump(), kFile);
   ASSERT_TRUE(sc.team.controller);
-  formations::Team team(sc.freshTeamSpec());
-  for (int k = 0; k < 60; ++k) team.step(sc.dt);
-  EXPECT_GT(team.leaderDistance(), 0.0);
+  using formations::control::WaypointController;
+  using formations::control::WaypointParams;
+  const std::vector<Eigen::Vector2d> targets{{1000, 0}, {1000, 1000}};
+  WaypointParams expected;
+  expected.kp = 0.02;
+  expected.ki = 0.001;
+  expected.kd = 0.002;
+  expected.arriveRadius = 300;
+  expected.slowRadius = 900;
+  expected.loop = true;
+  const int steps = 3600;  // 60 s: both targets reached, and looped back to the first
+  const auto parsed = leaderRun(sc.freshTeamSpec(), sc.dt, steps);
+  EXPECT_TRUE(sameRun(parsed, leaderRun(sc.freshTeamSpec(), sc.dt, steps, std::make_shared<WaypointController>(targets, expected))));
+  struct Change {
+    const char* field;
+    void (*apply)(WaypointParams&);
+  };
+  const Change changes[] = {{"kp", [](WaypointParams& p) { p.kp *= 1.1; }},
+                            {"ki", [](WaypointParams& p) { p.ki *= 1.1; }},
+                            {"kd", [](WaypointParams& p) { p.kd *= 1.1; }},
+                            {"arrive_radius", [](WaypointParams& p) { p.arriveRadius = 250; }},
+                            {"slow_radius", [](WaypointParams& p) { p.slowRadius = 1000; }},
+                            {"loop", [](WaypointParams& p) { p.loop = false; }}};
+  for (const Change& c : changes) {
+    WaypointParams other = expected;
+    c.apply(other);
+    EXPECT_FALSE(sameRun(parsed, leaderRun(sc.freshTeamSpec(), sc.dt, steps, std::make_shared<WaypointController>(targets, other))))
+        << c.field << " makes no difference within the run";
+  }
+  std::vector<Eigen::Vector2d> otherTargets = targets;
+  otherTargets[1].y() = 1100;
+  EXPECT_FALSE(sameRun(parsed, leaderRun(sc.freshTeamSpec(), sc.dt, steps, std::make_shared<WaypointController>(otherTargets, expected))));
 }
 
 TEST(ScenarioParse, FreshTeamSpecHasItsOwnController) {
-  const auto sc = parseScenario(validScenario().dump(), kFile);
+  // The waypoint controller keeps state (current target, PID integral and previous error), so
+  // a controller shared by two teams shows: the second team, run after the first, starts from
+  // the first's state. Fresh specs must not share it.
+  const auto sc = parseScenario(waypointScenario().dump(), kFile);
   const formations::TeamSpec a = sc.freshTeamSpec(), b = sc.freshTeamSpec();
   EXPECT_NE(a.controller, b.controller);
   EXPECT_NE(a.controller, sc.team.controller);
-  // Two teams from one scenario run identically (no shared controller state).
-  formations::Team t1(a), t2(b);
-  for (int k = 0; k < 200; ++k) t1.step(sc.dt);
-  for (int k = 0; k < 200; ++k) t2.step(sc.dt);
-  EXPECT_EQ(t1.leaderPose().x, t2.leaderPose().x);
-  EXPECT_EQ(t1.leaderPose().theta, t2.leaderPose().theta);
+  const auto first = leaderRun(a, sc.dt, 600), second = leaderRun(b, sc.dt, 600);
+  EXPECT_TRUE(sameRun(first, second)) << "two teams from one scenario ran differently";
+  // The same check with one controller shared does fail: it can tell.
+  const auto again = leaderRun(a, sc.dt, 600);  // a's controller, already run by `first`
+  EXPECT_FALSE(sameRun(first, again)) << "a shared stateful controller went unnoticed";
+}
+
+TEST(ScenarioParse, AcquisitionFieldsAreReadAndUsed) {
+  Json j = validScenario();
+  j["collision_checking"] = false;
+  j["assign_slots"] = false;
+  j["reacquire"] = Json::parse(R"({"distance": 2.5, "heading": 0.2})");
+  j["disturbances"] = Json::parse(R"([{"t": 1, "follower": 2, "offset": [2, -1, 0.1]},
+                                      {"t": 3.5, "follower": 0, "offset": [0, 0.5, -0.05]}])");
+  const auto sc = parseScenario(j.dump(), kFile);
+  EXPECT_FALSE(sc.collisionChecking);
+  EXPECT_FALSE(sc.team.assignSlots);
+  EXPECT_EQ(sc.team.reacquireDistance, 2.5);
+  EXPECT_EQ(sc.team.reacquireHeading, 0.2);
+  ASSERT_EQ(sc.disturbances.size(), 2u);
+  EXPECT_EQ(sc.disturbances[0].t, 1.0);
+  EXPECT_EQ(sc.disturbances[0].follower, 2u);
+  EXPECT_EQ(sc.disturbances[0].dx, 2.0);
+  EXPECT_EQ(sc.disturbances[0].dy, -1.0);
+  EXPECT_EQ(sc.disturbances[0].dtheta, 0.1);
+  EXPECT_EQ(sc.disturbances[1].t, 3.5);
+  EXPECT_EQ(sc.disturbances[1].follower, 0u);
+  EXPECT_EQ(sc.disturbances[1].dtheta, -0.05);
+  // The defaults.
+  const auto plain = parseScenario(validScenario().dump(), kFile);
+  EXPECT_TRUE(plain.collisionChecking);
+  EXPECT_TRUE(plain.team.assignSlots);
+  EXPECT_EQ(plain.team.reacquireDistance, 1.0);
+  EXPECT_EQ(plain.team.reacquireHeading, 0.1);
+  EXPECT_TRUE(plain.disturbances.empty());
+
+  // reacquire: 2 m off is within 2.5 m (no re-acquisition), beyond the default 1 m.
+  for (const bool wide : {true, false}) {
+    formations::Team team(wide ? sc.freshTeamSpec() : plain.freshTeamSpec());
+    team.step(sc.dt);
+    team.disturb(1, 2.0, 0.0, 0.0);
+    for (int k = 0; k < 5; ++k) team.step(sc.dt);
+    EXPECT_EQ(team.eventTotal(formations::EventKind::kReacquire), wide ? 0 : 1) << (wide ? "2.5 m" : "default");
+  }
+  // assign_slots: two followers starting each near the other's slot keep their own with false.
+  Json swapped = j;
+  swapped.erase("disturbances");
+  swapped["followers"][0]["pose"] = Json::array({-60, -60, 0});  // slot 1 of the vee
+  swapped["followers"][1]["pose"] = Json::array({-60, 60, 0});   // slot 0
+  for (const bool assign : {false, true}) {
+    swapped["assign_slots"] = assign;
+    const formations::Team team(parseScenario(swapped.dump(), kFile).freshTeamSpec());
+    EXPECT_EQ(team.followers()[0].slot, assign ? 1 : 0);
+    EXPECT_EQ(team.followers()[1].slot, assign ? 0 : 1);
+  }
+}
+
+TEST(ScenarioErrors, BadAcquisitionFields) {
+  Json j = validScenario();
+  j["collision_checking"] = "yes";
+  expectError(j, "collision_checking", "true or false");
+  j = validScenario();
+  j["assign_slots"] = 1;
+  expectError(j, "assign_slots", "true or false");
+  j = validScenario();
+  j["reacquire"] = Json::parse(R"({"distanc": 2})");
+  expectError(j, "reacquire.distanc", "unknown key");
+  j = validScenario();
+  j["disturbances"] = Json::parse(R"([{"t": 2, "follower": 0, "offset": [1, 0, 0]}, {"t": 1, "follower": 0, "offset": [1, 0, 0]}])");
+  expectError(j, "disturbances[1].t", "time order");
+  j = validScenario();
+  j["disturbances"] = Json::parse(R"([{"t": 1, "follower": 4, "offset": [1, 0, 0]}])");
+  expectError(j, "disturbances[0].follower", "[0, 4)");
+  j = validScenario();
+  j["disturbances"] = Json::parse(R"([{"t": 9, "follower": 0, "offset": [1, 0, 0]}])");
+  expectError(j, "disturbances[0].t", "duration");
+  j = validScenario();
+  j["disturbances"] = Json::parse(R"([{"t": 1, "follower": 0, "offset": [1, 0]}])");
+  expectError(j, "disturbances[0].offset", "3 numbers");
 }
 
 // ---------------------------------------------------------------- one test per class of bad input
@@ -523,18 +660,58 @@ TEST(Telemetry, UnwritablePathThrowsNamingIt) {
   }
 }
 
-TEST(Telemetry, GroundTruthIsZeroInTheInitialSlotsAndSmallAfterARun) {
+// A follower's ground-truth error computed here: its reference (p, q) on the leader's path
+// rebuilt from the leader's applied controls (tests/reference_geometry.h), not the library's path.
+struct IndependentTruth {
+  formations::testing::RefPath path;
+  double d;
+  explicit IndependentTruth(const formations::Team& team)
+      : path({team.leaderPose().x, team.leaderPose().y, team.leaderPose().theta}, team.leaderDistance()),
+        d(team.leaderDistance()) {}
+  void afterStep(const formations::Team& team, double dt) {
+    path.append(team.leaderControls().K, team.leaderControls().u * dt);
+    d += team.leaderControls().u * dt;
+  }
+  double errPos(const formations::Team& team, std::size_t i) const {
+    const auto& f = team.followers()[i];
+    double x = 0, y = 0;
+    path.pointAt(d + f.reference.p, f.reference.q, x, y);
+    return std::hypot(f.pose.x - x, f.pose.y - y);
+  }
+  double errTheta(const formations::Team& team, std::size_t i) const {
+    const auto& f = team.followers()[i];
+    return formations::testing::wrap(f.pose.theta - path.poseAt(d + f.reference.p).th);
+  }
+};
+
+TEST(Telemetry, GroundTruthAgreesWithAnIndependentOne) {
   const auto sc = parseScenario(validScenario().dump(), kFile);
   formations::Team team(sc.freshTeamSpec());
+  IndependentTruth truth(team);
+  // At t = 0 every follower sits in its slot on the straight prehistory: zero, exactly.
   for (std::size_t i = 0; i < team.followers().size(); ++i) {
+    EXPECT_EQ(truth.errPos(team, i), 0.0);
     EXPECT_EQ(formations::scenario::groundTruth(team, i).errPos, 0.0);
     EXPECT_EQ(formations::scenario::groundTruth(team, i).errTheta, 0.0);
   }
-  for (int k = 0; k < 240; ++k) team.step(sc.dt);  // before the switch at 400 m
-  for (std::size_t i = 0; i < team.followers().size(); ++i) {
-    EXPECT_LT(formations::scenario::groundTruth(team, i).errPos, 1e-9);
-    EXPECT_LT(std::abs(formations::scenario::groundTruth(team, i).errTheta), 1e-12);
+  // Through the switch at 400 m (the leader turning under it): the library's value is the
+  // independent one, and the static error stays small.
+  double maxStatic = 0.0, maxSwitching = 0.0;
+  for (int k = 0; k < 840; ++k) {
+    team.step(sc.dt);
+    truth.afterStep(team, sc.dt);
+    for (std::size_t i = 0; i < team.followers().size(); ++i) {
+      const auto g = formations::scenario::groundTruth(team, i);
+      const double mine = truth.errPos(team, i);
+      ASSERT_NEAR(g.errPos, mine, 1e-9) << "step " << k + 1 << " follower " << i;
+      ASSERT_NEAR(g.errTheta, truth.errTheta(team, i), 1e-10) << "step " << k + 1 << " follower " << i;
+      (team.followers()[i].mode == formations::FollowerMode::kStatic ? maxStatic : maxSwitching) =
+          std::max(team.followers()[i].mode == formations::FollowerMode::kStatic ? maxStatic : maxSwitching, mine);
+    }
   }
+  EXPECT_LT(maxStatic, 1e-9);
+  EXPECT_GT(maxSwitching, 0.0);
+  EXPECT_LT(maxSwitching, 1e-3);
 }
 
 TEST(Summary, WritesEveryFieldAtomically) {
@@ -543,10 +720,14 @@ TEST(Summary, WritesEveryFieldAtomically) {
   const auto sc = parseScenario(js.dump(), kFile);
   formations::Team team(sc.freshTeamSpec());
   formations::scenario::SummaryBuilder summary;
+  IndependentTruth truth(team);
   summary.observe(team);
+  std::vector<double> maxErr(team.followers().size(), 0.0);
   for (std::int64_t k = 0; k < sc.steps(); ++k) {
     team.step(sc.dt);
+    truth.afterStep(team, sc.dt);
     summary.observe(team);
+    for (std::size_t i = 0; i < team.followers().size(); ++i) maxErr[i] = std::max(maxErr[i], truth.errPos(team, i));
   }
   const fs::path dir = tempDir("summary");
   summary.write(dir / "summary.json", team, sc.name, 3, 7, 0.25, true);
@@ -574,6 +755,8 @@ TEST(Summary, WritesEveryFieldAtomically) {
     const auto& f = j["followers"][i];
     EXPECT_EQ(f["id"], "f" + std::to_string(i));
     EXPECT_EQ(f["final_err_pos"].get<double>(), formations::scenario::groundTruth(team, i).errPos);
+    EXPECT_NEAR(f["final_err_pos"].get<double>(), truth.errPos(team, i), 1e-9);
+    EXPECT_NEAR(f["max_err_pos"].get<double>(), maxErr[i], 1e-9);
     EXPECT_GE(f["max_err_pos"].get<double>(), f["final_err_pos"].get<double>());
     EXPECT_GE(f["max_err_pos"].get<double>(), f["max_err_pos_static"].get<double>());
     EXPECT_GE(f["max_err_pos"].get<double>(), f["max_err_pos_switching"].get<double>());

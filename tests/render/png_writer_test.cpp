@@ -2,6 +2,8 @@
 #include <formations/render/error.h>
 #include <formations/render/png_sequence_writer.h>
 
+#include <unistd.h>
+
 #include <gtest/gtest.h>
 
 #include <stb_image.h>
@@ -51,7 +53,7 @@ Image decode(const std::vector<std::uint8_t>& png) {
 }
 
 fs::path scratch(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("formations_png_" + name);
+  const fs::path dir = fs::temp_directory_path() / ("formations_png_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   return dir;
 }
@@ -119,7 +121,7 @@ TEST(PngSequenceWriter, OutputBytesDoNotDependOnThreads) {
 }
 
 TEST(PngSequenceWriter, ReportsAnUnwritableFolder) {
-  const fs::path file = fs::temp_directory_path() / "formations_png_not_a_dir";
+  const fs::path file = fs::temp_directory_path() / ("formations_png_not_a_dir_" + std::to_string(::getpid()));
   { std::ofstream(file.string()) << "x"; }
   PngSequenceWriterOptions options;
   options.dir = (file / "run").string();

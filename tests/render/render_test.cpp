@@ -6,6 +6,8 @@
 
 #include "test_scene.h"
 
+#include <unistd.h>
+
 #include <gtest/gtest.h>
 
 #define STB_IMAGE_IMPLEMENTATION
@@ -113,7 +115,7 @@ std::unique_ptr<Renderer> RenderTest::renderer_;
 
 TEST_F(RenderTest, PngReadBackHasSizeBackgroundVehicleColoursAndGrid) {
   const Image image = renderer_->render(probeScene(), fixedView());
-  const std::string path = (std::filesystem::temp_directory_path() / "formations_render_probe.png").string();
+  const std::string path = (std::filesystem::temp_directory_path() / ("formations_render_probe_" + std::to_string(::getpid()) + ".png")).string();
   writePng(path, image);
   int w = 0, h = 0, n = 0;
   unsigned char* png = stbi_load(path.c_str(), &w, &h, &n, 3);
@@ -339,7 +341,7 @@ TEST(RenderErrors, MissingMeshNamesTheFile) {
 }
 
 TEST(RenderErrors, MalformedMeshNamesTheFile) {
-  const auto dir = std::filesystem::temp_directory_path() / "formations_render_bad_meshes";
+  const auto dir = std::filesystem::temp_directory_path() / ("formations_render_bad_meshes_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   for (const char* name : {"aircraft.obj", "car.obj"}) {
     std::FILE* f = std::fopen((dir / name).string().c_str(), "w");

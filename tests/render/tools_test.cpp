@@ -6,9 +6,13 @@
 #include <formations/render/progress.h>
 #include <formations/render/video.h>
 
+#include <unistd.h>
+
 #include <gtest/gtest.h>
 
 #include <stb_image.h>
+
+#include "external_tools.h"
 
 #include <cmath>
 #include <cstdlib>
@@ -22,7 +26,7 @@ namespace {
 namespace fs = std::filesystem;
 
 fs::path scratch(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("formations_tools_" + name);
+  const fs::path dir = fs::temp_directory_path() / ("formations_tools_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;
@@ -48,7 +52,7 @@ std::string writeTelemetry(const fs::path& dir) {
 }
 
 TEST(Plots, GnuplotWritesTheThreeFigures) {
-  if (findProgram("gnuplot").empty()) GTEST_SKIP() << "gnuplot is not installed";
+  FORMATIONS_REQUIRE_TOOL(!findProgram("gnuplot").empty(), "gnuplot");
   const fs::path dir = scratch("plots");
   PlotOptions options;
   options.csvPath = writeTelemetry(dir);
@@ -71,6 +75,7 @@ TEST(Plots, GnuplotWritesTheThreeFigures) {
 }
 
 TEST(Plots, MalformedTelemetryNamesFileAndColumn) {
+  FORMATIONS_REQUIRE_TOOL(!findProgram("gnuplot").empty(), "gnuplot");
   const fs::path dir = scratch("badcsv");
   {
     std::ofstream out(dir / "telemetry.csv");
@@ -80,27 +85,24 @@ TEST(Plots, MalformedTelemetryNamesFileAndColumn) {
   options.csvPath = (dir / "telemetry.csv").string();
   options.outDir = dir.string();
   ToolResult result = makePlots(options);
-  if (result.status != ToolStatus::kToolMissing) {
-    EXPECT_EQ(result.status, ToolStatus::kBadInput);
-    EXPECT_NE(result.message.find("err_pos"), std::string::npos) << result.message;
-    EXPECT_NE(result.message.find(options.csvPath), std::string::npos) << result.message;
-  }
+  EXPECT_EQ(result.status, ToolStatus::kBadInput);
+  EXPECT_NE(result.message.find("err_pos"), std::string::npos) << result.message;
+  EXPECT_NE(result.message.find(options.csvPath), std::string::npos) << result.message;
   {
     std::ofstream out(dir / "telemetry.csv");
     out << "step,t,id,role,mode,x,y,theta,u,K,d,p,q,err_pos,err_theta\n0,zero,f0,follower,static,0,0,0,0,0,0,0,0,0,0\n";
   }
   result = makePlots(options);
-  if (result.status != ToolStatus::kToolMissing) {
-    EXPECT_EQ(result.status, ToolStatus::kBadInput);
-    EXPECT_NE(result.message.find("line 2"), std::string::npos) << result.message;
-    EXPECT_NE(result.message.find("'t'"), std::string::npos) << result.message;
-  }
+  EXPECT_EQ(result.status, ToolStatus::kBadInput);
+  EXPECT_NE(result.message.find("line 2"), std::string::npos) << result.message;
+  EXPECT_NE(result.message.find("'t'"), std::string::npos) << result.message;
   options.gnuplot = "formations-no-such-gnuplot";
   EXPECT_EQ(makePlots(options).status, ToolStatus::kToolMissing);
   fs::remove_all(dir);
 }
 
 TEST(Video, MissingFfmpegOrFramesIsAMessageNotAFailure) {
+  FORMATIONS_REQUIRE_TOOL(!findProgram("ffmpeg").empty(), "ffmpeg");
   const fs::path dir = scratch("novideo");
   VideoOptions options;
   options.dir = dir.string();
@@ -109,16 +111,14 @@ TEST(Video, MissingFfmpegOrFramesIsAMessageNotAFailure) {
   EXPECT_EQ(result.status, ToolStatus::kToolMissing);
   EXPECT_NE(result.message.find("ffmpeg"), std::string::npos);
   options.ffmpeg = "ffmpeg";
-  if (!findProgram("ffmpeg").empty()) {
-    result = makeVideo(options);
-    EXPECT_EQ(result.status, ToolStatus::kBadInput);
-    EXPECT_NE(result.message.find("frame_000000.png"), std::string::npos) << result.message;
-  }
+  result = makeVideo(options);
+  EXPECT_EQ(result.status, ToolStatus::kBadInput);
+  EXPECT_NE(result.message.find("frame_000000.png"), std::string::npos) << result.message;
   fs::remove_all(dir);
 }
 
 TEST(Video, FfmpegAssemblesH264) {
-  if (findProgram("ffmpeg").empty()) GTEST_SKIP() << "ffmpeg is not installed";
+  FORMATIONS_REQUIRE_TOOL(!findProgram("ffmpeg").empty() && !findProgram("ffprobe").empty(), "ffmpeg (with ffprobe)");
   const fs::path dir = scratch("video");
   {
     PngSequenceWriterOptions w;
@@ -138,7 +138,13 @@ TEST(Video, FfmpegAssemblesH264) {
   const ToolResult result = makeVideo(options);
   ASSERT_TRUE(result.ok()) << result.message;
   ASSERT_EQ(result.outputs.size(), 1u);
-  EXPECT_GT(fs::file_size(result.outputs[0]), 500u);
+  // Decoded back: every frame, H.264, the odd 63 × 41 padded to an even 64 × 42.
+  const auto video = formations::testing::probeVideo(result.outputs[0]);
+  ASSERT_TRUE(video.has_value()) << "ffprobe cannot read " << result.outputs[0];
+  EXPECT_EQ(video->frames, 12);
+  EXPECT_EQ(video->width, 64);
+  EXPECT_EQ(video->height, 42);
+  EXPECT_EQ(video->codec, "h264");
   fs::remove_all(dir);
 }
 

@@ -3,6 +3,8 @@
 #include <formations/team.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <set>
 
 #include "reference_geometry.h"
@@ -48,7 +50,14 @@ class Observer {
     const control::Controls c = team.leaderControls();
     ref_.append(c.K, c.u * dt);
     d_ += c.u * dt;
+    // The rebuilt path must pass through the leader's recorded pose: then d and the path are
+    // as independent of the reported controls as the poses are.
+    const RefPose end = ref_.poseAt(d_);
+    const auto& l = team.leaderPose();
+    leaderMismatch_ = std::max(leaderMismatch_, std::hypot(end.x - l.x, end.y - l.y));
   }
+  // Largest distance between the rebuilt leader path's end and the leader's pose so far, m.
+  double leaderMismatch() const { return leaderMismatch_; }
   // Distance from follower i to γ(d + p) + q·n(d + p) on the rebuilt path, for reference (p, q).
   double error(const Team& team, std::size_t i, double p, double q) const {
     double x, y;
@@ -65,6 +74,7 @@ class Observer {
  private:
   RefPath ref_;
   double d_ = 0.0;
+  double leaderMismatch_ = 0.0;
 };
 
 // Fails the test on any event of a kind not in `allowed`.

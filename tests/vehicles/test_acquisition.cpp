@@ -3,8 +3,10 @@
 #include <formations/team.h>
 #include <gtest/gtest.h>
 
+#include <array>
 #include <random>
 
+#include "motion_check.h"
 #include "team_fixture.h"
 
 using namespace formations;
@@ -76,10 +78,121 @@ TEST(Hermite, PlanIsTheShortestWithinLimitsAndSpeedContinuous) {
 
 namespace {
 
+// Eq. 12 written in the power basis, not hermite.cpp's Hermite basis: C(τ) = a + b·τ + c·τ² + e·τ³
+// with C(0) = P1, C(1) = P4, C'(0) = T1, C'(1) = T4.
+struct PowerCubic {
+  Eigen::Vector2d a, b, c, e;
+  PowerCubic(const Eigen::Vector2d& P1, const Eigen::Vector2d& P4, const Eigen::Vector2d& T1, const Eigen::Vector2d& T4)
+      : a(P1), b(T1), c(3.0 * (P4 - P1) - 2.0 * T1 - T4), e(2.0 * (P1 - P4) + T1 + T4) {}
+  Eigen::Vector2d d1(double t) const { return b + 2.0 * c * t + 3.0 * e * t * t; }
+  Eigen::Vector2d d2(double t) const { return 2.0 * c + 6.0 * e * t; }
+};
+
+// The curve of an acquisition over Δd = `length` as Eqs. 12–14 and ERRATA define it, built from
+// the request alone: P1 the follower's position, T1 = Δd·(u_f/u_L)·its heading; the slot where
+// the leader will be after Δd + p: on the straight prehistory of an empty path behind the leader
+// (K = 0 there), on the arc of K_L ahead of it (reference_geometry's arc); T4 = Δd·N1·the path
+// tangent there, N1 = 1 − q·K.
+PowerCubic curveFor(const control::AcquisitionRequest& r, const ft::RefPose& leader, double length) {
+  const double ahead = length + r.p;
+  const double K = ahead > 0.0 ? r.KL : 0.0;
+  const ft::RefPose base = ft::refArc(leader, K, ahead);
+  const Eigen::Vector2d tangent(std::cos(base.th), std::sin(base.th)), normal(-std::sin(base.th), std::cos(base.th));
+  const Eigen::Vector2d P4 = Eigen::Vector2d(base.x, base.y) + r.q * normal;
+  const Eigen::Vector2d T1 = length * (r.followerSpeed / r.uL) * Eigen::Vector2d(std::cos(r.follower.theta), std::sin(r.follower.theta));
+  return PowerCubic(r.follower.position(), P4, T1, length * (1.0 - r.q * K) * tangent);
+}
+
+// Eqs. 13–14 at `samples` + 1 points: u = u_L·|C'|/Δd within [u_min·(1 + m), u_max·(1 − m)] and
+// |K| = |C'×C''|/|C'|³ <= K_max·(1 − m).
+bool withinLimits(const PowerCubic& h, const control::AcquisitionRequest& r, double length, double m, int samples) {
+  for (int k = 0; k <= samples; ++k) {
+    const double t = static_cast<double>(k) / samples;
+    const Eigen::Vector2d v = h.d1(t), a = h.d2(t);
+    const double speed = v.norm();
+    if (!(speed > 0.0)) return false;
+    const double u = r.uL * speed / length, K = (v.x() * a.y() - v.y() * a.x()) / (speed * speed * speed);
+    if (!(u >= r.limits.u_min * (1.0 + m) && u <= r.limits.u_max * (1.0 - m) && std::abs(K) <= r.limits.K_max * (1.0 - m)))
+      return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+TEST(Hermite, PlannedLengthIsTheShortestByAnIndependentEvaluation) {
+  // Random requests; the plan's curve is rebuilt from the request with the code above and
+  // sampled 20 000 times (the planner samples 256): it keeps the limits, it is the shortest
+  // (0.99·Δd is infeasible, and an independent scan in 1 % steps with bisection finds no
+  // feasible Δd more than 1 % shorter), and where the planner finds none, neither does the scan.
+  constexpr double kMargin = 1e-3;  // the margin planAcquisition documents (kAcquisitionMargin)
+  ASSERT_EQ(control::kAcquisitionMargin, kMargin);
+  const geometry::LeaderPath path(geometry::Pose2{0, 0, 0}, 0.0);  // the straight prehistory only
+  const ft::RefPose leader{0, 0, 0};
+  std::mt19937_64 rng(29);
+  std::uniform_real_distribution<double> x(-600.0, -50.0), y(-300.0, 300.0), th(-1.2, 1.2), uf(35.0, 110.0), uL(40.0, 90.0);
+  const Formation slots = ft::vee();
+  int planned = 0, none = 0;
+  double worst = 1.0;  // largest planned Δd over the independent shortest
+  for (int trial = 0; trial < 40; ++trial) {
+    control::AcquisitionRequest r;
+    r.follower = {x(rng), y(rng), th(rng)};
+    r.followerSpeed = uf(rng);
+    r.limits = {30.0, 120.0, 0.01};
+    const Slot s = slots.slots[static_cast<std::size_t>(trial) % slots.slots.size()];
+    r.p = s.p;
+    r.q = s.q;
+    r.uL = uL(rng);
+    r.KL = std::array<double, 3>{0.0, 0.002, -0.002}[trial % 3];
+    r.minLength = 1.0;
+    r.maxLength = 3000.0;
+    const auto plan = control::planAcquisition(path, r);
+    // The independent scan: the first Δd on a 1 % grid feasible with the margin, then bisection.
+    double shortest = 0.0;
+    for (double L = r.minLength, prev = 0.0; L <= r.maxLength; prev = L, L *= 1.01) {
+      if (!withinLimits(curveFor(r, leader, L), r, L, kMargin, 1024)) continue;
+      double lo = prev > 0.0 ? prev : L / 1.01, hi = L;
+      for (int it = 0; it < 30; ++it) {
+        const double mid = 0.5 * (lo + hi);
+        (withinLimits(curveFor(r, leader, mid), r, mid, kMargin, 1024) ? hi : lo) = mid;
+      }
+      shortest = hi;
+      break;
+    }
+    if (!plan) {
+      ++none;
+      EXPECT_EQ(shortest, 0.0) << "trial " << trial << ": the planner found nothing, the scan found " << shortest << " m";
+      continue;
+    }
+    ++planned;
+    const double L = plan->length;
+    const PowerCubic mine = curveFor(r, leader, L);
+    // The plan is the curve of Eq. 12 for its Δd.
+    EXPECT_LT((plan->curve.P1 - mine.a).norm(), 1e-9);
+    EXPECT_LT((plan->curve.T1 - mine.b).norm(), 1e-9 * L);
+    EXPECT_LT((plan->curve.P4 - (mine.a + mine.b + mine.c + mine.e)).norm(), 1e-8 * L);
+    EXPECT_LT((plan->curve.T4 - mine.d1(1.0)).norm(), 1e-8 * L);
+    // Within the limits everywhere, and the shortest.
+    EXPECT_TRUE(withinLimits(mine, r, L, 0.0, 20000)) << "trial " << trial << ": the plan leaves the limits";
+    EXPECT_FALSE(withinLimits(curveFor(r, leader, 0.99 * L), r, 0.99 * L, kMargin, 20000))
+        << "trial " << trial << ": 0.99 Δd = " << 0.99 * L << " m is feasible too";
+    ASSERT_GT(shortest, 0.0) << "trial " << trial << ": the scan found no feasible Δd below " << r.maxLength;
+    EXPECT_LE(L, 1.01 * shortest) << "trial " << trial << ": the scan's shortest is " << shortest << " m";
+    EXPECT_GE(L, 0.99 * shortest) << "trial " << trial;
+    worst = std::max(worst, L / shortest);
+  }
+  EXPECT_GE(planned, 30);
+  std::printf("shortest Δd: %d plans within %.4f of the independent shortest, %d requests without a plan (none by the scan either)\n",
+              planned, worst, none);
+}
+
+namespace {
+
 struct AcquireRun {
   double maxCompletionErr = 0.0;
   double maxStaticErrAfter = 0.0;
   int completed = 0;
+  double maxCurvatureRatio = 0.0;  // largest |K|/K_max the motion checker saw
 };
 
 AcquireRun runAcquisition(TeamSpec spec, double seconds, std::unique_ptr<Team>& holder) {
@@ -88,11 +201,15 @@ AcquireRun runAcquisition(TeamSpec spec, double seconds, std::unique_ptr<Team>& 
   ft::Observer obs(team);
   AcquireRun r;
   const double dt = 1.0 / 60.0;
+  // Approach, waiting, Hermite curves and the static slot at the end: limits from the poses.
+  ft::MotionChecker motion(ft::limitsOf(spec), dt);
+  motion.observe(0, ft::posesOf(team));
   std::vector<bool> done(spec.followers.size(), false);
   for (int k = 0; k < static_cast<int>(seconds / dt); ++k) {
     team.clearEvents();
     team.step(dt);
     obs.afterStep(team, dt);
+    motion.observe(k + 1, ft::posesOf(team));
     for (const Event& e : team.events()) {
       if (e.kind == EventKind::kAcquireCompleted) {
         ++r.completed;
@@ -109,6 +226,9 @@ AcquireRun runAcquisition(TeamSpec spec, double seconds, std::unique_ptr<Team>& 
     }
   }
   EXPECT_EQ(team.limitViolations(), 0);
+  EXPECT_TRUE(motion.ok()) << motion.report();
+  EXPECT_LT(obs.leaderMismatch(), 1e-7);
+  r.maxCurvatureRatio = motion.maxCurvatureRatio();
   return r;
 }
 
@@ -167,11 +287,16 @@ TEST(Acquisition, DisturbedFollowerReacquiresItsSlot) {
   Team team(spec);
   ft::Observer obs(team);
   const double dt = 1.0 / 60.0;
+  ft::MotionChecker motion(ft::limitsOf(spec), dt);
+  motion.exempt(2, 101);  // follower 1 is moved from outside before step 101
+  motion.observe(0, ft::posesOf(team));
   for (int k = 0; k < 600; ++k) {
     if (k == 100) team.disturb(1, 8.0, -5.0, 0.3);
     team.step(dt);
     obs.afterStep(team, dt);
+    motion.observe(k + 1, ft::posesOf(team));
   }
+  EXPECT_TRUE(motion.ok()) << motion.report();
   EXPECT_EQ(team.eventTotal(EventKind::kDisturbed), 1);
   EXPECT_EQ(team.eventTotal(EventKind::kReacquire), 1);
   EXPECT_EQ(team.eventTotal(EventKind::kAcquireCompleted), 1);
@@ -191,16 +316,21 @@ TEST(Acquisition, DisturbedOnItsCurvePlansAgainFromWhereItIs) {
   Team team(spec);
   ft::Observer obs(team);
   const double dt = 1.0 / 60.0;
+  ft::MotionChecker motion(ft::limitsOf(spec), dt);
+  motion.observe(0, ft::posesOf(team));
   bool disturbed = false;
   for (int k = 0; k < 150 * 60; ++k) {
     if (!disturbed && k > 120 && team.followers()[2].mode == FollowerMode::kAcquiring && team.acquisition(2)) {
       team.disturb(2, 6.0, -4.0, 0.2);
+      motion.exempt(3, k + 1);
       disturbed = true;
     }
     team.step(dt);
     obs.afterStep(team, dt);
+    motion.observe(k + 1, ft::posesOf(team));
   }
   ASSERT_TRUE(disturbed);
+  EXPECT_TRUE(motion.ok()) << motion.report();
   EXPECT_EQ(team.eventTotal(EventKind::kAcquireMissed), 0);
   EXPECT_GE(team.eventTotal(EventKind::kAcquireStarted) + team.eventTotal(EventKind::kAcquireReplanned), 2);
   EXPECT_EQ(team.followers()[2].mode, FollowerMode::kStatic);
@@ -299,10 +429,19 @@ TEST(Acquisition, PredictionStampChangesWheneverAPredictionDoes) {
   Team team(spec);
   StampSpy spy;
   team.setPlanChecker(&spy);
+  // Two queries in three conflict: followers wait on checked fallback motions most of the run.
+  ft::MotionChecker motion(ft::limitsOf(spec), 1.0 / 60.0);
+  motion.observe(0, ft::posesOf(team));
   for (int k = 0; k < 60 * 60; ++k) {
-    if (k % 900 == 400) team.disturb(static_cast<std::size_t>(k / 900), 5.0, -3.0, 0.2);
+    if (k % 900 == 400) {
+      team.disturb(static_cast<std::size_t>(k / 900), 5.0, -3.0, 0.2);
+      motion.exempt(k / 900 + 1, k + 1);
+    }
     team.step(1.0 / 60.0);
+    motion.observe(k + 1, ft::posesOf(team));
   }
+  EXPECT_TRUE(motion.ok()) << motion.report();
+  EXPECT_GT(motion.maxCurvatureRatio(), 0.99) << "fallback manoeuvres turn at K_max";
   EXPECT_EQ(spy.stale, 0) << "a prediction changed under an unchanged stamp";
   EXPECT_GT(spy.compared, 1000) << "too few predictions compared under kept stamps: the test proves little";
   EXPECT_GT(spy.changed, 40);

@@ -4,6 +4,7 @@
 
 #include <random>
 
+#include "motion_check.h"
 #include "team_fixture.h"
 
 using namespace formations;
@@ -25,7 +26,8 @@ TEST(Admissible, MatchesTheErrataBoundForOneType) {
 TEST(Admissible, BoundIsTightAndHoldsForEveryMixOfCurvatures) {
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> q(-150.0, 150.0), umin(5.0, 40.0), ratio(1.5, 5.0), kmax(0.005, 0.05);
-  for (int trial = 0; trial < 50; ++trial) {
+  int feasible = 0, infeasible = 0;
+  for (int trial = 0; trial < 200; ++trial) {
     const control::VehicleLimits leader{umin(rng), 0, kmax(rng)};
     control::VehicleLimits L = leader;
     L.u_max = L.u_min * ratio(rng);
@@ -36,7 +38,18 @@ TEST(Admissible, BoundIsTightAndHoldsForEveryMixOfCurvatures) {
       m.push_back({q(rng), f});
     }
     control::AdmissibleLeaderSet set(L, m);
-    if (!set.feasible()) continue;
+    if (!set.feasible()) {
+      // Infeasible must mean it: no common speed of the leader and every member on a straight line.
+      double lo = L.u_min, hi = L.u_max;
+      for (const auto& mem : m) {
+        lo = std::max(lo, mem.limits.u_min);
+        hi = std::min(hi, mem.limits.u_max);
+      }
+      EXPECT_GT(lo, hi) << "trial " << trial << " was called infeasible";
+      ++infeasible;
+      continue;
+    }
+    ++feasible;
     const double Kc = set.curvatureBound();
     // Brute force: random curvature under each follower within ±Kc; some leader speed must work.
     std::uniform_real_distribution<double> k(-Kc, Kc);
@@ -56,6 +69,10 @@ TEST(Admissible, BoundIsTightAndHoldsForEveryMixOfCurvatures) {
       EXPECT_FALSE(control::AdmissibleLeaderSet::boundHolds(L, m, Kc * (1 + 1e-9)));
     }
   }
+  // Both kinds of trial were met, and most trials checked the bound.
+  EXPECT_GE(feasible, 25);
+  EXPECT_GE(infeasible, 1);
+  std::printf("admissible bound: %d feasible trials checked, %d infeasible ones confirmed\n", feasible, infeasible);
 }
 
 TEST(Admissible, RandomLeaderRequestsNeverPushFollowersOutOfLimits) {
@@ -80,13 +97,13 @@ TEST(Admissible, RandomLeaderRequestsNeverPushFollowersOutOfLimits) {
   spec.followers[4].type = "slow";
   Team team(spec);
   const double dt = 1.0 / 60.0;
-  std::vector<ft::RefPose> prev(5);
+  // Independent of the reported controls: every vehicle's motion from its poses alone, against
+  // its own type's limits (speed, curvature and sideways slip of each step).
+  ft::MotionChecker motion(ft::limitsOf(spec), dt);
+  motion.observe(0, ft::posesOf(team));
   for (int k = 0; k < 20 * 60 * 60 / 10; ++k) {
-    for (std::size_t i = 0; i < 5; ++i) {
-      const auto& p = team.followers()[i].pose;
-      prev[i] = {p.x, p.y, p.theta};
-    }
     team.step(dt);
+    motion.observe(k + 1, ft::posesOf(team));
     const auto& lc = team.leaderControls();
     const auto& ll = team.vehicleTypes()[team.leaderType()].limits;
     ASSERT_TRUE(ll.admits(lc, 1e-12)) << "leader " << lc.u << " " << lc.K;
@@ -94,16 +111,15 @@ TEST(Admissible, RandomLeaderRequestsNeverPushFollowersOutOfLimits) {
       const auto& f = team.followers()[i];
       const auto& lim = team.vehicleTypes()[f.type].limits;
       ASSERT_TRUE(lim.admits(f.controls, 1e-9)) << "follower " << i << " u=" << f.controls.u << " K=" << f.controls.K;
-      // Independent of the reported controls: the chord travelled in dt is at most u_max·dt and,
-      // as the follower turned by less than K_max times its path length, at least
-      // u_min·dt·sin(φ/2)/(φ/2) with φ = K_max·u_max·dt.
-      const double chord = std::hypot(f.pose.x - prev[i].x, f.pose.y - prev[i].y);
-      const double half = 0.5 * lim.K_max * lim.u_max * dt;
-      ASSERT_LE(chord, lim.u_max * dt * (1 + 1e-9));
-      ASSERT_GE(chord, lim.u_min * dt * std::sin(half) / half * (1 - 1e-9));
-      ASSERT_LE(std::abs(f.pose.theta - prev[i].th), lim.K_max * lim.u_max * dt * (1 + 1e-9));
     }
+    ASSERT_TRUE(motion.ok()) << "step " << k + 1 << ": " << motion.report();
   }
+  EXPECT_EQ(motion.resolved(), 20 * 60 * 60 / 10 * 6);
+  // The clamp drives the followers to their limits: the check is not vacuous.
+  EXPECT_GT(motion.maxCurvatureRatio(), 0.95);
+  EXPECT_GT(motion.maxSpeedRatio(), 0.95);
+  EXPECT_LT(motion.minSpeedRatio(), 1.05);
+  std::printf("random leader requests: %s\n", motion.summary().c_str());
   EXPECT_EQ(team.limitViolations(), 0);
   EXPECT_GT(team.clampedSteps(), 0);
   EXPECT_GT(team.eventTotal(EventKind::kLeaderClamped), 0);

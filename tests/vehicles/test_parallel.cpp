@@ -160,6 +160,42 @@ TEST(Parallel, DefaultIsOneThreadPerCoreAndSmallTeamsRunInline) {
   EXPECT_EQ(Team(s).threads(), 1);
 }
 
+TEST(Parallel, SetThreadsWhileRunningChangesNoBit) {
+  // The thread count changed between steps (also to 0, one per core) in each mode, against the
+  // same run on one thread throughout; a bad count throws and changes nothing.
+  for (const Kind kind : {Kind::kSwitching, Kind::kAcquiring}) {
+    Team moving(spec(kind, 1)), fixed(spec(kind, 1));
+    const int counts[] = {2, 3, 1, 0, 4};
+    Outcome a, b;
+    for (int k = 0; k < 900; ++k) {
+      if (k % 150 == 75) {
+        const int threads = counts[(k / 150) % 5];
+        moving.setThreads(threads);
+        EXPECT_EQ(moving.threads(), threads == 0 ? static_cast<int>(std::max(1u, std::thread::hardware_concurrency())) : threads);
+        EXPECT_THROW(moving.setThreads(k % 2 ? -1 : 257), ConfigError);
+        EXPECT_EQ(moving.threads(), threads == 0 ? static_cast<int>(std::max(1u, std::thread::hardware_concurrency())) : threads);
+      }
+      moving.step(1.0 / 60.0);
+      fixed.step(1.0 / 60.0);
+      a.leader.push_back(moving.leaderControls());
+      b.leader.push_back(fixed.leaderControls());
+      a.events.insert(a.events.end(), moving.events().begin(), moving.events().end());
+      b.events.insert(b.events.end(), fixed.events().begin(), fixed.events().end());
+      moving.clearEvents();
+      fixed.clearEvents();
+    }
+    a.followers = moving.followers();
+    b.followers = fixed.followers();
+    for (int k = 0; k < static_cast<int>(EventKind::kCount); ++k) {
+      a.totals[k] = moving.eventTotal(static_cast<EventKind>(k));
+      b.totals[k] = fixed.eventTotal(static_cast<EventKind>(k));
+    }
+    SCOPED_TRACE(kind == Kind::kSwitching ? "switching" : "acquiring");
+    expectIdentical(a, b);
+    EXPECT_GT(a.events.size(), 3u);
+  }
+}
+
 TEST(Parallel, BadThreadCountNamesTheField) {
   for (int bad : {-1, 257}) {
     try {

@@ -4,6 +4,7 @@
 
 #include <random>
 
+#include "motion_check.h"
 #include "team_fixture.h"
 
 using namespace formations;
@@ -42,12 +43,15 @@ double runRandomLeader(std::uint64_t seed, double minutes, double qScale, double
   Team team(spec);
   ft::Observer obs(team);
   const double dt = 1.0 / 60.0;
+  ft::MotionChecker motion(ft::limitsOf(spec), dt);
+  motion.observe(0, ft::posesOf(team));
   double maxErr = 0.0;
   *maxHeading = 0.0;
   const int steps = static_cast<int>(minutes * 60.0 / dt);
   for (int k = 0; k < steps; ++k) {
     team.step(dt);
     obs.afterStep(team, dt);
+    motion.observe(k + 1, ft::posesOf(team));
     for (std::size_t i = 0; i < team.followers().size(); ++i) {
       const Slot s = spec.formations[0].slots[i];
       maxErr = std::max(maxErr, obs.error(team, i, s.p, s.q));
@@ -55,6 +59,16 @@ double runRandomLeader(std::uint64_t seed, double minutes, double qScale, double
     }
   }
   EXPECT_EQ(team.limitViolations(), 0);
+  // Limits from the poses alone. At the admissible bound Kc (ERRATA: the smaller of
+  // K_max/(1 + |q|·K_max) and (u_max − u_min)/(|q|·(u_max + u_min))) the inner follower at
+  // |q| = 120·qScale m turns at Kc/(1 − |q|·Kc): K_max itself where the curvature part binds.
+  EXPECT_TRUE(motion.ok()) << motion.report();
+  EXPECT_EQ(motion.resolved(), static_cast<std::int64_t>(steps) * 6);
+  const double q = 120.0 * qScale, Kc = std::min(0.01 / (1 + q * 0.01), 90.0 / (q * 150.0));
+  EXPECT_NEAR(motion.maxCurvatureRatio(), Kc / (1 - q * Kc) / 0.01, 0.01);
+  EXPECT_GT(motion.maxSpeedRatio(), 0.99);
+  EXPECT_LT(obs.leaderMismatch(), 1e-7);
+  std::printf("static, seed %d: %s\n", static_cast<int>(seed), motion.summary().c_str());
   ft::expectOnlyEvents(team, {EventKind::kLeaderClamped});
   return maxErr;
 }

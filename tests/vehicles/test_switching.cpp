@@ -2,8 +2,11 @@
 #include <formations/team.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <iterator>
 #include <random>
 
+#include "motion_check.h"
 #include "team_fixture.h"
 
 using namespace formations;
@@ -99,22 +102,43 @@ Formation line(double spacing = 60.0) {
 Formation abreast(double spacing = 60.0) {
   return {"abreast", {{0, spacing}, {0, -spacing}, {0, 2 * spacing}, {0, -2 * spacing}, {-spacing, 0}}};
 }
+// The vee with its rows 1.5 times as far back: every q stays, only p changes.
+Formation deep() {
+  Formation f = ft::vee();
+  f.name = "deep";
+  for (Slot& s : f.slots) s.p *= 1.5;
+  return f;
+}
 
 double smooth(double t) { return t <= 0 ? 0 : t >= 1 ? 1 : t * t * (3 - 2 * t); }
 
 struct SwitchRun {
   double maxDuring = 0.0, maxOutside = 0.0, maxAfter = 0.0;
   double lengthChosen = 0.0;
+  int started = 0, delayed = 0, lengthened = 0, rejected = 0;
+  std::vector<double> startD;  // d0 of each switch, by the test's own timing
+  std::vector<double> dAt;     // leader distance after each step (dAt[0]: at the start), from its poses
+  std::vector<ft::MotionPose> leader;  // the leader's pose after each step (leader[0]: at the start)
   Team* team = nullptr;
 };
 
-// Runs a team through `schedule` and measures every follower against the ideal X(d) written in
-// the test (its own smoothstep/linear profile, with d0 and Δd from the switch_started events).
-// pieces > 0: exactly that many sub-pieces per step; pieces = 0: the default (a cap on the
-// sub-piece length).
+// An API request (Team::requestSwitch) made before step `beforeStep` (1 = the first step).
+struct Request {
+  int beforeStep;
+  ScheduleEntry entry;
+};
+
+// Runs a team through `schedule` (and `requests`) and measures every follower against the ideal
+// X(d) written in the test (its own smoothstep/linear profile). The timing is the test's own:
+// a switch starts at d0 = `at` and takes Δd = `over` of leader distance (d from the leader's
+// poses, Observer), unless the team reports delaying (switch_delayed) or lengthening
+// (switch_lengthened) it; switch_started must then agree. Every vehicle's motion is checked from
+// its poses (tests/motion_check.h). pieces > 0: exactly that many sub-pieces per step;
+// pieces = 0: the default (a cap on the sub-piece length).
 SwitchRun runSwitches(std::shared_ptr<control::LeaderController> controller, std::vector<ScheduleEntry> schedule,
-                      double seconds, double dt, int pieces, std::unique_ptr<Team>& holder) {
-  TeamSpec spec = ft::basicSpec(std::move(controller), {ft::vee(), line(), abreast()});
+                      double seconds, double dt, int pieces, std::unique_ptr<Team>& holder,
+                      const std::vector<Request>& requests = {}) {
+  TeamSpec spec = ft::basicSpec(std::move(controller), {ft::vee(), line(), abreast(), deep()});
   spec.schedule.insert(spec.schedule.end(), schedule.begin(), schedule.end());
   if (pieces > 0) {
     spec.piecesPerStep = pieces;
@@ -123,55 +147,114 @@ SwitchRun runSwitches(std::shared_ptr<control::LeaderController> controller, std
   holder = std::make_unique<Team>(spec);
   Team& team = *holder;
   ft::Observer obs(team);
+  ft::MotionChecker motion(ft::limitsOf(spec), dt);
+  motion.observe(0, ft::posesOf(team));
   SwitchRun r;
   r.team = &team;
-  std::vector<Slot> from = spec.formations[0].slots;
-  struct Active { double d0, d1; std::vector<Slot> a, b; PProfile prof; };
-  std::vector<Active> done;
-  std::optional<Active> cur;
-  std::size_t nextEntry = 1;
+  struct Planned {
+    double d0, length;
+    std::vector<Slot> a, b;
+    PProfile prof;
+    bool started = false;
+  };
+  std::vector<Planned> plan;
+  std::vector<Slot> last = spec.formations[0].slots;
+  auto add = [&](const ScheduleEntry& se) {
+    std::size_t f = 0;
+    for (std::size_t m = 0; m < spec.formations.size(); ++m)
+      if (spec.formations[m].name == se.formation) f = m;
+    plan.push_back({se.at, se.over, last, spec.formations[f].slots, se.profile});
+    last = spec.formations[f].slots;
+  };
+  for (std::size_t k = 1; k < spec.schedule.size(); ++k) add(spec.schedule[k]);
   const int steps = static_cast<int>(seconds / dt);
+  r.dAt.push_back(obs.d());
+  r.leader.push_back(ft::posesOf(team).front());
   for (int k = 0; k < steps; ++k) {
+    for (const Request& q : requests)
+      if (q.beforeStep == k + 1) {
+        team.requestSwitch(q.entry);
+        add(q.entry);
+      }
     team.clearEvents();
     team.step(dt);
     obs.afterStep(team, dt);
+    r.dAt.push_back(obs.d());
+    r.leader.push_back(ft::posesOf(team).front());
+    motion.observe(k + 1, ft::posesOf(team));
     for (const Event& e : team.events()) {
-      if (e.kind == EventKind::kSwitchStarted) {
-        const ScheduleEntry& se = spec.schedule[nextEntry++];
-        int f = 0;
-        for (std::size_t m = 0; m < spec.formations.size(); ++m) if (spec.formations[m].name == se.formation) f = int(m);
-        cur = Active{e.value[0], e.value[0] + e.value[1], from, spec.formations[f].slots, se.profile};
+      auto firstWaiting = [&](auto&& match) -> Planned* {
+        for (Planned& w : plan)
+          if (!w.started && match(w)) return &w;
+        return nullptr;
+      };
+      if (e.kind == EventKind::kSwitchDelayed) {
+        Planned* w = firstWaiting([&](const Planned& x) { return x.d0 == e.value[0]; });
+        if (!w) {
+          ADD_FAILURE() << "switch_delayed for no scheduled switch at " << e.value[0];
+          continue;
+        }
+        EXPECT_GT(e.value[1], e.value[0]) << "a delay moves the start later";
+        w->d0 = e.value[1];
+        ++r.delayed;
+      } else if (e.kind == EventKind::kSwitchLengthened) {
+        Planned* w = firstWaiting([&](const Planned& x) { return x.length == e.value[0]; });
+        if (!w) {
+          ADD_FAILURE() << "switch_lengthened for no scheduled switch over " << e.value[0];
+          continue;
+        }
+        EXPECT_GT(e.value[1], e.value[0]);
+        w->length = e.value[1];
         r.lengthChosen = e.value[1];
-        from = spec.formations[f].slots;
+        ++r.lengthened;
+      } else if (e.kind == EventKind::kSwitchRejected) {
+        // Not done at all: the formation stays, and the next switch leaves from it.
+        auto it = std::find_if(plan.begin(), plan.end(), [&](const Planned& x) { return !x.started && x.d0 == e.value[0]; });
+        if (it == plan.end()) {
+          ADD_FAILURE() << "switch_rejected for no scheduled switch at " << e.value[0];
+          continue;
+        }
+        if (std::next(it) != plan.end()) std::next(it)->a = it->a;
+        plan.erase(it);
+        ++r.rejected;
+      } else if (e.kind == EventKind::kSwitchStarted) {
+        Planned* w = firstWaiting([](const Planned&) { return true; });
+        if (!w) {
+          ADD_FAILURE() << "switch_started with no scheduled switch";
+          continue;
+        }
+        EXPECT_EQ(e.value[0], w->d0) << "switch_started disagrees with the schedule";
+        EXPECT_EQ(e.value[1], w->length) << "switch_started disagrees with the schedule";
+        w->started = true;
+        r.startD.push_back(w->d0);
+        ++r.started;
       }
     }
     const double d = obs.d();
     for (std::size_t i = 0; i < 5; ++i) {
-      double p = from[i].p, q = from[i].q;
-      bool during = false, after = !done.empty();
-      if (cur) {
-        const double tau = (d - cur->d0) / (cur->d1 - cur->d0);
-        const Slot a = cur->a[i], b = cur->b[i];
+      double p = spec.formations[0].slots[i].p, q = spec.formations[0].slots[i].q;
+      bool during = false, after = false;
+      for (const Planned& w : plan) {
+        if (!(d > w.d0)) break;
+        const double tau = (d - w.d0) / w.length;
+        const Slot a = w.a[i], b = w.b[i];
         q = a.q + (b.q - a.q) * smooth(tau);
-        p = cur->prof == PProfile::kCubic ? a.p + (b.p - a.p) * smooth(tau)
-                                          : a.p + (b.p - a.p) * std::clamp(tau, 0.0, 1.0);
-        during = tau > 0 && tau < 1;
-        if (tau >= 1) after = true;
+        p = w.prof == PProfile::kCubic ? a.p + (b.p - a.p) * smooth(tau) : a.p + (b.p - a.p) * std::clamp(tau, 0.0, 1.0);
+        during = tau < 1;
+        after = tau >= 1;
       }
       const double err = obs.error(team, i, p, q);
       (during ? r.maxDuring : r.maxOutside) = std::max(during ? r.maxDuring : r.maxOutside, err);
-      if (after && !during) r.maxAfter = std::max(r.maxAfter, err);
+      if (after) r.maxAfter = std::max(r.maxAfter, err);
       // The team's own reference must agree with the test's profile.
-      EXPECT_NEAR(team.followers()[i].reference.q, q, 1e-9);
-      EXPECT_NEAR(team.followers()[i].reference.p, p, 1e-9);
-    }
-    if (cur && d >= cur->d1) {
-      done.push_back(*cur);
-      cur.reset();
+      EXPECT_NEAR(team.followers()[i].reference.q, q, 1e-9) << "step " << k + 1;
+      EXPECT_NEAR(team.followers()[i].reference.p, p, 1e-9) << "step " << k + 1;
     }
   }
   EXPECT_EQ(team.limitViolations(), 0);
   EXPECT_EQ(team.eventTotal(EventKind::kSpeedRatioNonPositive), 0);
+  EXPECT_TRUE(motion.ok()) << motion.report();
+  EXPECT_LT(obs.leaderMismatch(), 1e-7);
   return r;
 }
 
@@ -194,6 +277,9 @@ TEST(Switching, StraightAndTurningLeadersStayOnTheIdealTrajectory) {
       EXPECT_LE(r.maxOutside, 1e-5) << "K " << K;
       EXPECT_EQ(team->eventTotal(EventKind::kSwitchStarted), 3);
       EXPECT_EQ(team->eventTotal(EventKind::kSwitchEnded), 3);
+      // Feasible as scheduled: each switch starts at its `at` and takes its `over`.
+      EXPECT_EQ(r.started, 3);
+      EXPECT_EQ(r.delayed + r.lengthened + r.rejected, 0);
       EXPECT_EQ(team->formations()[team->currentFormation()].name, "vee");
     }
   }
@@ -265,6 +351,70 @@ TEST(Switching, TooShortASwitchIsLengthenedToStayInsideLimits) {
   EXPECT_GT(r.lengthChosen, 40.0);
   EXPECT_LE(r.maxDuring, 1e-3);
   EXPECT_EQ(team->limitViolations(), 0);
+}
+
+TEST(Switching, AStartAlreadyPassedIsDelayedToWhereTheLeaderIs) {
+  // Requested for 100 m when the leader is already at 300 m: the profile cannot reach into the
+  // past, so the switch starts where the leader is when the team sees it, over the Δd asked.
+  std::unique_ptr<Team> team;
+  const SwitchRun r = runSwitches(constantLeader(60.0, 0.0), {}, 20.0, 1.0 / 60.0, 0, team,
+                                  {{301, {100.0, "line", 500.0, PProfile::kCubic}}});
+  EXPECT_EQ(team->eventTotal(EventKind::kSwitchDelayed), 1);
+  EXPECT_EQ(r.delayed, 1);
+  ASSERT_EQ(r.startD.size(), 1u);
+  EXPECT_NEAR(r.startD[0], r.dAt[300], 1e-9) << "the leader's distance when step 301 began";
+  EXPECT_LE(r.maxDuring, 1e-3);
+  EXPECT_LE(r.maxOutside, 1e-5);
+  EXPECT_EQ(team->formations()[team->currentFormation()].name, "line");
+}
+
+TEST(Switching, ASwitchQueuedBehindAnotherStartsWhereThatOneEnds) {
+  // Asked for 650 m while the scheduled switch runs from 300 m over 500 m: it waits for 800 m.
+  std::unique_ptr<Team> team;
+  const SwitchRun r = runSwitches(constantLeader(60.0, 0.002), {{300.0, "line", 500.0, PProfile::kCubic}}, 30.0,
+                                  1.0 / 60.0, 0, team, {{1, {650.0, "abreast", 400.0, PProfile::kLinear}}});
+  EXPECT_EQ(r.delayed, 1);
+  ASSERT_EQ(r.startD.size(), 2u);
+  EXPECT_EQ(r.startD[0], 300.0);
+  EXPECT_EQ(r.startD[1], 300.0 + 500.0);
+  EXPECT_LE(r.maxDuring, 1e-3);
+  EXPECT_LE(r.maxOutside, 1e-5);
+  EXPECT_EQ(team->formations()[team->currentFormation()].name, "abreast");
+}
+
+TEST(Switching, ALeaderThatTurnedUnderTheLockRegionDelaysTheSwitchByTheLead) {
+  // Straight for 240 m, then turning. Asked at 300 m for a switch at 400 m: its lock region would
+  // begin at 400 + min p = 220 m, where the path has already changed curvature. The lock starts
+  // now instead, and the switch moves to where the leader is plus the lead |min p| = 180 m.
+  std::unique_ptr<Team> team;
+  auto leader = std::make_shared<control::ScriptController>(
+      std::vector<control::ScriptSegment>{{4.0, 60.0, 0.0}, {100.0, 60.0, 0.002}});
+  const SwitchRun r = runSwitches(leader, {}, 30.0, 1.0 / 60.0, 0, team, {{301, {400.0, "line", 500.0, PProfile::kCubic}}});
+  EXPECT_EQ(r.delayed, 1);
+  ASSERT_EQ(r.startD.size(), 1u);
+  EXPECT_NEAR(r.startD[0], r.dAt[300] + 180.0, 1e-9);
+  EXPECT_LE(r.maxDuring, 1e-3);
+  EXPECT_LE(r.maxOutside, 1e-5);
+}
+
+TEST(Switching, ASwitchInfeasibleAtTheLockedCurvatureIsRejected) {
+  // The leader asks for a turn beyond the admissible bound and is held at it, where the vee's
+  // follower on the inside at q = 120 m already drives at K_max. The switch to the deeper vee
+  // keeps its q, so it would drive at K_max all along, and switch plans keep a relative margin
+  // of 1e-6 inside the limits: no Δd is feasible, and the switch is rejected.
+  std::unique_ptr<Team> team;
+  const SwitchRun r = runSwitches(constantLeader(60.0, 0.01), {{300.0, "deep", 500.0, PProfile::kCubic}}, 25.0,
+                                  1.0 / 60.0, 0, team);
+  EXPECT_EQ(team->eventTotal(EventKind::kSwitchRejected), 1);
+  EXPECT_EQ(r.rejected, 1);
+  EXPECT_EQ(r.started, 0);
+  EXPECT_EQ(team->eventTotal(EventKind::kSwitchStarted), 0);
+  EXPECT_EQ(team->formations()[team->currentFormation()].name, "vee");
+  EXPECT_LE(r.maxOutside, 1e-5) << "the followers stayed in the vee";
+  // The reason, from the leader's poses alone: its curvature over the last step puts the
+  // follower at q = 120 m at K/(1 − 120 K) = K_max within the plans' relative margin of 1e-6.
+  const double KL = ft::MotionChecker::derive(r.leader[r.leader.size() - 2], r.leader.back(), 1.0 / 60.0).K;
+  EXPECT_GT(KL / (1.0 - 120.0 * KL), 0.01 * (1.0 - 1e-6));
 }
 
 TEST(Switching, OverlappingScheduleIsRejectedAtConstruction) {
