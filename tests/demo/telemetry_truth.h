@@ -86,8 +86,9 @@ class RebuiltPath {
 
   /// The curvilinear coordinates (s, q) of (x, y) on rows [0, last], by brute force: every
   /// recorded leader step (and the straight prehistory) whose normals at its two ends bracket
-  /// the point, solved on that step's arc by bisection; the foot with the smallest |q| among
-  /// those with s >= sMin. std::nullopt if no normal passes through the point.
+  /// the point, solved on that step's arc by bisection (up to a metre beyond the newest pose on
+  /// the arc of the last step); the foot with the smallest |q| among those with s >= sMin.
+  /// std::nullopt if no normal passes through the point.
   std::optional<std::pair<double, double>> project(double x, double y, double sMin, std::size_t last) const {
     auto along = [&](const ArcPose& g) { return (x - g.x) * std::cos(g.theta) + (y - g.y) * std::sin(g.theta); };
     auto across = [&](const ArcPose& g) { return -(x - g.x) * std::sin(g.theta) + (y - g.y) * std::cos(g.theta); };
@@ -112,6 +113,20 @@ class RebuiltPath {
       }
       const double s = d_[k] + 0.5 * (lo + hi);
       if (s >= sMin) consider(s, arcFrom(pose_[k], K_[k + 1], s - d_[k]));
+    }
+    // Ahead of the leader's newest pose (a slot at p = 0 off by rounding): on the arc of its last
+    // step continued, solved as above over the next metre.
+    if (along(pose_[last]) >= 0.0) {
+      const double K = last > 0 ? K_[last] : 0.0;
+      double lo = 0.0, hi = 1.0;
+      if (along(arcFrom(pose_[last], K, hi)) <= 0.0) {
+        for (int it = 0; it < 60; ++it) {
+          const double mid = 0.5 * (lo + hi);
+          (along(arcFrom(pose_[last], K, mid)) >= 0.0 ? lo : hi) = mid;
+        }
+        const double s = d_[last] + 0.5 * (lo + hi);
+        consider(s, arcFrom(pose_[last], K, s - d_[last]));
+      }
     }
     return best;
   }

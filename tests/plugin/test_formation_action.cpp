@@ -778,9 +778,9 @@ TEST_F(FormationActionTest, RemovedLeaderBodyIsCountedAndNothingPrintedWithoutAH
   FormationAction& action = addFormation(makeSpec({{-8.0, 0.0}}, {{5.0, 2.0, 0.0}}));
   step();
   world_.removeRigidBody(action.leaderBody());
-  testing::internal::CaptureStderr();
+  ::testing::internal::CaptureStderr();
   step(3);
-  const std::string err = testing::internal::GetCapturedStderr();
+  const std::string err = ::testing::internal::GetCapturedStderr();
   EXPECT_EQ(err, "");  // the library prints nothing; misuseCount and onMisuse report it
   EXPECT_EQ(action.misuseCount(Misuse::kBodyRemoved), 1);
   EXPECT_EQ(action.misuseCount(Misuse::kWorldGone), 0);

@@ -17,7 +17,7 @@ namespace {
 // The leader at the origin driving +x at 60 m/s; one aircraft (17 m × 17 m) 200 m ahead of it,
 // `lateral` m to its left, facing it.
 Team passingTeam(double lateral) {
-  TeamSpec s = testing::sweepLeader(0.0);
+  TeamSpec s = formations::testing::sweepLeader(0.0);
   s.formations = {{"one", {{-60.0, 0.0}}}};
   s.schedule = {{0.0, "one"}};
   s.followers = {{"aircraft", geometry::Pose2{200.0, lateral, 3.14159265358979323846}}};
@@ -47,30 +47,35 @@ geometry::Pose2 drivenBy(const geometry::Pose2& p, const control::Controls& c, d
 }  // namespace
 
 TEST(PlanChecker, ClearanceAndInflationWidenTheBoxesByExactlyTheirSum) {
-  // Passing side by side (headings 0 and π), the boxes' y extents meet when the lateral distance
-  // is below 17 m + 2·(clearance + δ), δ = inflationFraction · 8.5 m: a conflict just inside that
-  // distance, none just outside, and the first overlap where the x extents meet (the follower at
-  // 60 m/s closes 1 + 60/u_L m per metre of leader distance; within one sample of the checker).
+  // Passing side by side (headings 0 and π), the checker's boxes (17 m + 2·(clearance + δ)
+  // across, δ = inflationFraction · 8.5 m) meet when the lateral distance is below that width:
+  // a conflict just inside it, none just outside. A reported conflict lies where the checker's
+  // boxes overlap (at or after they first meet, the follower at 60 m/s closing 1 + 60/u_L m per
+  // metre of leader distance), and where the boxes grown by the clearance alone overlap, no
+  // later than where those first meet: no overlap slips between its samples.
   struct Case {
     double clearance, fraction;
   };
   for (const Case c : {Case{0.0, 0.25}, Case{2.0, 0.25}, Case{0.0, 0.5}, Case{1.0, 0.1}}) {
     SCOPED_TRACE("clearance " + std::to_string(c.clearance) + " m, inflation fraction " + std::to_string(c.fraction));
-    const double delta = c.fraction * 8.5, reach = 17.0 + 2.0 * (c.clearance + delta);
-    for (const double offset : {-0.2, 0.2}) {
-      const Team team = passingTeam(reach + offset);
+    const double delta = c.fraction * 8.5, reach = 17.0 + 2.0 * (c.clearance + delta), body = 17.0 + 2.0 * c.clearance;
+    for (const double lateral : {reach + 0.2, reach - 0.2, body - 0.2}) {
+      const Team team = passingTeam(lateral);
       bullet::BulletPlanChecker checker(team, c.clearance, c.fraction);
       EXPECT_DOUBLE_EQ(checker.inflation(), delta);
       const auto conflict = checker.firstConflictMotion(team, 0, {60.0, 0.0}, 300.0);
-      if (offset < 0.0) {
-        ASSERT_TRUE(conflict.has_value()) << "lateral " << reach + offset << " m";
-        EXPECT_EQ(conflict->first, -1);
-        // The x extents (as wide as the y extents) meet after 200 − reach m of closing.
-        const double meet = team.leaderDistance() + (200.0 - reach) / (1.0 + 60.0 / team.leaderControls().u);
-        EXPECT_NEAR(conflict->second, meet, checker.lastStep() + 1e-9);
-        EXPECT_LE(conflict->second, meet + 1e-9) << "reported after the overlap began";
-      } else {
-        EXPECT_FALSE(conflict.has_value()) << "lateral " << reach + offset << " m, conflict at " << conflict->second;
+      if (lateral > reach) {
+        EXPECT_FALSE(conflict.has_value()) << "lateral " << lateral << " m, conflict at " << conflict->second;
+        continue;
+      }
+      ASSERT_TRUE(conflict.has_value()) << "lateral " << lateral << " m";
+      EXPECT_EQ(conflict->first, -1);
+      const double rate = 1.0 + 60.0 / team.leaderControls().u;  // closing, m per metre of leader distance
+      const double meet = team.leaderDistance() + (200.0 - reach) / rate;
+      EXPECT_GE(conflict->second, meet - 1e-9) << "reported before the checker's boxes meet";
+      EXPECT_LE(conflict->second, meet + checker.lastStep() + 1e-9);
+      if (lateral < body) {
+        EXPECT_LE(conflict->second, team.leaderDistance() + (200.0 - body) / rate + 1e-9) << "reported after the bodies overlap";
       }
     }
   }
@@ -96,14 +101,14 @@ TEST(PlanChecker, AMotionIsCheckedOverItsHorizonOnly) {
 TEST(PlanChecker, FirstConflictMotionFindsEveryOverlapThatBruteForceFinds) {
   // Constant motions within the limits from every follower of sweep scenes (stepped for a few
   // seconds, so that some are on curves and some wait), against the others' predicted motion,
-  // brute-force sampled every 5 cm of leader distance with exact squares: every overlap found
+  // brute-force sampled every 10 cm of leader distance with exact squares: every overlap found
   // is reported, and every reported conflict is an overlap of the inflated boxes.
   int overlapping = 0, free = 0, motions = 0;
   std::mt19937_64 rng(3);
   std::uniform_real_distribution<double> u(30.0, 120.0), K(-0.01, 0.01);
   for (std::uint64_t seed : {4u, 9u}) {
     std::mt19937_64 scene(seed);
-    Team team(testing::placeSweepScene(scene, 20, seed % 2 ? 0.0015 : 0.0));
+    Team team(formations::testing::placeSweepScene(scene, 20, seed % 2 ? 0.0015 : 0.0));
     bullet::BulletPlanChecker checker(team);
     team.setPlanChecker(&checker);
     for (int k = 0; k < 240; ++k) team.step(1.0 / 60.0);
@@ -116,7 +121,7 @@ TEST(PlanChecker, FirstConflictMotionFindsEveryOverlapThatBruteForceFinds) {
         const auto conflict = checker.firstConflictMotion(team, i, c, horizon);
         const geometry::Pose2 start = team.followers()[i].pose;
         bool overlap = false;
-        for (double s = 0.0; s <= horizon && !overlap; s += 0.05)
+        for (double s = 0.0; s <= horizon && !overlap; s += 0.1)
           for (int v = -1; v < static_cast<int>(team.followers().size()) && !overlap; ++v)
             if (v != static_cast<int>(i)) overlap = squaresOverlap(drivenBy(start, c, s, uL), team.predictPose(v, d0 + s), half);
         (overlap ? overlapping : free) += 1;

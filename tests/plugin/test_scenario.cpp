@@ -696,7 +696,8 @@ TEST(Telemetry, GroundTruthAgreesWithAnIndependentOne) {
   }
   // Through the switch at 400 m (the leader turning under it): the library's value is the
   // independent one, and the static error stays small.
-  double maxStatic = 0.0, maxSwitching = 0.0;
+  double maxBefore = 0.0, maxSwitching = 0.0, maxAfter = 0.0;
+  bool switched = false;
   for (int k = 0; k < 840; ++k) {
     team.step(sc.dt);
     truth.afterStep(team, sc.dt);
@@ -705,13 +706,16 @@ TEST(Telemetry, GroundTruthAgreesWithAnIndependentOne) {
       const double mine = truth.errPos(team, i);
       ASSERT_NEAR(g.errPos, mine, 1e-9) << "step " << k + 1 << " follower " << i;
       ASSERT_NEAR(g.errTheta, truth.errTheta(team, i), 1e-10) << "step " << k + 1 << " follower " << i;
-      (team.followers()[i].mode == formations::FollowerMode::kStatic ? maxStatic : maxSwitching) =
-          std::max(team.followers()[i].mode == formations::FollowerMode::kStatic ? maxStatic : maxSwitching, mine);
+      const bool switching = team.followers()[i].mode == formations::FollowerMode::kSwitching;
+      switched = switched || switching;
+      double& worst = switching ? maxSwitching : switched ? maxAfter : maxBefore;
+      worst = std::max(worst, mine);
     }
   }
-  EXPECT_LT(maxStatic, 1e-9);
+  EXPECT_LT(maxBefore, 1e-9);
   EXPECT_GT(maxSwitching, 0.0);
   EXPECT_LT(maxSwitching, 1e-3);
+  EXPECT_LT(maxAfter, 1e-5) << "static again, keeping what the switch's pieces left";
 }
 
 TEST(Summary, WritesEveryFieldAtomically) {

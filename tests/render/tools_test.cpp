@@ -102,7 +102,6 @@ TEST(Plots, MalformedTelemetryNamesFileAndColumn) {
 }
 
 TEST(Video, MissingFfmpegOrFramesIsAMessageNotAFailure) {
-  FORMATIONS_REQUIRE_TOOL(!findProgram("ffmpeg").empty(), "ffmpeg");
   const fs::path dir = scratch("novideo");
   VideoOptions options;
   options.dir = dir.string();
@@ -110,6 +109,7 @@ TEST(Video, MissingFfmpegOrFramesIsAMessageNotAFailure) {
   ToolResult result = makeVideo(options);
   EXPECT_EQ(result.status, ToolStatus::kToolMissing);
   EXPECT_NE(result.message.find("ffmpeg"), std::string::npos);
+  FORMATIONS_REQUIRE_TOOL(!findProgram("ffmpeg").empty(), "ffmpeg");
   options.ffmpeg = "ffmpeg";
   result = makeVideo(options);
   EXPECT_EQ(result.status, ToolStatus::kBadInput);
