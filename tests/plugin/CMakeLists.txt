@@ -18,9 +18,9 @@ endif()
 
 # Collision-regression suite for acquisition (seeded random scenes in a real Bullet world): the
 # CI part, and the full sweep (label "sweep", left out of scripts/test; scripts/collision-sweep).
-formations_add_test(formations_collision_tests SOURCES test_collision_regression.cpp LIBS Formations::bullet)
-# BulletPlanChecker asked directly (clearance, inflation, firstConflictMotion).
-formations_add_test(formations_plan_checker_tests SOURCES test_plan_checker.cpp LIBS Formations::bullet)
+# With them, BulletPlanChecker asked directly (clearance, inflation, firstConflictMotion).
+formations_add_test(formations_collision_tests SOURCES test_collision_regression.cpp test_plan_checker.cpp
+                    LIBS Formations::bullet)
 formations_add_test(formations_collision_sweep SOURCES test_collision_regression.cpp LIBS Formations::bullet
                     LABELS sweep)
 target_compile_definitions(formations_collision_sweep PRIVATE FORMATIONS_COLLISION_SWEEP)
