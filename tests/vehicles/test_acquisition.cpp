@@ -249,7 +249,16 @@ TEST(Acquisition, FromRandomPosesBehindAndBesideTheLeader) {
       EXPECT_LE(r.maxCompletionErr, 1e-2) << "seed " << seed;
       EXPECT_LE(r.maxStaticErrAfter, 1e-2);
       for (const auto& f : team->followers()) EXPECT_EQ(f.mode, FollowerMode::kStatic);
-      std::printf("acquire seed %d K %g: completion error %.3g m\n", int(seed), K, r.maxCompletionErr);
+      // Their references are the formation's slots, each held once (the errors above are
+      // measured from them).
+      std::vector<int> held(spec.formations[0].slots.size(), 0);
+      for (const auto& f : team->followers())
+        for (std::size_t k = 0; k < held.size(); ++k)
+          held[k] += f.reference.p == spec.formations[0].slots[k].p && f.reference.q == spec.formations[0].slots[k].q;
+      for (std::size_t k = 0; k < held.size(); ++k) EXPECT_EQ(held[k], 1) << "slot " << k << ", seed " << seed;
+      EXPECT_GT(r.maxCurvatureRatio, 0.9) << "the check saw turns near K_max (curves at their limits, waiting motions at it)";
+      std::printf("acquire seed %d K %g: completion error %.3g m, largest |K|/K_max from the poses %.6f\n", int(seed), K,
+                  r.maxCompletionErr, r.maxCurvatureRatio);
     }
   }
 }
