@@ -82,8 +82,8 @@ TEST(TeamEvents, TheStoreIsBoundedAndCountsWhatItDrops) {
 }
 
 // team.h: droppedEvents() counts "events that did not fit in the bounded store since the last
-// clearEvents()", but clearEvents() leaves the count as it was. Enable once they agree.
-TEST(TeamEvents, DISABLED_DroppedEventsStartAgainAfterClearEvents) {
+// clearEvents()".
+TEST(TeamEvents, DroppedEventsStartAgainAfterClearEvents) {
   Team team(ft::basicSpec(turning()));
   for (int k = 0; k < 10000; ++k) team.step(-1.0);
   ASSERT_GT(team.droppedEvents(), 0);

@@ -263,7 +263,10 @@ class Team {
   /// Events since the last clearEvents(); bounded (see droppedEvents()).
   const std::vector<Event>& events() const noexcept { return events_; }
   /// Forgets the stored events (the per-kind totals stay).
-  void clearEvents() noexcept { events_.clear(); }
+  void clearEvents() noexcept {
+    events_.clear();
+    dropped_ = 0;
+  }
   /// Events that did not fit in the bounded store since the last clearEvents().
   std::int64_t droppedEvents() const noexcept { return dropped_; }
   /// Total events of each kind since construction.
