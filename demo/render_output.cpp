@@ -177,8 +177,6 @@ RenderOutput::RenderOutput(const RenderSettings& settings, const fs::path& out, 
 
   for (const VehicleType& type : team.vehicleTypes()) kinds_.push_back(vehicleKind(type));
   trails_.resize(1 + team.followers().size());
-  target_ = team.currentFormation();
-
   fr::RendererOptions ro;
   ro.width = settings.width;
   ro.height = settings.height;
@@ -250,29 +248,6 @@ fr::CameraOptions RenderOutput::cameraOptions() const {
   }
   options.fixed = probe.update(corners, 0.0, static_cast<double>(settings_.width) / settings_.height);
   return options;
-}
-
-void RenderOutput::trackSwitches() {
-  // Team::currentFormation() changes only when a switch ends, and the team does not say which
-  // formation a running switch goes to. Scheduled switches run in schedule order, each one
-  // either started or rejected, so the n-th start or rejection is schedule entry n (entry 0
-  // picks the initial formation). The demo clears the events after each step, after this.
-  const Team& team = action_.team();
-  const std::vector<ScheduleEntry>& schedule = scenario_.team.schedule;
-  for (const Event& e : team.events()) {
-    if (e.kind == EventKind::kSwitchStarted || e.kind == EventKind::kSwitchRejected) {
-      if (e.kind == EventKind::kSwitchStarted && nextEntry_ < schedule.size()) {
-        const auto& all = team.formations();
-        for (std::size_t f = 0; f < all.size(); ++f)
-          if (all[f].name == schedule[nextEntry_].formation) target_ = static_cast<int>(f);
-        switching_ = true;
-      }
-      ++nextEntry_;
-    } else if (e.kind == EventKind::kSwitchEnded) {
-      switching_ = false;
-    }
-  }
-  if (!switching_) target_ = team.currentFormation();
 }
 
 void RenderOutput::recordTrails() {
@@ -361,7 +336,8 @@ void RenderOutput::buildScene() {
   // Slot ghosts where each follower's slot of the current (target) formation is now, and the
   // planned Hermite curves of acquiring followers.
   const int current = team.currentFormation();
-  const Formation& formation = team.formations()[static_cast<std::size_t>(target_)];
+  const int target = team.switchTarget() >= 0 ? team.switchTarget() : current;
+  const Formation& formation = team.formations()[static_cast<std::size_t>(target)];
   const double d = team.leaderDistance();
   s.slots.clear();
   s.plannedCurves.clear();
@@ -404,7 +380,7 @@ void RenderOutput::buildScene() {
 
   // HUD: the formation, "from → to" while a switch runs; the leader's controls; who is busy.
   s.formation = formation.name;
-  if (switching_ && target_ != current)
+  if (target != current)
     s.formation = team.formations()[static_cast<std::size_t>(current)].name + " \u2192 " + formation.name;
   s.hudLines.clear();
   char line[128];
@@ -425,7 +401,6 @@ void RenderOutput::observe() {
   if (frames_ || plots_) formation_.observe(action_.team());
   if (!frames_) return;
   const Team& team = action_.team();
-  trackSwitches();
   recordTrails();
 
   const std::int64_t step = team.stepCount();

@@ -120,7 +120,6 @@ class RenderOutput {
     std::deque<render::Point2> points;  // m, world frame, oldest first
   };
   std::int64_t frameStep(std::int64_t frame) const;
-  void trackSwitches();
   void recordTrails();
   void buildScene();
   render::CameraOptions cameraOptions() const;
@@ -140,9 +139,6 @@ class RenderOutput {
   std::vector<Trail> trails_;         // leader first, then followers
   std::vector<render::VehicleKind> kinds_;  // per vehicle type
   scenario::FormationTime formation_; // for the HUD's "in formation at t = …" and the plots' mark
-  bool switching_ = false;            // a formation switch is running
-  int target_ = 0;                    // formation the team is in, or is switching to
-  std::size_t nextEntry_ = 1;         // schedule entry of the next switch to start
   std::chrono::steady_clock::time_point start_;
   double renderSeconds_ = 0.0;        // wall time inside Renderer::render, s
   double wallSeconds_ = 0.0;          // first frame to last frame on disk, s
