@@ -10,5 +10,10 @@ target_include_directories(formations_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(formations_core PUBLIC Eigen3::Eigen Threads::Threads PRIVATE $<BUILD_INTERFACE:formations_warnings>)
 target_compile_features(formations_core PUBLIC cxx_std_17)
+# Bit-identical results (row mates, thread counts, the same scenario on every run) need a·b + c
+# rounded twice: no fused multiply-add, whatever the compiler's default or the target's ISA.
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(formations_core PRIVATE -ffp-contract=off)
+endif()
 install(TARGETS formations_core EXPORT FormationsTargets)
 install(DIRECTORY include/formations DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
