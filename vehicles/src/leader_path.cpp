@@ -22,10 +22,6 @@ Pose2 PathSegment::poseAt(double s) const noexcept { return advanceArc(start, K,
 
 LeaderPath::LeaderPath(const Pose2& start, double s0) : origin_(start), endS_(s0), endPose_(start) {}
 
-void LeaderPath::reserve(std::size_t n) {
-  if (n > buffer_.size()) grow(n);
-}
-
 void LeaderPath::grow(std::size_t minCapacity) {
   std::size_t cap = 16;
   while (cap < minCapacity || cap < 2 * buffer_.size()) cap *= 2;

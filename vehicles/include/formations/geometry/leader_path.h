@@ -50,8 +50,6 @@ class LeaderPath {
   /// Drops every segment that ends at or before arc length s (m); the path before the first
   /// retained segment becomes its straight extension.
   void trimBefore(double s) noexcept;
-  /// Reserves room for n segments so that appending allocates nothing until then.
-  void reserve(std::size_t n);
 
   /// Arc length of the newest point, m.
   double endS() const noexcept { return endS_; }
