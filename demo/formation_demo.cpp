@@ -2,7 +2,7 @@
 // summary.json. The library prints nothing; everything the user sees comes from here.
 //
 // Exit codes: 0 success, 1 runtime failure (I/O during the run, internal error), 2 bad usage or
-// bad scenario or unusable output folder, 3 a vehicle–vehicle contact happened, 4 a follower
+// bad scenario or unusable output folder (also one in use by another run), 3 a vehicle–vehicle contact happened, 4 a follower
 // control left its limits (a defect), 128 + signal when interrupted (130 SIGINT, 143 SIGTERM).
 #include <formations/bullet/formation_action.h>
 #include <formations/bullet/plan_checker.h>
@@ -10,6 +10,7 @@
 #include <formations/scenario/telemetry.h>
 
 #include "render_output.h"
+#include "run_folder.h"
 #include "telemetry_output.h"
 
 #include <BulletCollision/BroadphaseCollision/btDbvtBroadphase.h>
@@ -212,6 +213,21 @@ void installSignalHandlers() {
 
 const char* signalName(int signo) { return signo == SIGINT ? "SIGINT" : signo == SIGTERM ? "SIGTERM" : "a signal"; }
 
+/// Holds SIGINT and SIGTERM pending from now on, so that what the run reports stays true.
+void blockSignals() {
+  sigset_t set;
+  sigemptyset(&set);
+  sigaddset(&set, SIGINT);
+  sigaddset(&set, SIGTERM);
+  sigprocmask(SIG_BLOCK, &set, nullptr);
+}
+
+/// A signal before the first step: nothing was written (the output folder keeps its files).
+int interruptedBeforeRun(const char* during) {
+  std::fprintf(stderr, "\n%s: interrupted by %s during %s; nothing written\n", kProgram, signalName(gSignal), during);
+  return 128 + gSignal;
+}
+
 /// Progress line on stderr: silent for the first second, then at most five updates a second.
 class Progress {
  public:
@@ -280,9 +296,13 @@ int run(const Options& options, std::optional<std::int64_t> forcedViolationStep)
   try {
     sc = formations::scenario::loadScenario(scenarioFile);
   } catch (const ScenarioError& e) {
+    // A signal while reading (a FIFO that never delivers, a huge file) is an interrupt, however
+    // the read ended.
+    if (gSignal) return interruptedBeforeRun("loading the scenario");
     std::fprintf(stderr, "%s: %s\n", kProgram, e.what());
     return kExitUsage;
   }
+  if (gSignal) return interruptedBeforeRun("loading the scenario");
   if (options.threads) sc.team.threads = *options.threads;
   if (const auto error = formations::demo::checkSelection(options.telemetry.vehicles, sc.team.followers.size())) {
     std::fprintf(stderr, "%s: %s\n", kProgram, error->c_str());
@@ -290,17 +310,20 @@ int run(const Options& options, std::optional<std::int64_t> forcedViolationStep)
   }
 
   const fs::path out = options.out ? *options.out : fs::path("out") / folderName(sc.name);
-  std::error_code ec;
-  fs::create_directories(out, ec);
-  if (ec || !fs::is_directory(out)) {
-    std::fprintf(stderr, "%s: cannot create output folder %s: %s\n", kProgram, out.string().c_str(),
-                 ec ? ec.message().c_str() : "exists and is not a folder");
+  // One run per folder; everything goes to DIR/partial and moves into DIR only once the run
+  // has complete files (demo/run_folder.h).
+  std::optional<formations::demo::RunFolder> folder;
+  try {
+    folder.emplace(out);
+  } catch (const formations::demo::RunFolderError& e) {
+    std::fprintf(stderr, "%s: %s\n", kProgram, e.what());
     return kExitUsage;
   }
+  const fs::path stage = folder->staging();
   const fs::path csvPath = out / "telemetry.csv", summaryPath = out / "summary.json";
   std::optional<formations::demo::Telemetry> telemetry;  // rows as --telemetry-every/--telemetry-vehicles ask
   try {
-    telemetry.emplace(csvPath, options.telemetry, sc.steps());
+    telemetry.emplace(stage / "telemetry.csv", options.telemetry, sc.steps());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "%s: output folder %s is not writable: %s\n", kProgram, out.string().c_str(), e.what());
     return kExitUsage;
@@ -345,7 +368,8 @@ int run(const Options& options, std::optional<std::int64_t> forcedViolationStep)
   std::int64_t done = 0, printedEvents = 0;
   std::optional<formations::demo::RenderOutput> render;  // frames, plots and video (demo/render_output.h)
   try {
-    render.emplace(options.render, out, sc, action, assetsDir());
+    render.emplace(options.render, stage, sc, action, assetsDir(), [] { return gSignal != 0; });
+    if (gSignal) return interruptedBeforeRun("the fixed camera's pre-pass");
     progress.detail = [&render] { return render->progressText(); };
     telemetry->write(team);
     summary.observe(team);
@@ -371,16 +395,37 @@ int run(const Options& options, std::optional<std::int64_t> forcedViolationStep)
       progress.update(done + 1);
     }
     progress.finish(done);
+    if (done == 0 && gSignal) return interruptedBeforeRun("the first step");
     world.removeAction(&action);
     telemetry->finish(team);  // an interrupted run's last step too
     const double wall = Progress::seconds(Progress::Clock::now() - start);
-    summary.write(summaryPath, team, sc.name, action.contactSteps(), action.contactPairsTotal(), wall, gSignal != 0);
-
     std::fprintf(stderr, "%s: %lld steps (%.6g s simulated) in %.3g s wall\n", kProgram, static_cast<long long>(done),
                  team.time(), wall);
     render->finish(gSignal != 0);
+
+    // From here on a signal stays pending (and is dropped at exit): summary.json's
+    // "interrupted" and the exit code both read gSignal once, now.
+    blockSignals();
+    const bool interrupted = gSignal != 0;
+    const fs::path stagedVideo = stage / "run.mp4";
+    std::error_code ec;
+    if (fs::exists(stagedVideo, ec)) {
+      if (interrupted) {
+        // A signal during ffmpeg: whatever it wrote is not the whole run.
+        fs::rename(stagedVideo, stage / "run.partial.mp4", ec);
+        std::fprintf(stderr, "%s: interrupted while making the video: the partial video is %s\n", kProgram,
+                     (out / "run.partial.mp4").string().c_str());
+      } else if (render->videoFile().empty()) {
+        fs::remove(stagedVideo, ec);  // ffmpeg failed: its output is no video of the run
+      }
+    }
+    summary.write(stage / "summary.json", team, sc.name, action.contactSteps(), action.contactPairsTotal(), wall, interrupted);
+    for (const std::string& removed : folder->commit())
+      std::fprintf(stderr, "%s: removed %s of an earlier run (this run made none)\n", kProgram, removed.c_str());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "\n%s: %s\n", kProgram, e.what());
+    folder->discard();
+    std::fprintf(stderr, "%s: this run's outputs were discarded; %s keeps what it held before\n", kProgram, out.string().c_str());
     return kExitFailure;
   }
 
@@ -421,7 +466,7 @@ int run(const Options& options, std::optional<std::int64_t> forcedViolationStep)
   }
   std::printf("%s: wrote %s (%lld rows) and %s\n", kProgram, csvPath.string().c_str(),
               static_cast<long long>(telemetry->rows()), summaryPath.string().c_str());
-  render->printOutputs();
+  render->printOutputs(out);
   if (code == kExitOk && !render->ok()) code = kExitFailure;  // gnuplot or ffmpeg ran and failed
   if (gSignal) {
     std::fprintf(stderr, "%s: interrupted by %s after %lld of %lld steps\n", kProgram, signalName(gSignal),

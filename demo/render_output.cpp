@@ -148,8 +148,9 @@ std::string formationHudLine(double formationTime) {
 // ----------------------------------------------------------------------------- the output
 
 RenderOutput::RenderOutput(const RenderSettings& settings, const fs::path& out, const scenario::Scenario& scenario,
-                           const bullet::FormationAction& action, const fs::path& assetsDir)
-    : settings_(settings), out_(out), scenario_(scenario), action_(action) {
+                           const bullet::FormationAction& action, const fs::path& assetsDir,
+                           std::function<bool()> interrupted)
+    : settings_(settings), out_(out), scenario_(scenario), action_(action), interrupted_(std::move(interrupted)) {
   frames_ = settings.enabled;
   plots_ = settings.plots || (settings.enabled && !settings.framesOnly);
   video_ = frames_ && (settings.video || !settings.framesOnly);
@@ -233,10 +234,27 @@ fr::CameraOptions RenderOutput::cameraOptions() const {
     for (const FollowerState& f : team.followers()) grow(f.pose.x, f.pose.y);
   };
   add(dry);
-  for (std::int64_t k = 0; k < scenario_.steps(); ++k) {
+  // Long runs take seconds here: a progress line after the first second, and a signal stops
+  // the pass (the demo then ends before its first step).
+  const auto start = Clock::now();
+  auto last = start;
+  bool shown = false;
+  const std::int64_t steps = scenario_.steps();
+  for (std::int64_t k = 0; k < steps; ++k) {
     dry.step(scenario_.dt);
     add(dry);
+    if ((k & 1023) != 1023) continue;
+    if (interrupted_ && interrupted_()) break;
+    const auto now = Clock::now();
+    if (seconds(now - start) >= 1.0 && seconds(now - last) >= 0.2) {
+      last = now;
+      shown = true;
+      std::fprintf(stderr, "\r%s: fixed camera: pre-pass step %lld/%lld  %5.1f%%   ", kProgram, static_cast<long long>(k + 1),
+                   static_cast<long long>(steps), 100.0 * static_cast<double>(k + 1) / static_cast<double>(steps));
+      std::fflush(stderr);
+    }
   }
+  if (shown) std::fputc('\n', stderr);
   fr::CameraOptions probeOptions = options;
   probeOptions.mode = fr::CameraMode::kOverview;
   fr::Camera probe(probeOptions);
@@ -490,7 +508,7 @@ void RenderOutput::finish(bool interrupted) {
     report(r, "plots", seconds(Clock::now() - t0));
     if (r.ok()) plotFiles_ = r.outputs;
   }
-  if (video_ && framesDone_ > 0) {
+  if (video_ && framesDone_ > 0 && !(interrupted_ && interrupted_())) {
     fr::VideoOptions vo;
     vo.dir = out_.string();
     vo.fps = outputFps_;
@@ -501,18 +519,23 @@ void RenderOutput::finish(bool interrupted) {
   }
 }
 
-void RenderOutput::printOutputs() const {
+void RenderOutput::printOutputs(const fs::path& shownFolder) const {
+  auto shown = [&](const std::string& path) {
+    if (shownFolder.empty()) return path;
+    const fs::path rel = fs::path(path).lexically_relative(out_);
+    return rel.empty() || *rel.begin() == ".." ? path : (shownFolder / rel).string();
+  };
   if (frames_ && framesDone_ > 0) {
     const std::string last = fs::path(writer_->framePath(framesDone_ - 1)).filename().string();
-    std::printf("%s: frames: %s … %s (%lld frames, %dx%d, %s fps)\n", kProgram, writer_->framePath(0).c_str(), last.c_str(),
+    std::printf("%s: frames: %s … %s (%lld frames, %dx%d, %s fps)\n", kProgram, shown(writer_->framePath(0)).c_str(), last.c_str(),
                 static_cast<long long>(framesDone_), settings_.width, settings_.height, formatFps(outputFps_).c_str());
   }
   if (!plotFiles_.empty()) {
     std::string list;
-    for (const std::string& p : plotFiles_) list += (list.empty() ? "" : ", ") + p;
+    for (const std::string& p : plotFiles_) list += (list.empty() ? "" : ", ") + shown(p);
     std::printf("%s: plots: %s\n", kProgram, list.c_str());
   }
-  if (!videoFile_.empty()) std::printf("%s: video: %s\n", kProgram, videoFile_.c_str());
+  if (!videoFile_.empty()) std::printf("%s: video: %s\n", kProgram, shown(videoFile_).c_str());
 }
 
 }  // namespace formations::demo

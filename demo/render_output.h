@@ -17,6 +17,7 @@
 #include <cstdint>
 #include <deque>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -89,10 +90,11 @@ class RenderOutput {
  public:
   /// Sets up the renderer (GL context, meshes, font), the camera and the PNG writer for run
   /// folder `out`; removes frames and the video a previous run left there. Throws
-  /// render::RenderError naming the backend, file or folder that failed.
+  /// render::RenderError naming the backend, file or folder that failed. `interrupted`, when
+  /// given, is asked during the fixed camera's pre-pass over the run (which then stops early).
   RenderOutput(const RenderSettings& settings, const std::filesystem::path& out,
                const scenario::Scenario& scenario, const bullet::FormationAction& action,
-               const std::filesystem::path& assetsDir);
+               const std::filesystem::path& assetsDir, std::function<bool()> interrupted = {});
   ~RenderOutput();
   RenderOutput(const RenderOutput&) = delete;
   RenderOutput& operator=(const RenderOutput&) = delete;
@@ -103,10 +105,14 @@ class RenderOutput {
   /// The progress of the frames, "frame 120/200 (60%)  11.2 fps  ETA 0:07"; "" without frames.
   std::string progressText() const;
   /// Waits until every frame is on disk, then (unless `interrupted`) makes the plots and the
-  /// video as asked; prints the tools' messages on stderr. Rethrows a frame write failure.
+  /// video as asked; prints the tools' messages on stderr. Rethrows a frame write failure. No
+  /// video is started once the constructor's `interrupted` says so.
   void finish(bool interrupted);
-  /// Prints on stdout where the frames, plots and video are.
-  void printOutputs() const;
+  /// Prints on stdout where the frames, plots and video are, under `shownFolder` in place of
+  /// the folder they were written to (the demo's run folder once it commits), if given.
+  void printOutputs(const std::filesystem::path& shownFolder = {}) const;
+  /// The video made, or "" (none, or ffmpeg failed).
+  const std::string& videoFile() const { return videoFile_; }
   /// False when gnuplot or ffmpeg ran and failed (a missing tool is not a failure).
   bool ok() const { return ok_; }
   /// Frames rendered so far.
@@ -129,6 +135,7 @@ class RenderOutput {
   std::filesystem::path out_;
   const scenario::Scenario& scenario_;
   const bullet::FormationAction& action_;
+  std::function<bool()> interrupted_;
   bool frames_ = false, plots_ = false, video_ = false;  // what this run makes
   double outputFps_ = 0.0;            // frame rate of the video, frames/s
   std::int64_t totalFrames_ = 0, framesDone_ = 0;

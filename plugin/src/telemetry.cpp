@@ -69,11 +69,13 @@ TelemetryWriter::TelemetryWriter(std::filesystem::path path, TelemetryVehicles v
 }
 
 TelemetryWriter::~TelemetryWriter() {
-  try {
-    close();
-  } catch (...) {
-    // A destructor cannot report; callers that care call close() themselves.
-  }
+  // Not closed: the run failed (an exception unwound past it), so its rows are not a run's
+  // telemetry and must not replace a file an earlier run left under the final name.
+  if (!file_) return;
+  std::fclose(file_);
+  file_ = nullptr;
+  std::error_code ec;
+  std::filesystem::remove(tmp_, ec);
 }
 
 void TelemetryWriter::write(const Team& team) {
@@ -171,10 +173,16 @@ void TelemetryWriter::close() {
   } catch (...) {
     file_ = nullptr;
     std::fclose(f);
+    std::error_code ec;
+    std::filesystem::remove(tmp_, ec);
     throw;
   }
   file_ = nullptr;
-  if (std::fclose(f) != 0) throw std::runtime_error(ioError("cannot close", tmp_));
+  if (std::fclose(f) != 0) {
+    std::error_code ec;
+    std::filesystem::remove(tmp_, ec);
+    throw std::runtime_error(ioError("cannot close", tmp_));
+  }
   commit(tmp_, path_);
 }
 

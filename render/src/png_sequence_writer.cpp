@@ -129,11 +129,22 @@ void PngSequenceWriter::work() {
     try {
       const std::vector<std::uint8_t> png = encodePng(job.image, options_.png);
       bytes = png.size();
-      const std::string path = framePath(job.index);
-      std::FILE* file = std::fopen(path.c_str(), "wb");
-      if (file == nullptr) throw RenderError("cannot open frame for writing: " + path);
+      // Under a temporary name first: a frame that cannot be written whole (a full disk) never
+      // appears under its final name.
+      const std::string path = framePath(job.index), tmp = path + ".tmp";
+      std::FILE* file = std::fopen(tmp.c_str(), "wb");
+      if (file == nullptr) throw RenderError("cannot open frame for writing: " + tmp);
       const bool ok = std::fwrite(png.data(), 1, png.size(), file) == png.size();
-      if (std::fclose(file) != 0 || !ok) throw RenderError("cannot write frame (disk full?): " + path);
+      if (std::fclose(file) != 0 || !ok) {
+        std::remove(tmp.c_str());
+        throw RenderError("cannot write frame (disk full?): " + path);
+      }
+      std::error_code ec;
+      std::filesystem::rename(tmp, path, ec);
+      if (ec) {
+        std::remove(tmp.c_str());
+        throw RenderError("cannot rename frame " + tmp + " to " + path + ": " + ec.message());
+      }
     } catch (...) {
       failure = std::current_exception();
     }

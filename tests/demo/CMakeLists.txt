@@ -38,3 +38,7 @@ target_include_directories(formations_check_tests PRIVATE ${PROJECT_SOURCE_DIR}/
 target_compile_definitions(formations_check_tests PRIVATE FORMATIONS_DEMO_EXE="$<TARGET_FILE:formations_demo>"
   FORMATIONS_CHECK_EXE="$<TARGET_FILE:formations_check>" FORMATIONS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(formations_check_tests formations_demo formations_check)
+# The output folder through the real binary: the lock, staging, and what an interrupt leaves.
+formations_add_test(formations_demo_folder_tests SOURCES test_run_folder.cpp LIBS nlohmann_json::nlohmann_json)
+target_compile_definitions(formations_demo_folder_tests PRIVATE FORMATIONS_DEMO_EXE="$<TARGET_FILE:formations_demo>")
+add_dependencies(formations_demo_folder_tests formations_demo)

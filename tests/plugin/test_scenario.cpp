@@ -13,6 +13,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -648,6 +649,25 @@ TEST(Telemetry, CsvRoundTripsTheTeamStateBitExactly) {
   }
   EXPECT_EQ(rows, (steps + 1) * (n + 1));
   EXPECT_TRUE(sawSwitching);
+  fs::remove_all(dir);
+}
+
+TEST(Telemetry, AWriterNeverClosedLeavesTheEarlierFileAlone) {
+  // A run that fails unwinds past its writer: the half-written rows must not replace the
+  // complete file an earlier run left under the final name.
+  const fs::path dir = tempDir("telemetry_abandoned");
+  const fs::path csv = dir / "telemetry.csv";
+  const std::string earlier = "step,t\n0,0\n1,0.5\n";
+  { std::ofstream(csv, std::ios::binary) << earlier; }
+  formations::Team team(parseScenario(validScenario().dump(), "abandoned.json").freshTeamSpec());
+  {
+    formations::scenario::TelemetryWriter writer(csv);
+    writer.write(team);
+  }
+  std::ifstream in(csv, std::ios::binary);
+  const std::string now((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(now, earlier);
+  EXPECT_FALSE(fs::exists(dir / "telemetry.csv.tmp"));
   fs::remove_all(dir);
 }
 

@@ -42,7 +42,9 @@ class TelemetryWriter {
   /// Opens `path`.tmp for writing; throws std::runtime_error naming the path if it cannot, and
   /// std::invalid_argument for every < 1.
   explicit TelemetryWriter(std::filesystem::path path, TelemetryVehicles vehicles = {}, std::int64_t every = 1);
-  ~TelemetryWriter();  ///< closes (flush + rename) if still open
+  /// Without close() or finish() first (a failed run), removes `path`.tmp and leaves `path` as
+  /// it was: only a closed writer replaces the file.
+  ~TelemetryWriter();
   TelemetryWriter(const TelemetryWriter&) = delete;
   TelemetryWriter& operator=(const TelemetryWriter&) = delete;
 
@@ -52,7 +54,8 @@ class TelemetryWriter {
   /// Appends the team's current rows unless that step was the last one written (so a run's
   /// last step, or an interrupted run's, is always in the file), then closes.
   void finish(const Team& team);
-  /// Flushes, closes and renames to the final name. Safe to call twice.
+  /// Flushes, closes and renames to the final name (on a write error: removes `path`.tmp and
+  /// throws). Safe to call twice.
   void close();
   /// Rows written so far (not counting the header).
   std::int64_t rows() const noexcept { return rows_; }

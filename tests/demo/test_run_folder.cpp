@@ -1,0 +1,188 @@
+// formation_demo's output folder (demo/run_folder.h) through the real binary: one run at a time,
+// nothing replaced by a run that did not finish, summary.json's "interrupted" agreeing with the
+// exit code however the run ended, and no files of an earlier run mixed in.
+#include "demo_process.h"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <sys/stat.h>
+#include <sys/types.h>
+
+#include <string>
+#include <thread>
+
+namespace {
+
+using namespace formations::testing;
+using Json = nlohmann::json;
+
+// Two cars behind a straight leader for `duration` s.
+std::string scenario(double duration, const std::string& name = "run folder") {
+  Json j = Json::parse(R"({
+    "dt": 0.016666666666666666,
+    "vehicle_types": {"car": {"u_min": 2, "u_max": 20, "K_max": 0.2, "length": 4, "width": 2, "radius": 2.3}},
+    "leader": {"type": "car", "pose": [0, 0, 0], "controller": {"kind": "script", "segments": [[1, 10, 0]]}},
+    "formations": {"vee": [[-8, 6], [-8, -6]]},
+    "followers": [{"type": "car"}, {"type": "car"}],
+    "schedule": [{"at": 0, "formation": "vee"}]
+  })");
+  j["name"] = name;
+  j["duration"] = duration;
+  return j.dump();
+}
+
+bool has(const DemoResult& r, const std::string& text) { return r.err.find(text) != std::string::npos; }
+
+// Waits until the run's stderr holds `text` (at most 120 s).
+void waitFor(const fs::path& dir, const std::string& text) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (readFile(dir / "demo.stderr").find(text) == std::string::npos && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+}
+
+// A complete earlier run in dir/run: its telemetry and summary as written.
+struct Earlier {
+  std::string telemetry, summary;
+};
+Earlier earlierRun(const TempDir& dir) {
+  writeFile(dir.path() / "short.json", scenario(1.0, "earlier"));
+  const DemoResult r = runDemo({"short.json", "--out", "run", "--no-render"}, dir.path());
+  EXPECT_EQ(r.exitCode, 0) << r.err;
+  return {readFile(dir.path() / "run" / "telemetry.csv"), readFile(dir.path() / "run" / "summary.json")};
+}
+
+void expectUnchanged(const TempDir& dir, const Earlier& e) {
+  EXPECT_EQ(readFile(dir.path() / "run" / "telemetry.csv"), e.telemetry);
+  EXPECT_EQ(readFile(dir.path() / "run" / "summary.json"), e.summary);
+  EXPECT_FALSE(fs::exists(dir.path() / "run" / "partial")) << "no staging left behind";
+}
+
+TEST(RunFolder, ASecondRunOnABusyFolderRefusesAndTouchesNothing) {
+  TempDir dir;
+  writeFile(dir.path() / "long.json", scenario(3.6e6, "first"));
+  DemoProcess first({"long.json", "--out", "run", "--no-render", "--telemetry-every", "1000000"}, dir.path(), dir.path());
+  waitFor(dir.path(), " steps/s");
+
+  const fs::path second = dir.path() / "second";
+  fs::create_directories(second);
+  writeFile(second / "short.json", scenario(1.0, "second"));
+  const DemoResult r = runDemo({"short.json", "--out", (dir.path() / "run").string(), "--no-render"}, second);
+  EXPECT_EQ(r.exitCode, 2) << r.err;
+  EXPECT_TRUE(has(r, "is in use by another run (pid " + std::to_string(first.pid()))) << r.err;
+  EXPECT_TRUE(has(r, (dir.path() / "run").string())) << r.err;
+
+  first.sendSignal(SIGINT);
+  const DemoResult f = first.wait();
+  EXPECT_EQ(f.exitCode, 130) << f.err;
+  // Only the first run's rows: every line has 15 fields and the steps never go back.
+  const std::vector<Row> rows = readTelemetry(dir.path() / "run" / "telemetry.csv");
+  ASSERT_FALSE(rows.empty());
+  for (std::size_t k = 1; k < rows.size(); ++k) EXPECT_GE(rows[k].step, rows[k - 1].step);
+  const Json s = Json::parse(readFile(dir.path() / "run" / "summary.json"));
+  EXPECT_EQ(s["scenario"], "first");
+  EXPECT_EQ(s["interrupted"], true);
+}
+
+TEST(RunFolder, AFramePathInTheWayRefusesBeforeReplacingAnything) {
+  TempDir dir;
+  const Earlier e = earlierRun(dir);
+  fs::create_directories(dir.path() / "run" / "frames" / "frame_000003.png");
+  writeFile(dir.path() / "s.json", scenario(2.0, "second"));
+  const DemoResult r = runDemo({"s.json", "--out", "run", "--width", "64", "--height", "48", "--frames-only"}, dir.path());
+  EXPECT_EQ(r.exitCode, 2) << r.err;
+  EXPECT_TRUE(has(r, "frame_000003.png is a folder where the run writes a file")) << r.err;
+  expectUnchanged(dir, e);
+
+  // frames/ as a file: the same.
+  fs::remove_all(dir.path() / "run" / "frames");
+  writeFile(dir.path() / "run" / "frames", "not a folder");
+  const DemoResult f = runDemo({"s.json", "--out", "run", "--width", "64", "--height", "48", "--frames-only"}, dir.path());
+  EXPECT_EQ(f.exitCode, 2) << f.err;
+  EXPECT_TRUE(has(f, "frames is not a folder where the run writes a folder")) << f.err;
+  expectUnchanged(dir, e);
+}
+
+TEST(RunFolder, ASignalWhileLoadingFromAFifoGives130AndWritesNothing) {
+  TempDir dir;
+  const Earlier e = earlierRun(dir);
+  const fs::path fifo = dir.path() / "scenario.fifo";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0644), 0);
+  DemoProcess p({"scenario.fifo", "--out", "run", "--no-render"}, dir.path(), dir.path());
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));  // blocked opening the FIFO
+  p.sendSignal(SIGINT);
+  const DemoResult r = p.wait();
+  EXPECT_EQ(r.exitCode, 130) << r.err;
+  EXPECT_TRUE(has(r, "interrupted by SIGINT during loading the scenario; nothing written")) << r.err;
+  expectUnchanged(dir, e);
+}
+
+// A fake ffmpeg: writes a few bytes as the video, says so, then takes its time.
+void fakeFfmpeg(const fs::path& bin, const fs::path& marker) {
+  fs::create_directories(bin);
+  writeFile(bin / "ffmpeg", "#!/bin/sh\nfor a; do last=\"$a\"; done\necho partial > \"$last\"\ntouch '" + marker.string() +
+                                "'\nsleep 2\nexit 0\n");
+  ASSERT_EQ(::chmod((bin / "ffmpeg").c_str(), 0755), 0);
+}
+
+void expectVideoPhaseSignal(int signo) {
+  TempDir dir;
+  const fs::path bin = dir.path() / "bin", marker = dir.path() / "ffmpeg.started";
+  fakeFfmpeg(bin, marker);
+  writeFile(dir.path() / "s.json", scenario(1.0));
+  DemoProcess p({"s.json", "--out", "run", "--width", "64", "--height", "48", "--video"}, dir.path(), dir.path(),
+                {"PATH=" + bin.string() + ":/usr/bin:/bin"});
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (!fs::exists(marker) && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  p.sendSignal(signo);
+  const DemoResult r = p.wait();
+  EXPECT_EQ(r.exitCode, 128 + signo) << r.err;
+  const Json s = Json::parse(readFile(dir.path() / "run" / "summary.json"));
+  EXPECT_EQ(s["interrupted"], true) << "summary.json agrees with the exit code";
+  EXPECT_EQ(s["steps"], 60) << "the simulation itself was complete";
+  EXPECT_FALSE(fs::exists(dir.path() / "run" / "run.mp4")) << "no partial video under the final name";
+  EXPECT_TRUE(fs::exists(dir.path() / "run" / "run.partial.mp4"));
+  EXPECT_TRUE(has(r, "the partial video is " + (fs::path("run") / "run.partial.mp4").string())) << r.err;
+}
+
+TEST(RunFolder, SigintDuringTheVideoIsReportedAsAnInterrupt) { expectVideoPhaseSignal(SIGINT); }
+TEST(RunFolder, SigtermDuringTheVideoIsReportedAsAnInterrupt) { expectVideoPhaseSignal(SIGTERM); }
+
+TEST(RunFolder, ARunWithoutFramesRemovesTheFramesOfAnEarlierRun) {
+  TempDir dir;
+  writeFile(dir.path() / "s.json", scenario(1.0));
+  const DemoResult rendered =
+      runDemo({"s.json", "--out", "run", "--width", "64", "--height", "48", "--frames-only"}, dir.path());
+  ASSERT_EQ(rendered.exitCode, 0) << rendered.err;
+  ASSERT_TRUE(fs::exists(dir.path() / "run" / "frames" / "frame_000009.png"));
+  writeFile(dir.path() / "run" / "frames" / "notes.txt", "the user's own file");
+
+  const DemoResult r = runDemo({"s.json", "--out", "run", "--no-render"}, dir.path());
+  EXPECT_EQ(r.exitCode, 0) << r.err;
+  EXPECT_TRUE(has(r, "removed 10 frames in " + (fs::path("run") / "frames").string() + " of an earlier run")) << r.err;
+  std::size_t frames = 0;
+  for (const auto& entry : fs::directory_iterator(dir.path() / "run" / "frames"))
+    frames += entry.path().extension() == ".png";
+  EXPECT_EQ(frames, 0u);
+  EXPECT_EQ(readFile(dir.path() / "run" / "frames" / "notes.txt"), "the user's own file");
+}
+
+TEST(RunFolder, ARenderingRunLeavesCompleteFramesAndNoTemporaries) {
+  TempDir dir;
+  writeFile(dir.path() / "s.json", scenario(1.0));
+  const DemoResult r = runDemo({"s.json", "--out", "run", "--width", "64", "--height", "48", "--frames-only"}, dir.path());
+  ASSERT_EQ(r.exitCode, 0) << r.err;
+  std::size_t frames = 0;
+  for (const auto& entry : fs::directory_iterator(dir.path() / "run" / "frames")) {
+    EXPECT_EQ(entry.path().extension(), ".png") << entry.path();
+    ++frames;
+  }
+  EXPECT_EQ(frames, 10u);
+  EXPECT_FALSE(fs::exists(dir.path() / "run" / "partial"));
+  EXPECT_TRUE(has(r, "frames: " + (fs::path("run") / "frames" / "frame_000000.png").string()) ||
+              r.out.find("frames: " + (fs::path("run") / "frames" / "frame_000000.png").string()) != std::string::npos)
+      << r.out;
+}
+
+}  // namespace
