@@ -303,6 +303,16 @@ int run(const Options& options, std::optional<std::int64_t> forcedViolationStep)
     return kExitUsage;
   }
   if (gSignal) return interruptedBeforeRun("loading the scenario");
+  // The renderer draws a type with one of its built-in meshes, chosen by the mesh file's name;
+  // a file that is not there is most likely a typo.
+  for (const formations::VehicleType& type : sc.team.vehicleTypes) {
+    std::error_code ec;
+    if (type.mesh.empty() || fs::exists(assetsDir() / "meshes" / type.mesh, ec) || fs::exists(assetsDir() / type.mesh, ec))
+      continue;
+    std::fprintf(stderr, "%s: warning: %s: vehicle_types.%s.mesh: no file \"%s\" in %s; vehicles of this type are drawn with the built-in %s mesh\n",
+                 kProgram, scenarioFile.string().c_str(), type.name.c_str(), type.mesh.c_str(), (assetsDir() / "meshes").string().c_str(),
+                 formations::demo::vehicleKind(type) == formations::render::VehicleKind::kAircraft ? "aircraft" : "car");
+  }
   if (options.threads) sc.team.threads = *options.threads;
   if (const auto error = formations::demo::checkSelection(options.telemetry.vehicles, sc.team.followers.size())) {
     std::fprintf(stderr, "%s: %s\n", kProgram, error->c_str());

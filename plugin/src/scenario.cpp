@@ -19,6 +19,7 @@
 #include <limits>
 #include <set>
 #include <sstream>
+#include <system_error>
 #include <utility>
 #include <vector>
 
@@ -29,6 +30,9 @@ namespace {
 using Json = nlohmann::ordered_json;
 
 constexpr double kMaxSteps = 1e9;  // duration/dt beyond this is a typo, not a run
+constexpr std::size_t kMaxDepth = 64;    // arrays and objects inside each other; a scenario needs 4
+constexpr std::size_t kMaxNameBytes = 256;  // "name" is a title, printed and written per run
+constexpr double kMaxCoordinate = 1e9;   // m, as for poses (Team's limit)
 constexpr double kMaxStepsOverride = 1e12;  // the most "max_steps" may allow
 constexpr const char* kRootPath = "(root)";
 
@@ -77,6 +81,22 @@ std::string describe(const Json& j) {
   if (j.is_number()) return "number " + num(j.get<double>());
   if (j.is_boolean()) return j.get<bool>() ? "true" : "false";
   return j.type_name();
+}
+
+// What a value is where a whole number is wanted: says why 2.0 or 1e3 is not one, and when a
+// number is beyond every integer (the parser then keeps it as a double).
+std::string describeInteger(const Json& j) {
+  if (!j.is_number_float()) return describe(j);
+  const double v = j.get<double>();
+  if (std::isfinite(v) && v == std::floor(v)) {
+    if (std::abs(v) >= 18446744073709551616.0) {
+      char digits[48];
+      std::snprintf(digits, sizeof digits, std::abs(v) < 1e30 ? "%.0f" : "%.17g", v);
+      return std::string("number ") + digits + ", beyond the largest integer 18446744073709551615";
+    }
+    return "number " + num(v) + " written with a decimal point or an exponent (write it as " + num(v) + ")";
+  }
+  return describe(j);
 }
 
 // Levenshtein distance, for "did you mean" on unknown keys.
@@ -131,6 +151,12 @@ class PathTracker {
     switch (event) {
       case E::object_start:
       case E::array_start: {
+        // Before anything deeper is built: a deep document costs the parser memory and the
+        // copies stack, and no scenario needs more than a few levels.
+        if (frames_.size() >= kMaxDepth)
+          raise(file_, shown(childPath()),
+                "arrays and objects nested more than " + std::to_string(kMaxDepth) +
+                    " levels deep (a scenario needs at most 4; is a bracket unclosed?)");
         std::string path = childPath();
         if (!frames_.empty()) frames_.back().pendingKey = false;
         frames_.push_back({event == E::object_start, std::move(path), {}, {}, 0, false});
@@ -351,6 +377,9 @@ std::function<std::shared_ptr<control::LeaderController>()> Reader::controller(c
       params.arriveRadius = nonNegative(j["arrive_radius"], join(path, "arrive_radius"), "m; 0: two turning radii");
     if (j.contains("slow_radius"))
       params.slowRadius = nonNegative(j["slow_radius"], join(path, "slow_radius"), "m; 0: six turning radii");
+    for (const char* key : {"arrive_radius", "slow_radius"})
+      if (j.contains(key) && j[key].get<double>() > kMaxCoordinate)
+        fail(join(path, key), "must be at most 1e9 m (as far as a pose may lie), got " + num(j[key].get<double>()));
     return [targets, params] { return std::make_shared<control::WaypointController>(targets, params); };
   }
   fail(join(path, "kind"), "unknown controller kind \"" + kind + "\"; valid kinds: \"script\", \"waypoints\"");
@@ -398,6 +427,18 @@ Scenario Reader::read(const Json& root) {
   Scenario sc;
   sc.file = file_;
   sc.name = string(root["name"], "name", "scenario name");
+  if (sc.name.size() > kMaxNameBytes)
+    fail("name", "must be at most " + std::to_string(kMaxNameBytes) + " bytes (a title), got a string of " +
+                     std::to_string(sc.name.size()) + " bytes");
+  for (std::size_t k = 0; k < sc.name.size(); ++k) {
+    const auto c = static_cast<unsigned char>(sc.name[k]);
+    if (c < 0x20 || c == 0x7f) {
+      char hex[8];
+      std::snprintf(hex, sizeof hex, "0x%02x", c);
+      fail("name", std::string("must not contain control characters (they reach the terminal raw), got byte ") + hex +
+                       " at offset " + std::to_string(k));
+    }
+  }
   sc.dt = positive(root["dt"], "dt", "fixed step, s");
   sc.duration = positive(root["duration"], "duration", "simulated time, s");
   const double steps = sc.duration / sc.dt;
@@ -415,29 +456,32 @@ Scenario Reader::read(const Json& root) {
                          (root.contains("max_steps") ? num(maxSteps) + " steps (\"max_steps\")"
                                                      : std::string("1e9 steps (\"max_steps\" up to 1e12 allows more)")) +
                          " are allowed");
+  if (sc.duration < sc.dt * (1.0 - 1e-9))
+    fail("duration", "must be at least one step long (dt = " + num(sc.dt) + " s), got " + num(sc.duration) +
+                         " s; a step longer than the run is not a simulation of it");
   if (std::llround(steps) < 1) fail("duration", "must cover at least one step of dt = " + num(sc.dt) + " s, got " + num(sc.duration));
   if (root.contains("seed")) {
     const Json& s = root["seed"];
-    if (!s.is_number_unsigned()) fail("seed", "must be an integer >= 0, got " + describe(s));
+    if (!s.is_number_unsigned()) fail("seed", "must be an integer from 0 to 18446744073709551615, got " + describeInteger(s));
     sc.seed = s.get<std::uint64_t>();
   }
   TeamSpec& team = sc.team;
   if (root.contains("pieces_per_step")) {
     const Json& s = root["pieces_per_step"];
     if (!s.is_number_integer() || s.get<std::int64_t>() < 1 || s.get<std::int64_t>() > 1024)
-      fail("pieces_per_step", "must be an integer in [1, 1024] (sub-pieces per step while switching), got " + describe(s));
+      fail("pieces_per_step", "must be an integer in [1, 1024] (sub-pieces per step while switching), got " + describeInteger(s));
     team.piecesPerStep = static_cast<int>(s.get<std::int64_t>());
   }
   if (root.contains("threads")) {
     const Json& s = root["threads"];
     if (!s.is_number_integer() || s.get<std::int64_t>() < 0 || s.get<std::int64_t>() > 256)
-      fail("threads", "must be an integer in [0, 256] (threads that advance the followers; 0: one per hardware core), got " + describe(s));
+      fail("threads", "must be an integer in [0, 256] (threads that advance the followers; 0: one per hardware core), got " + describeInteger(s));
     team.threads = static_cast<int>(s.get<std::int64_t>());
   }
   if (root.contains("parallel_min_followers")) {
     const Json& s = root["parallel_min_followers"];
     if (!s.is_number_unsigned() || s.get<std::uint64_t>() < 1 || s.get<std::uint64_t>() > 1000000000)
-      fail("parallel_min_followers", "must be an integer in [1, 1e9] (fewest followers for which a step uses the threads), got " + describe(s));
+      fail("parallel_min_followers", "must be an integer in [1, 1e9] (fewest followers for which a step uses the threads), got " + describeInteger(s));
     team.parallelMinFollowers = static_cast<std::size_t>(s.get<std::uint64_t>());
   }
   if (root.contains("history_margin"))
@@ -521,6 +565,9 @@ Scenario Reader::read(const Json& root) {
         fail(join(dp, "follower"), "must be a follower index in [0, " + std::to_string(team.followers.size()) + "), got " + describe(fi));
       d.follower = fi.get<std::size_t>();
       const auto off = tuple(ds[k]["offset"], join(dp, "offset"), 3, "[dx, dy, dθ]", {"dx, m", "dy, m", "dθ, rad"});
+      if (!(std::abs(off[0]) <= kMaxCoordinate && std::abs(off[1]) <= kMaxCoordinate && std::abs(off[2]) <= kMaxCoordinate))
+        fail(join(dp, "offset"), "must have |dx|, |dy| <= 1e9 m and |dθ| <= 1e9 rad (as for poses), got [" + num(off[0]) + ", " +
+                                     num(off[1]) + ", " + num(off[2]) + "]");
       d.dx = off[0];
       d.dy = off[1];
       d.dtheta = off[2];
@@ -541,6 +588,16 @@ TeamSpec Scenario::freshTeamSpec() const {
 std::int64_t Scenario::steps() const noexcept { return std::llround(duration / dt); }
 
 Scenario parseScenario(const std::string& text, const std::string& fileName) {
+  // Text the JSON parser would call "invalid literal" or "unexpected end of input".
+  const auto* bytes = reinterpret_cast<const unsigned char*>(text.data());
+  if (text.size() >= 2 && ((bytes[0] == 0xff && bytes[1] == 0xfe) || (bytes[0] == 0xfe && bytes[1] == 0xff) ||
+                           (bytes[0] != 0 && bytes[1] == 0) || (bytes[0] == 0 && bytes[1] != 0)))
+    raise(fileName, "(file)", "is UTF-16 (or UTF-32) encoded; a scenario is UTF-8 JSON text: save it as UTF-8");
+  if (const std::size_t nul = text.find('\0'); nul != std::string::npos) {
+    const auto [line, column] = lineColumn(text, nul + 1);
+    raise(fileName, "(file)", "has a NUL byte at line " + std::to_string(line) + ", column " + std::to_string(column) +
+                                  " (byte " + std::to_string(nul) + "); a scenario is UTF-8 JSON text");
+  }
   PathTracker tracker(fileName);
   Json root;
   try {
@@ -573,6 +630,9 @@ Scenario parseScenario(const std::string& text, const std::string& fileName) {
 
 Scenario loadScenario(const std::filesystem::path& file) {
   const std::string name = file.string();
+  std::error_code ec;
+  if (std::filesystem::is_directory(file, ec))
+    raise(name, "(file)", "is a folder, not a scenario file (give the path of a .json file)");
   std::ifstream in(file, std::ios::binary);
   if (!in) raise(name, "(file)", std::string("cannot open for reading: ") + std::strerror(errno));
   std::ostringstream text;

@@ -185,4 +185,29 @@ TEST(RunFolder, ARenderingRunLeavesCompleteFramesAndNoTemporaries) {
       << r.out;
 }
 
+TEST(DemoInput, AMissingMeshFileIsWarnedAbout) {
+  TempDir dir;
+  Json j = Json::parse(scenario(0.5));
+  j["vehicle_types"]["car"]["mesh"] = "nope.obj";
+  writeFile(dir.path() / "s.json", j.dump());
+  const DemoResult r = runDemo({"s.json", "--out", "run", "--no-render"}, dir.path());
+  EXPECT_EQ(r.exitCode, 0) << r.err;
+  EXPECT_TRUE(has(r, "warning: s.json: vehicle_types.car.mesh: no file \"nope.obj\"")) << r.err;
+  EXPECT_TRUE(has(r, "drawn with the built-in car mesh")) << r.err;
+  j["vehicle_types"]["car"]["mesh"] = "car.obj";  // shipped in assets/meshes
+  writeFile(dir.path() / "s.json", j.dump());
+  const DemoResult ok = runDemo({"s.json", "--out", "run", "--no-render"}, dir.path());
+  EXPECT_EQ(ok.exitCode, 0) << ok.err;
+  EXPECT_FALSE(has(ok, "warning")) << ok.err;
+}
+
+TEST(DemoInput, AFolderAsTheScenarioSaysSo) {
+  TempDir dir;
+  fs::create_directories(dir.path() / "scenes");
+  const DemoResult r = runDemo({"scenes", "--out", "run", "--no-render"}, dir.path());
+  EXPECT_EQ(r.exitCode, 2) << r.err;
+  EXPECT_TRUE(has(r, "scenes: (file): is a folder, not a scenario file")) << r.err;
+  EXPECT_FALSE(fs::exists(dir.path() / "run"));
+}
+
 }  // namespace

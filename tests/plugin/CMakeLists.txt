@@ -15,6 +15,10 @@ target_compile_definitions(formations_bullet_release_tests PRIVATE NDEBUG)
 if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/test_scenario.cpp")
   formations_add_test(formations_scenario_tests SOURCES test_scenario.cpp LIBS Formations::scenario)
 endif()
+# Input that used to crash or mislead the loader (deep nesting, huge values, wrong messages).
+formations_add_test(formations_scenario_input_tests SOURCES test_scenario_input.cpp LIBS Formations::scenario)
+target_compile_definitions(formations_scenario_input_tests PRIVATE
+  FORMATIONS_FUZZ_REGRESSIONS="${PROJECT_SOURCE_DIR}/tests/fuzz/regressions/scenario")
 
 # Collision-regression suite for acquisition (seeded random scenes in a real Bullet world): the
 # CI part, and the full sweep (label "sweep", left out of scripts/test; scripts/collision-sweep).
