@@ -54,7 +54,8 @@ btTransform transformOf(const geometry::Pose2& p) {
 BulletPlanChecker::BulletPlanChecker(const Team& team, double clearance, double inflationFraction)
     : config_(std::make_unique<btDefaultCollisionConfiguration>()),
       dispatcher_(std::make_unique<btCollisionDispatcher>(config_.get())),
-      broadphase_(std::make_unique<btDbvtBroadphase>()),
+      pairCache_(std::make_unique<btNullPairCache>()),
+      broadphase_(std::make_unique<btDbvtBroadphase>(pairCache_.get())),
       world_(std::make_unique<btCollisionWorld>(dispatcher_.get(), broadphase_.get(), config_.get())) {
   const auto& types = team.vehicleTypes();
   std::vector<int> typeOf{team.leaderType()};
@@ -106,6 +107,14 @@ BulletPlanChecker::BulletPlanChecker(const Team& team, double clearance, double 
     auto obj = std::make_unique<btCollisionObject>();
     obj->setCollisionShape(shape.get());
     obj->setUserIndex(static_cast<int>(k) - 1);  // −1 leader, i follower i
+    // Where the vehicle starts, not all at the origin: the broadphase tests each new box against
+    // the ones in it, and a pile of boxes in one place made building the world O(N²).
+    const geometry::Pose2 start = k == 0 ? team.leaderPose() : team.followers()[k - 1].pose;
+    btTransform at;
+    at.setIdentity();
+    at.setOrigin(btVector3(static_cast<btScalar>(start.x), static_cast<btScalar>(start.y), 0));
+    at.setRotation(btQuaternion(btVector3(0, 0, 1), static_cast<btScalar>(start.theta)));
+    obj->setWorldTransform(at);
     world_->addCollisionObject(obj.get());
     btVector3 center;
     btScalar r;

@@ -190,5 +190,31 @@ BENCHMARK_CAPTURE(BM_AcquirePlan, spread_unchecked, Start::kSpread, false)->Arg(
 BENCHMARK_CAPTURE(BM_AcquirePlan, packed_checked, Start::kPacked, true)->Arg(kPlanFollowers)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_AcquirePlan, packed_unchecked, Start::kPacked, false)->Arg(kPlanFollowers)->Unit(benchmark::kMillisecond);
 
+// The checker's collision world for n static followers (one box per vehicle): building it, and
+// tearing it down (the demo's exit). Teardown should grow like n, not n².
+void BM_PlanCheckerBuild(benchmark::State& state) {
+  const Team team(staticSpec(static_cast<int>(state.range(0)), Layout::kGrid));
+  for (auto _ : state) {
+    auto checker = std::make_unique<bullet::BulletPlanChecker>(team);
+    benchmark::DoNotOptimize(checker.get());
+    state.PauseTiming();
+    checker.reset();
+    state.ResumeTiming();
+  }
+  state.SetComplexityN(state.range(0));
+}
+void BM_PlanCheckerTeardown(benchmark::State& state) {
+  const Team team(staticSpec(static_cast<int>(state.range(0)), Layout::kGrid));
+  for (auto _ : state) {
+    state.PauseTiming();
+    auto checker = std::make_unique<bullet::BulletPlanChecker>(team);
+    state.ResumeTiming();
+    checker.reset();
+  }
+  state.SetComplexityN(state.range(0));
+}
+BENCHMARK(BM_PlanCheckerBuild)->Arg(500)->Arg(1000)->Arg(2000)->Arg(3000)->Unit(benchmark::kMillisecond)->Complexity();
+BENCHMARK(BM_PlanCheckerTeardown)->Arg(500)->Arg(1000)->Arg(2000)->Arg(3000)->Unit(benchmark::kMillisecond)->Complexity();
+
 }  // namespace
 }  // namespace formations::bench

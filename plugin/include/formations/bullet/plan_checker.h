@@ -16,6 +16,7 @@ class btCollisionWorld;
 class btCollisionConfiguration;
 class btCollisionDispatcher;
 class btBroadphaseInterface;
+class btOverlappingPairCache;
 
 namespace formations::bullet {
 
@@ -90,6 +91,10 @@ class BulletPlanChecker final : public PlanChecker {
 
   std::unique_ptr<btCollisionConfiguration> config_;
   std::unique_ptr<btCollisionDispatcher> dispatcher_;
+  // A btNullPairCache: the checker only asks contactTest, which walks the broadphase tree, so
+  // no pair is ever needed. Keeping them cost O(N²) pairs (every box starts at the origin) and
+  // made teardown O(N²): each removal scanned them all.
+  std::unique_ptr<btOverlappingPairCache> pairCache_;
   std::unique_ptr<btBroadphaseInterface> broadphase_;
   std::unique_ptr<btCollisionWorld> world_;
   std::vector<std::unique_ptr<btBoxShape>> shapes_;          // per vehicle (inflated)
