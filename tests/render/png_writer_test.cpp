@@ -2,7 +2,11 @@
 #include <formations/render/error.h>
 #include <formations/render/png_sequence_writer.h>
 
+#include <sys/resource.h>
+#include <sys/wait.h>
 #include <unistd.h>
+
+#include <csignal>
 
 #include <gtest/gtest.h>
 
@@ -101,6 +105,48 @@ TEST(PngSequenceWriter, WritesNumberedFramesInSubmitOrderWithTheirContent) {
     ASSERT_EQ(back.rgba, pattern(k).rgba) << name;
   }
   EXPECT_FALSE(fs::exists(dir / "frames" / "frame_000014.png"));
+  fs::remove_all(dir);
+}
+
+TEST(PngSequenceWriter, AFrameThatCannotBeWrittenWholeNeverAppearsUnderItsName) {
+  // A full disk, made in a child process with a 4 KiB file size limit: the first frame fits,
+  // the second (noise, which PNG cannot shrink) does not.
+  const fs::path dir = scratch("full");
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    std::signal(SIGXFSZ, SIG_IGN);  // write() then fails with EFBIG instead of killing us
+    const rlimit limit{4096, 4096};
+    ::setrlimit(RLIMIT_FSIZE, &limit);
+    PngSequenceWriterOptions options;
+    options.dir = dir.string();
+    options.threads = 1;
+    int code = 1;
+    try {
+      PngSequenceWriter writer(options);
+      writer.submit(pattern(0, 16, 16));
+      Image noise = pattern(1, 256, 256);
+      std::uint32_t x = 12345;
+      for (auto& byte : noise.rgba) {
+        x = x * 1664525u + 1013904223u;
+        byte = static_cast<std::uint8_t>(x >> 24);
+      }
+      writer.submit(std::move(noise));
+      writer.finish();
+      code = 4;  // no error: the limit did not bite
+    } catch (const RenderError&) {
+      code = 0;
+    }
+    ::_exit(code);
+  }
+  int status = 0;
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFEXITED(status));
+  ASSERT_EQ(WEXITSTATUS(status), 0) << "the second frame must fail to write";
+  EXPECT_EQ(decode(readFile((dir / "frames" / "frame_000000.png").string())).rgba, pattern(0, 16, 16).rgba);
+  EXPECT_FALSE(fs::exists(dir / "frames" / "frame_000001.png")) << "a truncated frame under its final name";
+  for (const auto& entry : fs::directory_iterator(dir / "frames"))
+    EXPECT_NE(entry.path().extension(), ".tmp") << entry.path();
   fs::remove_all(dir);
 }
 
