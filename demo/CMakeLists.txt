@@ -1,5 +1,5 @@
 # formation_demo: runs a scenario file in a Bullet world, writes telemetry.csv and summary.json.
-add_executable(formations_demo formation_demo.cpp run_folder.cpp telemetry_output.cpp)
+add_executable(formations_demo formation_demo.cpp output_budget.cpp run_folder.cpp telemetry_output.cpp)
 set_target_properties(formations_demo PROPERTIES
   OUTPUT_NAME formation_demo
   RUNTIME_OUTPUT_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")

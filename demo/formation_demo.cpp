@@ -9,6 +9,7 @@
 #include <formations/scenario/scenario.h>
 #include <formations/scenario/telemetry.h>
 
+#include "output_budget.h"
 #include "render_output.h"
 #include "run_folder.h"
 #include "telemetry_output.h"
@@ -23,6 +24,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
@@ -68,6 +70,8 @@ struct Options {
   formations::demo::TelemetrySettings telemetry;  ///< --telemetry-every, --telemetry-vehicles (demo/telemetry_output.h)
   std::optional<int> threads;        ///< --threads: overrides the scenario's "threads"
   std::string threadsError;          ///< a bad --threads value, reported after parsing
+  std::uint64_t maxOutputBytes = formations::demo::kDefaultMaxOutputBytes;  ///< --max-output-bytes
+  std::string maxOutputError;        ///< a bad --max-output-bytes value
   bool help = false;
 };
 
@@ -95,6 +99,15 @@ const std::vector<Flag>& flags() {
            return;
          }
          o.threads = std::stoi(v);
+       }},
+      {"--max-output-bytes", "BYTES", "refuse a run estimated to write more than BYTES (suffix k, M, G, T: powers of "
+                                      "1000; default 10G); the free space is checked as well",
+       [](Options& o, const std::string& v) {
+         if (const auto n = formations::demo::parseByteCount(v)) {
+           o.maxOutputBytes = *n;
+         } else if (o.maxOutputError.empty()) {
+           o.maxOutputError = "--max-output-bytes: must be a whole number of bytes, optionally with k, M, G or T, got '" + v + "'";
+         }
        }},
       {"--help", nullptr, "print this help and exit", [](Options& o, const std::string&) { o.help = true; }},
     };
@@ -166,6 +179,7 @@ std::optional<std::string> parseArgs(int argc, char** argv, Options& o) {
     flag->apply(o, value);
   }
   if (!o.threadsError.empty()) return o.threadsError;
+  if (!o.maxOutputError.empty()) return o.maxOutputError;
   return formations::demo::validate(o.render);
 }
 
@@ -320,6 +334,22 @@ int run(const Options& options, std::optional<std::int64_t> forcedViolationStep)
   }
 
   const fs::path out = options.out ? *options.out : fs::path("out") / folderName(sc.name);
+  {
+    // What the run will write, before anything is: a long scenario must not fill the disk.
+    const formations::demo::TelemetrySettings& t = options.telemetry;
+    const auto vehicles = static_cast<std::int64_t>(t.vehicles.all ? 1 + sc.team.followers.size()
+                                                                   : (t.vehicles.leader ? 1 : 0) + t.vehicles.followers.size());
+    std::int64_t frames = 0;
+    const formations::demo::RenderSettings& r = options.render;
+    if (r.enabled)
+      frames = std::max<std::int64_t>(1, r.every > 0 ? (sc.steps() + r.every - 1) / r.every
+                                                     : static_cast<std::int64_t>(std::ceil(static_cast<double>(sc.steps()) * sc.dt * r.fps - 1e-6)));
+    const auto estimate = formations::demo::estimateOutput(sc.steps(), vehicles, t.every, frames, r.width, r.height);
+    if (const auto error = formations::demo::checkBudget(estimate, options.maxOutputBytes, out)) {
+      std::fprintf(stderr, "%s: %s: %s\n", kProgram, scenarioFile.string().c_str(), error->c_str());
+      return kExitUsage;
+    }
+  }
   // One run per folder; everything goes to DIR/partial and moves into DIR only once the run
   // has complete files (demo/run_folder.h).
   std::optional<formations::demo::RunFolder> folder;

@@ -336,7 +336,8 @@ TEST(DemoRender, InterruptedRunLeavesCompleteFrames) {
   TempDir dir;
   writeFile(dir.path() / "long.json", carScenario(3600.0));
   DemoProcess p(args({"long.json", "--out", "run"}), dir.path(), dir.path());
-  const fs::path fifth = dir.path() / "run" / "frames" / frameName(5);
+  // Frames go to run/partial/ until the run commits (demo/run_folder.h).
+  const fs::path fifth = dir.path() / "run" / "partial" / "frames" / frameName(5);
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
   std::error_code ec;
   while (!fs::exists(fifth, ec) && std::chrono::steady_clock::now() < deadline)

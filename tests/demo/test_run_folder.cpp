@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include <sys/stat.h>
+#include <sys/statvfs.h>
 #include <sys/types.h>
 
 #include <string>
@@ -207,6 +208,55 @@ TEST(DemoInput, AFolderAsTheScenarioSaysSo) {
   const DemoResult r = runDemo({"scenes", "--out", "run", "--no-render"}, dir.path());
   EXPECT_EQ(r.exitCode, 2) << r.err;
   EXPECT_TRUE(has(r, "scenes: (file): is a folder, not a scenario file")) << r.err;
+  EXPECT_FALSE(fs::exists(dir.path() / "run"));
+}
+
+// Output budget (demo/output_budget.h): 6e8 steps of three vehicles' rows, about 170 bytes each.
+TEST(OutputBudget, AHugeRunIsRefusedBeforeAnythingIsWritten) {
+  TempDir dir;
+  writeFile(dir.path() / "huge.json", scenario(1e7));
+  const DemoResult r = runDemo({"huge.json", "--out", "run", "--no-render"}, dir.path());
+  EXPECT_EQ(r.exitCode, 2) << r.err;
+  // (6e8 steps + step 0 + the last) × 3 vehicles, counted here.
+  EXPECT_TRUE(has(r, "huge.json: the run would write about 306 GB: 306 GB of telemetry (1800000006 rows)")) << r.err;
+  EXPECT_TRUE(has(r, "over --max-output-bytes 10 GB")) << r.err;
+  EXPECT_TRUE(has(r, "--telemetry-every N")) << r.err;
+  EXPECT_FALSE(fs::exists(dir.path() / "run")) << "refused before the folder is made";
+}
+
+TEST(OutputBudget, FewerRowsOrALargerLimitLiftIt) {
+  TempDir dir;
+  writeFile(dir.path() / "s.json", scenario(1.0));
+  // 62 row steps × 3 vehicles × 170 B = 31.6 kB.
+  const DemoResult small = runDemo({"s.json", "--out", "run", "--no-render", "--max-output-bytes", "30k"}, dir.path());
+  EXPECT_EQ(small.exitCode, 2) << small.err;
+  EXPECT_TRUE(has(small, "about 31.6 kB")) << small.err;
+  EXPECT_EQ(runDemo({"s.json", "--out", "run", "--no-render", "--max-output-bytes", "32k"}, dir.path()).exitCode, 0);
+  EXPECT_EQ(runDemo({"s.json", "--out", "run", "--no-render", "--max-output-bytes", "30k", "--telemetry-every", "2"}, dir.path())
+                .exitCode,
+            0);
+  const DemoResult bad = runDemo({"s.json", "--out", "run", "--no-render", "--max-output-bytes", "10X"}, dir.path());
+  EXPECT_EQ(bad.exitCode, 2) << bad.err;
+  EXPECT_TRUE(has(bad, "--max-output-bytes: must be a whole number of bytes, optionally with k, M, G or T, got '10X'")) << bad.err;
+
+  // The huge run, thinned, starts (and is stopped).
+  writeFile(dir.path() / "huge.json", scenario(1e7));
+  DemoProcess p({"huge.json", "--out", "huge", "--no-render", "--telemetry-every", "1000000"}, dir.path(), dir.path());
+  waitFor(dir.path(), " steps/s");
+  p.sendSignal(SIGINT);
+  EXPECT_EQ(p.wait().exitCode, 130);
+}
+
+TEST(OutputBudget, MoreThanTheFreeSpaceIsRefused) {
+  TempDir dir;
+  struct statvfs fs {};
+  ASSERT_EQ(::statvfs(dir.path().c_str(), &fs), 0);
+  const double free = static_cast<double>(fs.f_bavail) * static_cast<double>(fs.f_frsize);
+  if (free > 306e9) GTEST_SKIP() << "more than the 306 GB the run needs is free here";
+  writeFile(dir.path() / "huge.json", scenario(1e7));
+  const DemoResult r = runDemo({"huge.json", "--out", "run", "--no-render", "--max-output-bytes", "1000T"}, dir.path());
+  EXPECT_EQ(r.exitCode, 2) << r.err;
+  EXPECT_TRUE(has(r, "free; choose another --out")) << r.err;
   EXPECT_FALSE(fs::exists(dir.path() / "run"));
 }
 
