@@ -118,6 +118,25 @@ TEST(RunFolder, ASignalWhileLoadingFromAFifoGives130AndWritesNothing) {
   expectUnchanged(dir, e);
 }
 
+TEST(RunFolder, ASignalDuringTheFixedCamerasPrePassIsHonoured) {
+  // The fixed camera drives the whole run (1.2e7 steps) once before the first frame: seconds.
+  TempDir dir;
+  const Earlier e = earlierRun(dir);
+  writeFile(dir.path() / "long.json", scenario(2e5));
+  DemoProcess p({"long.json", "--out", "run", "--camera", "fixed", "--width", "64", "--height", "48", "--every", "1000000",
+                 "--telemetry-every", "1000000"},
+                dir.path(), dir.path());
+  waitFor(dir.path(), "fixed camera: pre-pass step");
+  const auto signalled = std::chrono::steady_clock::now();
+  p.sendSignal(SIGINT);
+  const DemoResult r = p.wait();
+  const double after = std::chrono::duration<double>(std::chrono::steady_clock::now() - signalled).count();
+  EXPECT_EQ(r.exitCode, 130) << r.err;
+  EXPECT_TRUE(has(r, "interrupted by SIGINT during the fixed camera's pre-pass; nothing written")) << r.err;
+  EXPECT_LT(after, 5.0) << "the pass stops at the signal (it takes 10 s or more to the end)";
+  expectUnchanged(dir, e);
+}
+
 // A fake ffmpeg: writes a few bytes as the video, says so, then takes its time.
 void fakeFfmpeg(const fs::path& bin, const fs::path& marker) {
   fs::create_directories(bin);
