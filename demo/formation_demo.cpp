@@ -2,14 +2,16 @@
 // summary.json. The library prints nothing; everything the user sees comes from here.
 //
 // Exit codes: 0 success, 1 runtime failure (I/O during the run, internal error), 2 bad usage or
-// bad scenario or unusable output folder, 3 a vehicle–vehicle contact happened, 4 a follower
+// bad scenario or unusable output folder (also one in use by another run), 3 a vehicle–vehicle contact happened, 4 a follower
 // control left its limits (a defect), 128 + signal when interrupted (130 SIGINT, 143 SIGTERM).
 #include <formations/bullet/formation_action.h>
 #include <formations/bullet/plan_checker.h>
 #include <formations/scenario/scenario.h>
 #include <formations/scenario/telemetry.h>
 
+#include "output_budget.h"
 #include "render_output.h"
+#include "run_folder.h"
 #include "telemetry_output.h"
 
 #include <BulletCollision/BroadphaseCollision/btDbvtBroadphase.h>
@@ -22,6 +24,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
@@ -67,6 +70,8 @@ struct Options {
   formations::demo::TelemetrySettings telemetry;  ///< --telemetry-every, --telemetry-vehicles (demo/telemetry_output.h)
   std::optional<int> threads;        ///< --threads: overrides the scenario's "threads"
   std::string threadsError;          ///< a bad --threads value, reported after parsing
+  std::uint64_t maxOutputBytes = formations::demo::kDefaultMaxOutputBytes;  ///< --max-output-bytes
+  std::string maxOutputError;        ///< a bad --max-output-bytes value
   bool help = false;
 };
 
@@ -94,6 +99,15 @@ const std::vector<Flag>& flags() {
            return;
          }
          o.threads = std::stoi(v);
+       }},
+      {"--max-output-bytes", "BYTES", "refuse a run estimated to write more than BYTES (suffix k, M, G, T: powers of "
+                                      "1000; default 10G); the free space is checked as well",
+       [](Options& o, const std::string& v) {
+         if (const auto n = formations::demo::parseByteCount(v)) {
+           o.maxOutputBytes = *n;
+         } else if (o.maxOutputError.empty()) {
+           o.maxOutputError = "--max-output-bytes: must be a whole number of bytes, optionally with k, M, G or T, got '" + v + "'";
+         }
        }},
       {"--help", nullptr, "print this help and exit", [](Options& o, const std::string&) { o.help = true; }},
     };
@@ -165,6 +179,7 @@ std::optional<std::string> parseArgs(int argc, char** argv, Options& o) {
     flag->apply(o, value);
   }
   if (!o.threadsError.empty()) return o.threadsError;
+  if (!o.maxOutputError.empty()) return o.maxOutputError;
   return formations::demo::validate(o.render);
 }
 
@@ -211,6 +226,21 @@ void installSignalHandlers() {
 }
 
 const char* signalName(int signo) { return signo == SIGINT ? "SIGINT" : signo == SIGTERM ? "SIGTERM" : "a signal"; }
+
+/// Holds SIGINT and SIGTERM pending from now on, so that what the run reports stays true.
+void blockSignals() {
+  sigset_t set;
+  sigemptyset(&set);
+  sigaddset(&set, SIGINT);
+  sigaddset(&set, SIGTERM);
+  sigprocmask(SIG_BLOCK, &set, nullptr);
+}
+
+/// A signal before the first step: nothing was written (the output folder keeps its files).
+int interruptedBeforeRun(const char* during) {
+  std::fprintf(stderr, "\n%s: interrupted by %s during %s; nothing written\n", kProgram, signalName(gSignal), during);
+  return 128 + gSignal;
+}
 
 /// Progress line on stderr: silent for the first second, then at most five updates a second.
 class Progress {
@@ -280,8 +310,22 @@ int run(const Options& options, std::optional<std::int64_t> forcedViolationStep)
   try {
     sc = formations::scenario::loadScenario(scenarioFile);
   } catch (const ScenarioError& e) {
+    // A signal while reading (a FIFO that never delivers, a huge file) is an interrupt, however
+    // the read ended.
+    if (gSignal) return interruptedBeforeRun("loading the scenario");
     std::fprintf(stderr, "%s: %s\n", kProgram, e.what());
     return kExitUsage;
+  }
+  if (gSignal) return interruptedBeforeRun("loading the scenario");
+  // The renderer draws a type with one of its built-in meshes, chosen by the mesh file's name;
+  // a file that is not there is most likely a typo.
+  for (const formations::VehicleType& type : sc.team.vehicleTypes) {
+    std::error_code ec;
+    if (type.mesh.empty() || fs::exists(assetsDir() / "meshes" / type.mesh, ec) || fs::exists(assetsDir() / type.mesh, ec))
+      continue;
+    std::fprintf(stderr, "%s: warning: %s: vehicle_types.%s.mesh: no file \"%s\" in %s; vehicles of this type are drawn with the built-in %s mesh\n",
+                 kProgram, scenarioFile.string().c_str(), type.name.c_str(), type.mesh.c_str(), (assetsDir() / "meshes").string().c_str(),
+                 formations::demo::vehicleKind(type) == formations::render::VehicleKind::kAircraft ? "aircraft" : "car");
   }
   if (options.threads) sc.team.threads = *options.threads;
   if (const auto error = formations::demo::checkSelection(options.telemetry.vehicles, sc.team.followers.size())) {
@@ -290,17 +334,36 @@ int run(const Options& options, std::optional<std::int64_t> forcedViolationStep)
   }
 
   const fs::path out = options.out ? *options.out : fs::path("out") / folderName(sc.name);
-  std::error_code ec;
-  fs::create_directories(out, ec);
-  if (ec || !fs::is_directory(out)) {
-    std::fprintf(stderr, "%s: cannot create output folder %s: %s\n", kProgram, out.string().c_str(),
-                 ec ? ec.message().c_str() : "exists and is not a folder");
+  {
+    // What the run will write, before anything is: a long scenario must not fill the disk.
+    const formations::demo::TelemetrySettings& t = options.telemetry;
+    const auto vehicles = static_cast<std::int64_t>(t.vehicles.all ? 1 + sc.team.followers.size()
+                                                                   : (t.vehicles.leader ? 1 : 0) + t.vehicles.followers.size());
+    std::int64_t frames = 0;
+    const formations::demo::RenderSettings& r = options.render;
+    if (r.enabled)
+      frames = std::max<std::int64_t>(1, r.every > 0 ? (sc.steps() + r.every - 1) / r.every
+                                                     : static_cast<std::int64_t>(std::ceil(static_cast<double>(sc.steps()) * sc.dt * r.fps - 1e-6)));
+    const auto estimate = formations::demo::estimateOutput(sc.steps(), vehicles, t.every, frames, r.width, r.height);
+    if (const auto error = formations::demo::checkBudget(estimate, options.maxOutputBytes, out)) {
+      std::fprintf(stderr, "%s: %s: %s\n", kProgram, scenarioFile.string().c_str(), error->c_str());
+      return kExitUsage;
+    }
+  }
+  // One run per folder; everything goes to DIR/partial and moves into DIR only once the run
+  // has complete files (demo/run_folder.h).
+  std::optional<formations::demo::RunFolder> folder;
+  try {
+    folder.emplace(out);
+  } catch (const formations::demo::RunFolderError& e) {
+    std::fprintf(stderr, "%s: %s\n", kProgram, e.what());
     return kExitUsage;
   }
+  const fs::path stage = folder->staging();
   const fs::path csvPath = out / "telemetry.csv", summaryPath = out / "summary.json";
   std::optional<formations::demo::Telemetry> telemetry;  // rows as --telemetry-every/--telemetry-vehicles ask
   try {
-    telemetry.emplace(csvPath, options.telemetry, sc.steps());
+    telemetry.emplace(stage / "telemetry.csv", options.telemetry, sc.steps());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "%s: output folder %s is not writable: %s\n", kProgram, out.string().c_str(), e.what());
     return kExitUsage;
@@ -345,7 +408,8 @@ int run(const Options& options, std::optional<std::int64_t> forcedViolationStep)
   std::int64_t done = 0, printedEvents = 0;
   std::optional<formations::demo::RenderOutput> render;  // frames, plots and video (demo/render_output.h)
   try {
-    render.emplace(options.render, out, sc, action, assetsDir());
+    render.emplace(options.render, stage, sc, action, assetsDir(), [] { return gSignal != 0; });
+    if (gSignal) return interruptedBeforeRun("the fixed camera's pre-pass");
     progress.detail = [&render] { return render->progressText(); };
     telemetry->write(team);
     summary.observe(team);
@@ -371,16 +435,37 @@ int run(const Options& options, std::optional<std::int64_t> forcedViolationStep)
       progress.update(done + 1);
     }
     progress.finish(done);
+    if (done == 0 && gSignal) return interruptedBeforeRun("the first step");
     world.removeAction(&action);
     telemetry->finish(team);  // an interrupted run's last step too
     const double wall = Progress::seconds(Progress::Clock::now() - start);
-    summary.write(summaryPath, team, sc.name, action.contactSteps(), action.contactPairsTotal(), wall, gSignal != 0);
-
     std::fprintf(stderr, "%s: %lld steps (%.6g s simulated) in %.3g s wall\n", kProgram, static_cast<long long>(done),
                  team.time(), wall);
     render->finish(gSignal != 0);
+
+    // From here on a signal stays pending (and is dropped at exit): summary.json's
+    // "interrupted" and the exit code both read gSignal once, now.
+    blockSignals();
+    const bool interrupted = gSignal != 0;
+    const fs::path stagedVideo = stage / "run.mp4";
+    std::error_code ec;
+    if (fs::exists(stagedVideo, ec)) {
+      if (interrupted) {
+        // A signal during ffmpeg: whatever it wrote is not the whole run.
+        fs::rename(stagedVideo, stage / "run.partial.mp4", ec);
+        std::fprintf(stderr, "%s: interrupted while making the video: the partial video is %s\n", kProgram,
+                     (out / "run.partial.mp4").string().c_str());
+      } else if (render->videoFile().empty()) {
+        fs::remove(stagedVideo, ec);  // ffmpeg failed: its output is no video of the run
+      }
+    }
+    summary.write(stage / "summary.json", team, sc.name, action.contactSteps(), action.contactPairsTotal(), wall, interrupted);
+    for (const std::string& removed : folder->commit())
+      std::fprintf(stderr, "%s: removed %s of an earlier run (this run made none)\n", kProgram, removed.c_str());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "\n%s: %s\n", kProgram, e.what());
+    folder->discard();
+    std::fprintf(stderr, "%s: this run's outputs were discarded; %s keeps what it held before\n", kProgram, out.string().c_str());
     return kExitFailure;
   }
 
@@ -421,7 +506,7 @@ int run(const Options& options, std::optional<std::int64_t> forcedViolationStep)
   }
   std::printf("%s: wrote %s (%lld rows) and %s\n", kProgram, csvPath.string().c_str(),
               static_cast<long long>(telemetry->rows()), summaryPath.string().c_str());
-  render->printOutputs();
+  render->printOutputs(out);
   if (code == kExitOk && !render->ok()) code = kExitFailure;  // gnuplot or ffmpeg ran and failed
   if (gSignal) {
     std::fprintf(stderr, "%s: interrupted by %s after %lld of %lld steps\n", kProgram, signalName(gSignal),
