@@ -9,7 +9,9 @@
 #include <sys/stat.h>
 #include <sys/statvfs.h>
 #include <sys/types.h>
+#include <sys/wait.h>
 
+#include <cstdlib>
 #include <string>
 #include <thread>
 
@@ -102,6 +104,24 @@ TEST(RunFolder, AFramePathInTheWayRefusesBeforeReplacingAnything) {
   EXPECT_EQ(f.exitCode, 2) << f.err;
   EXPECT_TRUE(has(f, "frames is not a folder where the run writes a folder")) << f.err;
   expectUnchanged(dir, e);
+}
+
+TEST(RunFolder, ARunThatFailsMidwayLeavesTheEarlierFilesAlone) {
+  // A full disk: a 40 kB file size limit (SIGXFSZ ignored, so write() fails with EFBIG) that
+  // the first large frame exceeds, while the telemetry still sits in its buffer.
+  TempDir dir;
+  const Earlier e = earlierRun(dir);
+  writeFile(dir.path() / "s.json", scenario(2.0, "second"));
+  const std::string command = "cd '" + dir.path().string() + "' && ulimit -f 80 && trap '' XFSZ && exec '" +
+                              std::string(FORMATIONS_DEMO_EXE) +
+                              "' s.json --out run --width 2560 --height 1440 --frames-only > demo.stdout 2> demo.stderr";
+  const int status = std::system(command.c_str());
+  ASSERT_TRUE(WIFEXITED(status));
+  const std::string err = readFile(dir.path() / "demo.stderr");
+  EXPECT_EQ(WEXITSTATUS(status), 1) << err;
+  EXPECT_NE(err.find("this run's outputs were discarded"), std::string::npos) << err;
+  expectUnchanged(dir, e);
+  EXPECT_FALSE(fs::exists(dir.path() / "run" / "frames")) << "no frame of the failed run";
 }
 
 TEST(RunFolder, ASignalWhileLoadingFromAFifoGives130AndWritesNothing) {
