@@ -69,11 +69,12 @@ std::optional<std::string> checkBudget(const OutputEstimate& estimate, std::uint
   std::filesystem::path at = std::filesystem::absolute(folder.empty() ? std::filesystem::path(".") : folder, ec);
   while (!std::filesystem::exists(at, ec) && at.has_parent_path() && at.parent_path() != at) at = at.parent_path();
   struct statvfs fs {};
-  if (::statvfs(at.c_str(), &fs) == 0) {
+  // A pseudo file system (procfs) has no blocks at all: the folder check says why it fails.
+  if (::statvfs(at.c_str(), &fs) == 0 && fs.f_blocks > 0) {
     const double free = static_cast<double>(fs.f_bavail) * static_cast<double>(fs.f_frsize);
     if (total > free)
       return "the run would write about " + formatBytes(total) + " (" + detail() + ") but the file system of " +
-             at.string() + " has " + formatBytes(free) + " free; choose another --out or write less (--telemetry-every N, --no-render)";
+             folder.string() + " has " + formatBytes(free) + " free; choose another --out or write less (--telemetry-every N, --no-render)";
   }
   return std::nullopt;
 }
