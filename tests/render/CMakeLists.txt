@@ -1,8 +1,8 @@
 # Render tests: OSMesa frames read back with stb_image; EGL compared where it initialises.
 formations_add_test(formations_render_test
-  SOURCES render_test.cpp camera_test.cpp png_writer_test.cpp tools_test.cpp geometry_test.cpp
+  SOURCES test_render.cpp test_camera.cpp test_png_writer.cpp test_tools.cpp test_geometry.cpp
   LIBS Formations::render)
-# geometry_test.cpp checks the renderer's internal CPU geometry helpers.
+# test_geometry.cpp checks the renderer's internal CPU geometry helpers.
 target_include_directories(formations_render_test PRIVATE ${PROJECT_SOURCE_DIR}/render/src)
 find_path(FORMATIONS_STB_IMAGE_DIR stb_image.h PATH_SUFFIXES stb REQUIRED DOC "libstb-dev (stb_image.h)")
 target_include_directories(formations_render_test SYSTEM PRIVATE ${FORMATIONS_STB_IMAGE_DIR})
@@ -11,7 +11,7 @@ target_include_directories(formations_render_test SYSTEM PRIVATE ${FORMATIONS_ST
 # Not run by ctest: build and run build/tests/render/formations_render_bench.
 find_package(benchmark QUIET)
 if(benchmark_FOUND)
-  add_executable(formations_render_bench render_bench.cpp)
+  add_executable(formations_render_bench bench_render.cpp)
   target_link_libraries(formations_render_bench PRIVATE Formations::render benchmark::benchmark formations_warnings)
 endif()
 

@@ -21,7 +21,7 @@ enum class PngDeflate {
 };
 
 /// stb_image_write PNG settings. The defaults were measured on 1280×720 frames of this renderer
-/// (tests/render/render_bench.cpp, BM_EncodePng, one thread): zlib level 1 with no filter takes
+/// (tests/render/bench_render.cpp, BM_EncodePng, one thread): zlib level 1 with no filter takes
 /// about 6.6 ms for 161 KiB, stb's defaults (own deflate, level 8, best filter per row) about
 /// 59 ms for 168 KiB, and stb's own deflate at its fastest (level 5, no filter) 19 ms. Higher
 /// zlib levels or filters save 10–20 % of the bytes for 1.6–5× the time.
