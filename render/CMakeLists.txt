@@ -12,10 +12,12 @@ find_path(FORMATIONS_ZLIB_INCLUDE_DIR zlib.h REQUIRED DOC "zlib1g-dev header")
 get_filename_component(FORMATIONS_MESH_SOURCE_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../assets/meshes" ABSOLUTE)
 
 add_library(formations_render
-  src/camera.cpp src/font.cpp src/geometry_builders.cpp src/gl_api.cpp src/gl_context.cpp
-  src/gl_context_egl.cpp src/gl_context_osmesa.cpp src/mesh.cpp src/plots.cpp
-  src/png_encoder_stb.cpp src/png_encoder_zlib.cpp src/png_sequence_writer.cpp src/process.cpp
-  src/progress.cpp src/renderer.cpp src/scene.cpp src/video.cpp)
+  src/camera.cpp src/font.cpp src/frame_settings.cpp src/geometry_builders.cpp src/gl_api.cpp
+  src/gl_context.cpp src/gl_context_egl.cpp src/gl_context_osmesa.cpp src/gl_frame.cpp
+  src/gl_program.cpp src/ground_pass.cpp src/hud_pass.cpp src/mesh.cpp src/mesh_layer.cpp
+  src/overlay_pass.cpp src/plots.cpp src/png_encoder_stb.cpp src/png_encoder_zlib.cpp
+  src/png_sequence_writer.cpp src/process.cpp src/progress.cpp src/renderer.cpp src/scene.cpp
+  src/vehicle_geometry.cpp src/vehicle_pass.cpp src/video.cpp)
 add_library(Formations::render ALIAS formations_render)
 set_target_properties(formations_render PROPERTIES EXPORT_NAME render OUTPUT_NAME formations_render)
 target_include_directories(formations_render PUBLIC

@@ -1,0 +1,68 @@
+#include "gl_program.h"
+
+#include <formations/render/error.h>
+
+#include <algorithm>
+#include <string>
+
+namespace formations::render::detail {
+
+namespace {
+
+GLuint compile(const GlApi& gl, GLenum type, const char* source, const char* name) {
+  const GLuint shader = gl.CreateShader(type);
+  gl.ShaderSource(shader, 1, &source, nullptr);
+  gl.CompileShader(shader);
+  GLint ok = 0;
+  gl.GetShaderiv(shader, GL_COMPILE_STATUS, &ok);
+  if (!ok) {
+    char log[2048] = {};
+    gl.GetShaderInfoLog(shader, sizeof log, nullptr, log);
+    gl.DeleteShader(shader);
+    throw RenderError(std::string("GLSL compile error in the ") + name + " shader: " + log);
+  }
+  return shader;
+}
+
+}  // namespace
+
+GLuint linkProgram(const GlApi& gl, const char* vertex, const char* fragment, const char* name) {
+  const GLuint vs = compile(gl, GL_VERTEX_SHADER, vertex, name), fs = compile(gl, GL_FRAGMENT_SHADER, fragment, name);
+  const GLuint program = gl.CreateProgram();
+  gl.AttachShader(program, vs);
+  gl.AttachShader(program, fs);
+  gl.LinkProgram(program);
+  gl.DeleteShader(vs);
+  gl.DeleteShader(fs);
+  GLint ok = 0;
+  gl.GetProgramiv(program, GL_LINK_STATUS, &ok);
+  if (!ok) {
+    char log[2048] = {};
+    gl.GetProgramInfoLog(program, sizeof log, nullptr, log);
+    throw RenderError(std::string("GLSL link error in the ") + name + " program: " + log);
+  }
+  return program;
+}
+
+void refill(const GlApi& gl, GLenum target, Stream& stream, const void* data, std::size_t bytes) {
+  gl.BindBuffer(target, stream.buffer);
+  if (bytes > stream.capacity) {
+    stream.capacity = std::max<std::size_t>(bytes + bytes / 2, 4096);
+    gl.BufferData(target, static_cast<GLsizeiptr>(stream.capacity), nullptr, GL_DYNAMIC_DRAW);
+  }
+  if (bytes > 0) gl.BufferSubData(target, 0, static_cast<GLsizeiptr>(bytes), data);
+}
+
+void floatAttributes(const GlApi& gl, std::initializer_list<int> sizes) {
+  GLsizei stride = 0;
+  for (int n : sizes) stride += static_cast<GLsizei>(n * sizeof(float));
+  std::size_t offset = 0;
+  GLuint index = 0;
+  for (int n : sizes) {
+    gl.EnableVertexAttribArray(index);
+    gl.VertexAttribPointer(index++, n, GL_FLOAT, GL_FALSE, stride, reinterpret_cast<const void*>(offset));
+    offset += static_cast<std::size_t>(n) * sizeof(float);
+  }
+}
+
+}  // namespace formations::render::detail
