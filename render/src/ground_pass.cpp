@@ -35,9 +35,7 @@ void GroundPass::drawOblique(const GlApi& gl, const FrameSettings& s, const Came
   const double major = 5.0 * spacing;
   // Grid coordinates relative to a major-line origin near the centre keep float precision.
   const double ox = std::round(view.centerX / major) * major, oy = std::round(view.centerY / major) * major;
-  const double aspect = static_cast<double>(options.width) / options.height;
-  const bool topDown = view.style == ViewStyle::kTopDown;
-  const double halfSize = topDown ? 1.5 * view.halfHeight * std::max(1.0, aspect) + major : 60.0 * view.halfHeight;
+  const double halfSize = 60.0 * view.halfHeight;  // reaches past the fog's far end
   gl.UseProgram(program_);
   gl.UniformMatrix4fv(uniform(gl, program_, "uViewProj"), 1, GL_FALSE, vp.data());
   gl.Uniform2f(uniform(gl, program_, "uOrigin"), static_cast<float>(ox), static_cast<float>(oy));
@@ -55,12 +53,8 @@ void GroundPass::drawOblique(const GlApi& gl, const FrameSettings& s, const Came
   gl.Uniform1f(uniform(gl, program_, "uMajorWidth"), static_cast<float>(1.6 * s.ui * s.ss));
   gl.Uniform2f(uniform(gl, program_, "uFogCentre"), static_cast<float>(view.centerX - ox),
                static_cast<float>(view.centerY - oy));
-  if (topDown) {
-    gl.Uniform2f(uniform(gl, program_, "uFog"), 0.0f, 0.0f);
-  } else {
-    gl.Uniform2f(uniform(gl, program_, "uFog"), static_cast<float>(5.0 * view.halfHeight),
-                 static_cast<float>(40.0 * view.halfHeight));
-  }
+  gl.Uniform2f(uniform(gl, program_, "uFog"), static_cast<float>(5.0 * view.halfHeight),
+               static_cast<float>(40.0 * view.halfHeight));
   gl.BindVertexArray(vao_);
   gl.DrawArrays(GL_TRIANGLE_STRIP, 0, 4);
 }
