@@ -1,8 +1,9 @@
 # Render tests: OSMesa frames read back with stb_image; EGL compared where it initialises.
 formations_add_test(formations_render_test
   SOURCES test_render.cpp test_camera.cpp test_png_writer.cpp test_tools.cpp test_geometry.cpp
+    test_vehicle_geometry.cpp
   LIBS Formations::render)
-# test_geometry.cpp checks the renderer's internal CPU geometry helpers.
+# test_geometry.cpp and test_vehicle_geometry.cpp check the renderer's internal CPU geometry.
 target_include_directories(formations_render_test PRIVATE ${PROJECT_SOURCE_DIR}/render/src)
 find_path(FORMATIONS_STB_IMAGE_DIR stb_image.h PATH_SUFFIXES stb REQUIRED DOC "libstb-dev (stb_image.h)")
 target_include_directories(formations_render_test SYSTEM PRIVATE ${FORMATIONS_STB_IMAGE_DIR})
