@@ -22,9 +22,9 @@ list(APPEND CMAKE_MODULE_PATH "${PROJECT_SOURCE_DIR}/cmake")
 include(GNUInstallDirs)
 include(FormationsSanitizers)
 include(FormationsBullet)
-if(NOT TARGET Formations::BulletDouble)
-  message(FATAL_ERROR "Double-precision Bullet (pkg-config module bullet-float64) not found: "
-                      "apt-get install libbullet-dev pkg-config")
+if(NOT TARGET Formations::BulletSingle AND NOT TARGET Formations::BulletDouble)
+  message(WARNING "Neither Bullet build found (pkg-config modules bullet and bullet-float64; apt-get install "
+                  "libbullet-dev pkg-config): only the core, scenario and render libraries are built")
 endif()
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 
@@ -43,12 +43,24 @@ target_compile_options(formations_warnings INTERFACE -Wall -Wextra -Wpedantic
 
 add_subdirectory(vehicles)
 add_subdirectory(plugin)
+# The adapter the demo, formation_check, the soak run and the benchmarks link: the double-precision
+# one where bullet-float64 is found, else the single-precision one. Their outputs are the same
+# with either (the core decides every pose; tests/demo checks the telemetry byte for byte).
+if(TARGET Formations::bullet_double)
+  set(FORMATIONS_ADAPTER Formations::bullet_double)
+elseif(TARGET Formations::bullet)
+  set(FORMATIONS_ADAPTER Formations::bullet)
+else()
+  set(FORMATIONS_ADAPTER "")
+endif()
 if(EXISTS "${PROJECT_SOURCE_DIR}/render/CMakeLists.txt")
   add_subdirectory(render)
 endif()
 
-if(PROJECT_IS_TOP_LEVEL)
+if(PROJECT_IS_TOP_LEVEL AND FORMATIONS_ADAPTER)
   add_subdirectory(demo)
+endif()
+if(PROJECT_IS_TOP_LEVEL)
   include(CTest)
   if(BUILD_TESTING)
     add_subdirectory(tests)
@@ -59,11 +71,11 @@ if(PROJECT_IS_TOP_LEVEL)
   include(FormationsDocs)
 endif()
 
-# Installed package: find_package(Formations) gives Formations::core, ::bullet, ::scenario
-# (and ::render when it is built). Build-only link dependencies must not reach it: a library
+# Installed package: find_package(Formations) gives Formations::core, ::scenario, the adapters
+# ::bullet and ::bullet_double that were built, and ::render when it is built. Build-only link dependencies must not reach it: a library
 # that links formations_warnings without $<BUILD_INTERFACE:...> is patched here.
 include(FormationsInstall)
-formations_strip_build_only_links(formations_core formations_bullet formations_scenario formations_render)
+formations_strip_build_only_links(formations_core formations_bullet formations_bullet_double formations_scenario formations_render)
 include(CMakePackageConfigHelpers)
 install(EXPORT FormationsTargets NAMESPACE Formations::
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/Formations)

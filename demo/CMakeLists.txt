@@ -3,7 +3,7 @@ add_executable(formations_demo formation_demo.cpp telemetry_output.cpp)
 set_target_properties(formations_demo PROPERTIES
   OUTPUT_NAME formation_demo
   RUNTIME_OUTPUT_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
-target_link_libraries(formations_demo PRIVATE Formations::scenario Formations::bullet formations_warnings)
+target_link_libraries(formations_demo PRIVATE Formations::scenario ${FORMATIONS_ADAPTER} formations_warnings)
 # Where the built-in scenarios live; the FORMATIONS_ASSETS_DIR environment variable overrides it
 # (the same variable tells the render library where meshes/ is).
 target_compile_definitions(formations_demo PRIVATE FORMATIONS_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
@@ -20,7 +20,7 @@ add_executable(Formations::formation_check ALIAS formations_check)
 set_target_properties(formations_check PROPERTIES
   OUTPUT_NAME formation_check EXPORT_NAME formation_check
   RUNTIME_OUTPUT_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
-target_link_libraries(formations_check PRIVATE Formations::scenario Formations::bullet Formations::render formations_warnings)
+target_link_libraries(formations_check PRIVATE Formations::scenario ${FORMATIONS_ADAPTER} Formations::render formations_warnings)
 target_compile_definitions(formations_check PRIVATE FORMATIONS_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
 install(TARGETS formations_check EXPORT FormationsTargets RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 # formations_add_scenario_test() for the project's own scenes (tests/demo/scenarios.cmake).

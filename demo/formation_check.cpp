@@ -307,6 +307,7 @@ int run(const Options& options) {
   world.setGravity(btVector3(0.0, 0.0, -9.81));
   formations::bullet::ActionOptions actionOptions;
   actionOptions.virtualLeader = sc.virtualLeader;
+  actionOptions.fixedTimeStep = sc.dt;  // the team steps by sc.dt itself with single-precision Bullet too
   actionOptions.onMisuse = [](formations::bullet::Misuse kind, formations::bullet::VehicleId vehicle) {
     std::fprintf(stderr, "%s: misuse: %s (vehicle %d)\n", kProgram, formations::bullet::toString(kind), vehicle);
   };

@@ -321,6 +321,7 @@ int run(const Options& options, std::optional<std::int64_t> forcedViolationStep)
 
   formations::bullet::ActionOptions actionOptions;
   actionOptions.virtualLeader = sc.virtualLeader;
+  actionOptions.fixedTimeStep = sc.dt;  // the team steps by sc.dt itself with single-precision Bullet too
   actionOptions.onMisuse = [](formations::bullet::Misuse kind, formations::bullet::VehicleId vehicle) {
     std::fprintf(stderr, "%s: misuse: %s (vehicle %d)\n", kProgram, formations::bullet::toString(kind), vehicle);
   };

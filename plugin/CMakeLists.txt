@@ -1,12 +1,45 @@
-# Formations::bullet: the Bullet adapter (FormationAction). Links the core and double-precision Bullet.
-add_library(formations_bullet src/formation_action.cpp src/plan_checker.cpp)
-add_library(Formations::bullet ALIAS formations_bullet)
-set_target_properties(formations_bullet PROPERTIES EXPORT_NAME bullet OUTPUT_NAME formations_bullet)
-target_include_directories(formations_bullet PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(formations_bullet PUBLIC Formations::core Formations::BulletDouble
-                      PRIVATE $<BUILD_INTERFACE:formations_warnings>)
-install(TARGETS formations_bullet EXPORT FormationsTargets)
+# The Bullet adapter (FormationAction, BulletPlanChecker), built from the same sources once per
+# Bullet build found (cmake/FormationsBullet.cmake):
+#   Formations::bullet         single precision, Debian's default Bullet (pkg-config bullet);
+#   Formations::bullet_double  double precision, bullet-float64 (-DBT_USE_DOUBLE_PRECISION).
+# Each links the core and its own Bullet, and tells its consumers which precision it is
+# (FORMATIONS_BULLET_ADAPTER_SINGLE or _DOUBLE, checked by formations/bullet/precision.h;
+# INTERFACE_FORMATIONS_BULLET_PRECISION, which CMake requires to agree over a target's links).
+set(FORMATIONS_BULLET_ADAPTERS "" CACHE INTERNAL "the adapter targets built (Formations::bullet, Formations::bullet_double)")
+set(_formations_adapters "")
+foreach(precision IN ITEMS single double)
+  if(precision STREQUAL "single")
+    set(target formations_bullet)
+    set(export bullet)
+    set(bullet Formations::BulletSingle)
+    set(module bullet)
+  else()
+    set(target formations_bullet_double)
+    set(export bullet_double)
+    set(bullet Formations::BulletDouble)
+    set(module bullet-float64)
+  endif()
+  if(NOT TARGET ${bullet})
+    message(STATUS "Formations::${export} (${precision}-precision adapter) left out: pkg-config module "
+                   "${module} not found (apt-get install libbullet-dev pkg-config)")
+    continue()
+  endif()
+  add_library(${target} src/formation_action.cpp src/plan_checker.cpp)
+  add_library(Formations::${export} ALIAS ${target})
+  string(TOUPPER "${precision}" upper)
+  set_target_properties(${target} PROPERTIES EXPORT_NAME ${export} OUTPUT_NAME ${target}
+    INTERFACE_FORMATIONS_BULLET_PRECISION ${precision}
+    COMPATIBLE_INTERFACE_STRING FORMATIONS_BULLET_PRECISION)
+  target_include_directories(${target} PUBLIC
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  target_compile_definitions(${target} PUBLIC FORMATIONS_BULLET_ADAPTER_${upper})
+  formations_bullet_mix_check(${target} ${precision})
+  target_link_libraries(${target} PUBLIC Formations::core ${bullet}
+                        PRIVATE $<BUILD_INTERFACE:formations_warnings>)
+  install(TARGETS ${target} EXPORT FormationsTargets)
+  list(APPEND _formations_adapters Formations::${export})
+endforeach()
+set(FORMATIONS_BULLET_ADAPTERS "${_formations_adapters}" CACHE INTERNAL "the adapter targets built")
 
 # Formations::scenario: JSON scenario files -> TeamSpec, telemetry CSV and summary JSON writers.
 find_package(nlohmann_json 3 REQUIRED)

@@ -14,6 +14,7 @@
 #include <cstddef>
 
 namespace formations::bullet {
+inline namespace FORMATIONS_BULLET_PRECISION_NAMESPACE {
 namespace {
 
 // User indices start here so that Bullet's default (−1) and 0 never name a vehicle.
@@ -56,6 +57,8 @@ FormationAction::FormationAction(btDiscreteDynamicsWorld& world, std::unique_ptr
   assert(team_ && "FormationAction needs a team");
   if (!std::isfinite(options_.bodyZ))
     throw ConfigError("options.bodyZ", "must be a finite height of the body centres above z = 0, m");
+  if (!(std::isfinite(options_.fixedTimeStep) && options_.fixedTimeStep >= 0.0))
+    throw ConfigError("options.fixedTimeStep", "must be a finite substep >= 0 s (0: none given)");
 
   const std::vector<VehicleType>& types = team_->vehicleTypes();
   shapes_.reserve(types.size());
@@ -167,8 +170,9 @@ void FormationAction::updateAction(btCollisionWorld* world, btScalar dt) {
     return;
   }
   checkBodies();
-  team_->step(dt);
-  writeBodies(dt);
+  const double h = teamStep(dt);
+  team_->step(h);
+  writeBodies(h);
 
   // Trails sample by leader distance, so their length on screen does not depend on dt.
   const double d = team_->leaderDistance();
@@ -183,6 +187,19 @@ void FormationAction::updateAction(btCollisionWorld* world, btScalar dt) {
   collectContacts();
   if (!contacts_.empty()) ++contactSteps_;
   contactPairsTotal_ += static_cast<std::int64_t>(contacts_.size());
+}
+
+double FormationAction::teamStep(btScalar dt) const noexcept {
+  // Double-precision Bullet hands over the caller's dt itself.
+  if (sizeof(btScalar) == sizeof(double)) return static_cast<double>(dt);
+  // Single precision: the double whose rounding to float dt is, if it is a known one.
+  if (options_.fixedTimeStep > 0.0 && static_cast<btScalar>(options_.fixedTimeStep) == dt) return options_.fixedTimeStep;
+  const double d = static_cast<double>(dt);
+  if (d > 0.0 && d <= 1.0) {
+    const double n = std::round(1.0 / d);
+    if (static_cast<btScalar>(1.0 / n) == dt) return 1.0 / n;
+  }
+  return d;
 }
 
 void FormationAction::writeBodies(double /*dt*/) noexcept {
@@ -301,4 +318,5 @@ void FormationAction::debugDraw(btIDebugDraw* drawer) {
   }
 }
 
+}  // namespace FORMATIONS_BULLET_PRECISION_NAMESPACE
 }  // namespace formations::bullet

@@ -8,6 +8,7 @@
 #include <cmath>
 
 namespace formations::bullet {
+inline namespace FORMATIONS_BULLET_PRECISION_NAMESPACE {
 namespace {
 
 struct AnyPenetration : btCollisionWorld::ContactResultCallback {
@@ -41,10 +42,12 @@ double separatingGap(const Eigen::Vector2d& between, const Eigen::Vector2d& ta, 
   return std::max(std::max(gapAlong(ta), gapAlong(na)), std::max(gapAlong(tb), gapAlong(nb)));
 }
 
-btTransform transformOf(const geometry::Pose2& p) {
+// A pose in the frame whose origin is `origin` (world frame, m): the offset is taken in double,
+// so Bullet sees small coordinates whatever its precision and wherever the vehicles are.
+btTransform transformOf(const geometry::Pose2& p, const Eigen::Vector2d& origin) {
   btTransform t;
   t.setIdentity();
-  t.setOrigin(btVector3(p.x, p.y, 0));
+  t.setOrigin(btVector3(p.x - origin.x(), p.y - origin.y(), 0));
   t.setRotation(btQuaternion(btVector3(0, 0, 1), p.theta));
   return t;
 }
@@ -300,11 +303,15 @@ std::optional<std::pair<int, double>> BulletPlanChecker::check(const Team& team,
       k = std::max(k, std::min(k + skip, lastInChunk));
       continue;
     }
-    selfObj->setWorldTransform(transformOf(selfPose));
+    // Bullet decides in a frame centred on the candidate, not in world coordinates: 100 km from
+    // the origin a float world coordinate is good to 4 mm only, a float offset of a few body
+    // lengths to a micrometre, so single and double precision give the same answers.
+    const Eigen::Vector2d frame = selfPose.position();
+    selfObj->setWorldTransform(transformOf(selfPose, frame));
     world_->updateSingleAabb(selfObj);
     for (std::size_t m = 0; m < near.size(); ++m) {
       btCollisionObject* obj = objects_[static_cast<std::size_t>(near[m] + 1)].get();
-      obj->setWorldTransform(transformOf(nearPoses_[m]));
+      obj->setWorldTransform(transformOf(nearPoses_[m], frame));
       world_->updateSingleAabb(obj);
     }
     work_ += kContactWork * (static_cast<std::int64_t>(near.size()) + 1);
@@ -335,4 +342,5 @@ std::optional<std::pair<int, double>> BulletPlanChecker::firstConflictMotion(con
                [&](double d) { return geometry::advanceArc(start, c.K, c.u * (d - d0) / uL); });
 }
 
+}  // namespace FORMATIONS_BULLET_PRECISION_NAMESPACE
 }  // namespace formations::bullet

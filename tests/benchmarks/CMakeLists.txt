@@ -15,11 +15,23 @@ if(NOT benchmark_FOUND)
   return()
 endif()
 
-add_executable(formations_benchmarks
-  bench_main.cpp scenes.cpp bench_team.cpp bench_world.cpp bench_io.cpp bench_plan.cpp)
-target_link_libraries(formations_benchmarks PRIVATE
-  Formations::bullet Formations::scenario benchmark::benchmark formations_warnings)
-# tests/sweep_scene.h: the collision sweep's scenes, shared with the planning benchmark.
-target_include_directories(formations_benchmarks PRIVATE ${PROJECT_SOURCE_DIR}/tests)
-target_compile_definitions(formations_benchmarks PRIVATE FORMATIONS_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
-add_custom_target(benchmarks DEPENDS formations_benchmarks)
+# formations_benchmarks links the default adapter (double precision where bullet-float64 is
+# found); formations_benchmarks_float is the same benchmarks against the single-precision
+# adapter, for the float/double table (scripts/bench-precision runs both side by side).
+set(_formations_bench_targets "")
+set(_formations_bench_builds "formations_benchmarks=${FORMATIONS_ADAPTER}")
+if(TARGET Formations::bullet AND NOT FORMATIONS_ADAPTER STREQUAL "Formations::bullet")
+  list(APPEND _formations_bench_builds "formations_benchmarks_float=Formations::bullet")
+endif()
+foreach(build IN LISTS _formations_bench_builds)
+  string(REPLACE "=" ";" build "${build}")
+  list(GET build 0 name)
+  list(GET build 1 adapter)
+  add_executable(${name} bench_main.cpp scenes.cpp bench_team.cpp bench_world.cpp bench_io.cpp bench_plan.cpp)
+  target_link_libraries(${name} PRIVATE ${adapter} Formations::scenario benchmark::benchmark formations_warnings)
+  # tests/sweep_scene.h: the collision sweep's scenes, shared with the planning benchmark.
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  target_compile_definitions(${name} PRIVATE FORMATIONS_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
+  list(APPEND _formations_bench_targets ${name})
+endforeach()
+add_custom_target(benchmarks DEPENDS ${_formations_bench_targets})

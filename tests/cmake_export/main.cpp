@@ -1,8 +1,11 @@
-// Consumer of the installed Formations package: a real btDiscreteDynamicsWorld, a team built in
-// code, FormationAction added with addAction, 300 fixed steps (and, when the package has it, a
-// call into Formations::render). Exits 1 if any follower ends a step farther than 1e-6 m from
-// its slot, if the scenario or render library misbehaves, or if anything throws; prints one
-// line of results.
+// Consumer of the installed Formations package: a real btDiscreteDynamicsWorld with a dynamic
+// ball dropped onto a static ground, a team built in code, FormationAction added with
+// addAction, 300 fixed steps (and, when the package has it, a call into Formations::render).
+// Built once per adapter (FORMATIONS_CONSUMER_DOUBLE: 1 for Formations::bullet_double with
+// bullet-float64, 0 for Formations::bullet with find_package(Bullet)). Exits 1 if any follower
+// ends a step farther than 1e-6 m from its slot, if the ball does not come to rest on the
+// ground, if the scenario or render library misbehaves, or if anything throws; prints one line
+// of results.
 #include <formations/bullet/formation_action.h>
 #include <formations/scenario/scenario.h>
 #include <formations/team.h>
@@ -25,7 +28,11 @@
 #include <memory>
 #include <vector>
 
-static_assert(sizeof(btScalar) == sizeof(double), "Formations::bullet must bring double-precision Bullet");
+#if FORMATIONS_CONSUMER_DOUBLE
+static_assert(sizeof(btScalar) == sizeof(double), "Formations::bullet_double must bring double-precision Bullet");
+#else
+static_assert(sizeof(btScalar) == sizeof(float), "Formations::bullet must leave Debian's default single-precision Bullet");
+#endif
 
 namespace {
 
@@ -104,6 +111,20 @@ int main() try {
   btSequentialImpulseConstraintSolver solver;
   btDiscreteDynamicsWorld world(&dispatcher, &broadphase, &solver, &configuration);
   world.setGravity(btVector3(0, 0, -9.81));
+  // A dynamic ball of radius 1 m dropped from 3 m onto the ground z = 0, 500 m beside the
+  // formation's path: Bullet's own dynamics run beside the kinematic vehicles.
+  btStaticPlaneShape groundShape(btVector3(0, 0, 1), 0);
+  btRigidBody ground(btRigidBody::btRigidBodyConstructionInfo(0, nullptr, &groundShape));
+  world.addRigidBody(&ground);
+  btSphereShape ballShape(1.0);
+  btVector3 inertia(0, 0, 0);
+  ballShape.calculateLocalInertia(1.0, inertia);
+  btTransform drop;
+  drop.setIdentity();
+  drop.setOrigin(btVector3(0, 500, 3));
+  btDefaultMotionState ballMotion(drop);
+  btRigidBody ball(btRigidBody::btRigidBodyConstructionInfo(1.0, &ballMotion, &ballShape, inertia));
+  world.addRigidBody(&ball);
 
   double worst = 0.0;
   std::size_t followers = 0;
@@ -125,6 +146,15 @@ int main() try {
     }
     std::printf("formations_consumer: %zu followers, %d steps, leader at %.3f m, worst slot error %.3g m\n",
                 followers, kSteps, team.leaderDistance(), worst);
+  }
+  const double ballZ = ball.getWorldTransform().getOrigin().z();
+  world.removeRigidBody(&ball);
+  world.removeRigidBody(&ground);
+  std::printf("formations_consumer: %s-precision Bullet, ball at rest at z = %.3f m\n",
+              sizeof(btScalar) == sizeof(double) ? "double" : "single", ballZ);
+  if (!(std::abs(ballZ - 1.0) < 0.05)) {
+    std::fprintf(stderr, "formations_consumer: the ball is at z = %.3f m, not resting on the ground (1 m)\n", ballZ);
+    return 1;
   }
   if (!(worst <= kTolerance)) {
     std::fprintf(stderr, "formations_consumer: slot error %.3g m exceeds %.0e m\n", worst, kTolerance);

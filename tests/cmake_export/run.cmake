@@ -1,8 +1,10 @@
 # cmake -DBUILD_DIR=... -DWORK_DIR=... -DSOURCE_DIR=... [-DCONFIG=...] [-DCXX_COMPILER=...]
 #       [-DGENERATOR=...] [-DSANITIZE_FLAGS="-fsanitize=..."] [-DSHARED_FROM=PROJECT_SOURCE]
-#       [-DLAUNCHER=ccache] -P run.cmake
+#       [-DLAUNCHER=ccache] [-DADAPTER=bullet|bullet_double] [-DNO_SCENARIOS=ON] -P run.cmake
 # Installs the build in BUILD_DIR into WORK_DIR/prefix, then configures, builds and runs the
-# consumer project SOURCE_DIR against that prefix only. Any failing step fails the script.
+# consumer project SOURCE_DIR against that prefix only, with the adapter ADAPTER (default
+# bullet_double), then the scenarios project (unless NO_SCENARIOS). Any failing step fails the
+# script.
 # With SHARED_FROM, BUILD_DIR is first configured and built from that source tree as shared
 # libraries (BUILD_SHARED_LIBS=ON, no tests), and the installed prefix is moved to another
 # folder before the consumer uses it: the package, the libraries' RPATHs and the render
@@ -65,6 +67,9 @@ set(args -S "${SOURCE_DIR}" -B "${build}" "-DCMAKE_BUILD_TYPE=${CONFIG}"
     # Only the fresh prefix may provide the package.
     -DCMAKE_FIND_USE_PACKAGE_REGISTRY=OFF -DCMAKE_FIND_USE_SYSTEM_PACKAGE_REGISTRY=OFF
     "-DCMAKE_IGNORE_PREFIX_PATH=/usr/local" ${expect_meshes})
+if(ADAPTER)
+  list(APPEND args "-DFORMATIONS_CONSUMER_ADAPTER=${ADAPTER}")
+endif()
 append_toolchain(args)
 if(SANITIZE_FLAGS)
   # The installed libraries are instrumented: the consumer links the sanitizer runtimes too.
@@ -83,4 +88,6 @@ find_program(consumer formations_consumer PATHS "${build}" "${build}/${CONFIG}" 
 run("run" "${consumer}")
 
 # formations_add_scenario_test from the same prefix: a second user project (scenarios.cmake).
-include("${CMAKE_CURRENT_LIST_DIR}/scenarios.cmake")
+if(NOT NO_SCENARIOS)
+  include("${CMAKE_CURRENT_LIST_DIR}/scenarios.cmake")
+endif()

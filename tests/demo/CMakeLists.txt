@@ -21,7 +21,7 @@ add_dependencies(formations_demo_telemetry_tests formations_demo)
 # formations_soak (scripts/soak): a 24-hour simulated run without rendering, reporting resident
 # memory every simulated hour and the static formation error. Not a ctest test (minutes of CPU).
 add_executable(formations_soak soak.cpp)
-target_link_libraries(formations_soak PRIVATE Formations::bullet Formations::scenario formations_warnings)
+target_link_libraries(formations_soak PRIVATE ${FORMATIONS_ADAPTER} Formations::scenario formations_warnings)
 target_compile_definitions(formations_soak PRIVATE FORMATIONS_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
 # --threads through the real binary: identical output for every thread count.
 formations_add_test(formations_demo_threads_tests SOURCES test_threads.cpp LIBS nlohmann_json::nlohmann_json)
@@ -33,7 +33,7 @@ include("${CMAKE_CURRENT_SOURCE_DIR}/scenarios.cmake")
 # the golden files' hash also as a unit.
 formations_add_test(formations_check_tests SOURCES test_check.cpp test_formation_time.cpp test_golden.cpp
                     ${PROJECT_SOURCE_DIR}/demo/golden.cpp ${PROJECT_SOURCE_DIR}/demo/scenario_check.cpp
-                    LIBS nlohmann_json::nlohmann_json Formations::bullet Formations::scenario)
+                    LIBS nlohmann_json::nlohmann_json ${FORMATIONS_ADAPTER} Formations::scenario)
 target_include_directories(formations_check_tests PRIVATE ${PROJECT_SOURCE_DIR}/demo)
 target_compile_definitions(formations_check_tests PRIVATE FORMATIONS_DEMO_EXE="$<TARGET_FILE:formations_demo>"
   FORMATIONS_CHECK_EXE="$<TARGET_FILE:formations_check>" FORMATIONS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -100,6 +100,7 @@ int main(int argc, char** argv) {
   world.setGravity(btVector3(0.0, 0.0, -9.81));
   formations::bullet::ActionOptions options;
   options.virtualLeader = sc.virtualLeader;
+  options.fixedTimeStep = sc.dt;
   formations::bullet::FormationAction action(world, std::make_unique<formations::Team>(sc.team), options);
   const formations::Team& team = action.team();
   world.addAction(&action);

@@ -1,26 +1,38 @@
-# Bullet adapter tests (FormationAction in a real btDiscreteDynamicsWorld).
-if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/test_formation_action.cpp")
-  formations_add_test(formations_bullet_tests SOURCES test_formation_action.cpp LIBS Formations::bullet)
-endif()
+# Bullet adapter tests (FormationAction in a real btDiscreteDynamicsWorld), once per adapter
+# (formations_add_adapter_test: formations_bullet_tests and formations_bullet_tests_float).
+formations_add_adapter_test(formations_bullet_tests SOURCES test_formation_action.cpp)
 
 # The adapter's documented Release behaviour (misuse reported, not asserted): its own source
 # compiled once more with NDEBUG for this test, since every CI build keeps the asserts.
-formations_add_test(formations_bullet_release_tests
-  SOURCES test_formation_action_release.cpp ${PROJECT_SOURCE_DIR}/plugin/src/formation_action.cpp
-  LIBS Formations::core Formations::BulletDouble)
-target_include_directories(formations_bullet_release_tests PRIVATE ${PROJECT_SOURCE_DIR}/plugin/include)
-target_compile_definitions(formations_bullet_release_tests PRIVATE NDEBUG)
+foreach(bullet IN ITEMS Double Single)
+  if(NOT TARGET Formations::Bullet${bullet})
+    continue()
+  endif()
+  set(name formations_bullet_release_tests)
+  set(prefix "")
+  if(bullet STREQUAL "Single")
+    set(name formations_bullet_release_tests_float)
+    set(prefix PREFIX float)
+  endif()
+  formations_add_test(${name}
+    SOURCES test_formation_action_release.cpp ${PROJECT_SOURCE_DIR}/plugin/src/formation_action.cpp
+    LIBS Formations::core Formations::Bullet${bullet} ${prefix})
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/plugin/include)
+  target_compile_definitions(${name} PRIVATE NDEBUG)
+endforeach()
 
 # Scenario loading, validation and telemetry tests.
 if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/test_scenario.cpp")
   formations_add_test(formations_scenario_tests SOURCES test_scenario.cpp LIBS Formations::scenario)
 endif()
 
-# Collision-regression suite for acquisition (seeded random scenes in a real Bullet world): the
-# CI part, and the full sweep (label "sweep", left out of scripts/test; scripts/collision-sweep).
-# With them, BulletPlanChecker asked directly (clearance, inflation, firstConflictMotion).
-formations_add_test(formations_collision_tests SOURCES test_collision_regression.cpp test_plan_checker.cpp
-                    LIBS Formations::bullet)
-formations_add_test(formations_collision_sweep SOURCES test_collision_regression.cpp LIBS Formations::bullet
-                    LABELS sweep)
-target_compile_definitions(formations_collision_sweep PRIVATE FORMATIONS_COLLISION_SWEEP)
+# Collision-regression suite for acquisition (seeded random scenes in a real Bullet world), once
+# per adapter; with it, BulletPlanChecker asked directly (clearance, inflation,
+# firstConflictMotion). The full sweep (label "sweep", left out of scripts/test;
+# scripts/collision-sweep) runs with the default adapter only.
+formations_add_adapter_test(formations_collision_tests SOURCES test_collision_regression.cpp test_plan_checker.cpp)
+if(FORMATIONS_ADAPTER)
+  formations_add_test(formations_collision_sweep SOURCES test_collision_regression.cpp LIBS ${FORMATIONS_ADAPTER}
+                      LABELS sweep)
+  target_compile_definitions(formations_collision_sweep PRIVATE FORMATIONS_COLLISION_SWEEP)
+endif()

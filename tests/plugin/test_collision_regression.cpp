@@ -521,3 +521,76 @@ TEST(CollisionChecking, KeptGridPointsNeverGoStale) {
   std::printf("kept grid points vs a new checker: %d checks compared, %d right after a vehicle was moved\n", compared,
               moved);
 }
+
+// Far from the origin. The same acquisition scenes, moved 100 km out (along the diagonal, so
+// both coordinates are large), with checking in this test's Bullet precision
+// (bullet::kPrecision: formations_collision_tests is double, _float single). They must end
+// as they do at the origin, with no contact by Bullet's manifolds or by brute force, and with
+// the same counts of conflicts, plans, swaps, checks and samples: the core decides in double
+// and the checker asks Bullet in a frame centred on the candidate. kFarCounts holds those
+// counts once more, as the double-precision build found them, so that both precisions are held
+// to the same numbers.
+namespace {
+
+const char* precisionName() { return bullet::kPrecision == bullet::Precision::kDouble ? "double" : "single"; }
+
+Scene shifted(Scene s, double dx, double dy) {
+  s.spec.leaderPose.x += dx;
+  s.spec.leaderPose.y += dy;
+  for (auto& f : s.spec.followers)
+    if (f.pose) {
+      f.pose->x += dx;
+      f.pose->y += dy;
+    }
+  return s;
+}
+
+struct FarCase {
+  const char* name;
+  Scene (*make)();
+  std::int64_t conflicts, plans, swaps, checks, samples;  // as the double-precision build counts them
+};
+
+void PrintTo(const FarCase& c, std::ostream* os) { *os << c.name; }
+
+const FarCase kFarCases[] = {
+    {"seed3", [] { return makeScene(3, 5, 20); }, 11, 14, 0, 381, 37032},
+    {"seed7", [] { return makeScene(7, 5, 20); }, 10, 21, 0, 588, 45906},
+    {"packed14", [] { return Scene{formations::testing::packedSweepScene(14, 0.0), 14}; }, 10, 14, 0, 481, 44777},
+    {"packed14_turning", [] { return Scene{formations::testing::packedSweepScene(14, 0.0015), 14}; }, 8, 15, 0, 466, 35524},
+};
+
+class FarFromOrigin : public ::testing::TestWithParam<FarCase> {};
+
+}  // namespace
+
+TEST_P(FarFromOrigin, SceneEndsAsAtTheOriginWithoutContacts) {
+  const FarCase& c = GetParam();
+  const Scene scene = c.make();
+  const double offset = 1e5 / std::sqrt(2.0);
+  const Outcome near = runScene(scene, true);
+  const Outcome far = runScene(shifted(scene, offset, offset), true);
+  SCOPED_TRACE(std::string(c.name) + " 100 km from the origin, Bullet precision " + precisionName());
+  expectAllInSlots(far, scene.followers);
+  EXPECT_EQ(far.conflicts, near.conflicts);
+  EXPECT_EQ(far.resolved, near.resolved);
+  EXPECT_EQ(far.unresolved, near.unresolved);
+  EXPECT_EQ(far.plans, near.plans);
+  EXPECT_EQ(far.staged, near.staged);
+  EXPECT_EQ(far.swaps, near.swaps);
+  EXPECT_EQ(far.checks, near.checks);
+  EXPECT_EQ(far.samples, near.samples);
+  EXPECT_DOUBLE_EQ(far.seconds, near.seconds);
+  std::printf("%s (%s): far conflicts %lld plans %lld swaps %lld checks %lld samples %lld, in formation after %.2f s\n",
+              c.name, precisionName(), static_cast<long long>(far.conflicts), static_cast<long long>(far.plans),
+              static_cast<long long>(far.swaps), static_cast<long long>(far.checks),
+              static_cast<long long>(far.samples), far.seconds);
+  EXPECT_EQ(far.conflicts, c.conflicts);
+  EXPECT_EQ(far.plans, c.plans);
+  EXPECT_EQ(far.swaps, c.swaps);
+  EXPECT_EQ(far.checks, c.checks);
+  EXPECT_EQ(far.samples, c.samples);
+}
+
+INSTANTIATE_TEST_SUITE_P(Scenes, FarFromOrigin, ::testing::ValuesIn(kFarCases),
+                         [](const ::testing::TestParamInfo<FarCase>& i) { return std::string(i.param.name); });

@@ -42,6 +42,14 @@ void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 namespace formations::bullet {
 namespace {
 
+// Tolerance for a body's value against the core's: `tol` in double precision; in single
+// precision a body's pose is the core's pose rounded to float, and Bullet's accessors compute
+// in float, so a few float ulps of the value (at least of 1).
+double bodyTol(double expected, double tol) {
+  const double ulps = 4.0 * static_cast<double>(std::numeric_limits<btScalar>::epsilon());
+  return std::max(tol, ulps * std::max(1.0, std::abs(expected)));
+}
+
 using control::ScriptController;
 using control::ScriptSegment;
 
@@ -196,7 +204,9 @@ class RecordingDrawer final : public btIDebugDraw {
 };
 
 bool sameColor(const btVector3& c, const std::array<double, 3>& want) {
-  return c.x() == want[0] && c.y() == want[1] && c.z() == want[2];
+  // The colour as the action hands it over: each component rounded to btScalar.
+  return c.x() == static_cast<btScalar>(want[0]) && c.y() == static_cast<btScalar>(want[1]) &&
+         c.z() == static_cast<btScalar>(want[2]);
 }
 
 // The fixture owns a Bullet world and fails a test whose teams report a defect event.
@@ -274,19 +284,19 @@ void expectBodyMatches(const btRigidBody& body, const geometry::Pose2& pose, con
   const btTransform& w = body.getWorldTransform();
   const btTransform& ip = body.getInterpolationWorldTransform();
   for (const btTransform* t : {&w, &ip}) {
-    ASSERT_NEAR(t->getOrigin().x(), pose.x, 1e-12) << where;
-    ASSERT_NEAR(t->getOrigin().y(), pose.y, 1e-12) << where;
-    ASSERT_NEAR(t->getOrigin().z(), z, 1e-12) << where;
-    ASSERT_NEAR(geometry::wrapAngle(yawOf(*t) - pose.theta), 0.0, 1e-12) << where;
+    ASSERT_NEAR(t->getOrigin().x(), pose.x, bodyTol(pose.x, 1e-12)) << where;
+    ASSERT_NEAR(t->getOrigin().y(), pose.y, bodyTol(pose.y, 1e-12)) << where;
+    ASSERT_NEAR(t->getOrigin().z(), z, bodyTol(z, 1e-12)) << where;
+    ASSERT_NEAR(geometry::wrapAngle(yawOf(*t) - pose.theta), 0.0, bodyTol(0.0, 1e-12)) << where;
     // No roll or pitch: the body's z axis stays vertical.
-    ASSERT_NEAR(t->getBasis()[2][2], 1.0, 1e-15) << where;
+    ASSERT_NEAR(t->getBasis()[2][2], 1.0, bodyTol(1.0, 1e-15)) << where;
   }
-  ASSERT_NEAR(body.getLinearVelocity().x(), c.u * std::cos(pose.theta), 1e-12) << where;
-  ASSERT_NEAR(body.getLinearVelocity().y(), c.u * std::sin(pose.theta), 1e-12) << where;
+  ASSERT_NEAR(body.getLinearVelocity().x(), c.u * std::cos(pose.theta), bodyTol(c.u * std::cos(pose.theta), 1e-12)) << where;
+  ASSERT_NEAR(body.getLinearVelocity().y(), c.u * std::sin(pose.theta), bodyTol(c.u * std::sin(pose.theta), 1e-12)) << where;
   ASSERT_EQ(body.getLinearVelocity().z(), 0.0) << where;
   ASSERT_EQ(body.getAngularVelocity().x(), 0.0) << where;
   ASSERT_EQ(body.getAngularVelocity().y(), 0.0) << where;
-  ASSERT_NEAR(body.getAngularVelocity().z(), c.u * c.K, 1e-12) << where;
+  ASSERT_NEAR(body.getAngularVelocity().z(), c.u * c.K, bodyTol(c.u * c.K, 1e-12)) << where;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -327,8 +337,8 @@ TEST_F(FormationActionTest, BodiesAreKinematicBoxesPerVehicleType) {
   const Team& team = action.team();
   expectBodyMatches(*action.leaderBody(), team.leaderPose(), team.leaderControls(), 0.75, "leader at start");
   for (std::size_t i = 0; i < 3; ++i) {
-    EXPECT_NEAR(action.followerBody(i)->getWorldTransform().getOrigin().x(), team.followers()[i].pose.x, 1e-12);
-    EXPECT_NEAR(action.followerBody(i)->getWorldTransform().getOrigin().y(), team.followers()[i].pose.y, 1e-12);
+    EXPECT_NEAR(action.followerBody(i)->getWorldTransform().getOrigin().x(), team.followers()[i].pose.x, bodyTol(team.followers()[i].pose.x, 1e-12));
+    EXPECT_NEAR(action.followerBody(i)->getWorldTransform().getOrigin().y(), team.followers()[i].pose.y, bodyTol(team.followers()[i].pose.y, 1e-12));
   }
 }
 
@@ -408,17 +418,17 @@ TEST_F(FormationActionTest, LeaderBodyDrivesTheClosedFormArc) {
   ASSERT_EQ(action.team().clampedSteps(), 0) << "the script must be admissible for this check";
   const double t = 1200 * kDt, th = kK * kU * t;
   const btTransform& w = action.leaderBody()->getWorldTransform();
-  EXPECT_NEAR(w.getOrigin().x(), std::sin(th) / kK, 1e-9);
-  EXPECT_NEAR(w.getOrigin().y(), (1.0 - std::cos(th)) / kK, 1e-9);
-  EXPECT_NEAR(geometry::wrapAngle(yawOf(w) - th), 0.0, 1e-12);
+  EXPECT_NEAR(w.getOrigin().x(), std::sin(th) / kK, bodyTol(std::sin(th) / kK, 1e-9));
+  EXPECT_NEAR(w.getOrigin().y(), (1.0 - std::cos(th)) / kK, bodyTol((1.0 - std::cos(th)) / kK, 1e-9));
+  EXPECT_NEAR(geometry::wrapAngle(yawOf(w) - th), 0.0, bodyTol(0.0, 1e-12));
   // A follower at q on the left of the leader drives the concentric circle of radius 1/K − q.
   const btVector3 centre(0.0, 1.0 / kK, 0.0);
   const btVector3 f0 = action.followerBody(0)->getWorldTransform().getOrigin();
   const btVector3 f1 = action.followerBody(1)->getWorldTransform().getOrigin();
   EXPECT_NEAR((f0 - centre).length(), 1.0 / kK - 3.0, 1e-9);
   EXPECT_NEAR((f1 - centre).length(), 1.0 / kK + 3.0, 1e-9);
-  EXPECT_NEAR(action.followerBody(0)->getLinearVelocity().length(), kU * (1.0 - 3.0 * kK), 1e-12);
-  EXPECT_NEAR(action.followerBody(1)->getAngularVelocity().z(), kU * kK, 1e-12);  // same yaw rate
+  EXPECT_NEAR(action.followerBody(0)->getLinearVelocity().length(), kU * (1.0 - 3.0 * kK), bodyTol(kU * (1.0 - 3.0 * kK), 1e-12));
+  EXPECT_NEAR(action.followerBody(1)->getAngularVelocity().z(), kU * kK, bodyTol(kU * kK, 1e-12));  // same yaw rate
 }
 
 TEST_F(FormationActionTest, FirstSubstepSolverSeesKinematicVelocityResetByBullet) {
@@ -442,9 +452,9 @@ TEST_F(FormationActionTest, FirstSubstepSolverSeesKinematicVelocityResetByBullet
   ASSERT_EQ(speeds.size(), 41u);
   for (int call = 0; call < 10; ++call) {
     EXPECT_NEAR(speeds[1 + 4 * call], 0.0, 1e-12) << "call " << call;
-    for (int k = 1; k < 4; ++k) EXPECT_NEAR(speeds[1 + 4 * call + k], 2.0, 1e-12) << "call " << call << " substep " << k;
+    for (int k = 1; k < 4; ++k) EXPECT_NEAR(speeds[1 + 4 * call + k], 2.0, bodyTol(2.0, 1e-12)) << "call " << call << " substep " << k;
   }
-  EXPECT_NEAR(action.leaderBody()->getLinearVelocity().length(), 2.0, 1e-12);
+  EXPECT_NEAR(action.leaderBody()->getLinearVelocity().length(), 2.0, bodyTol(2.0, 1e-12));
   world_.setInternalTickCallback(nullptr, nullptr, true);
 }
 
@@ -461,7 +471,7 @@ TEST_F(FormationActionTest, OverlappingSlotsReportExactlyThatPair) {
     EXPECT_EQ(c.a, 0);
     EXPECT_EQ(c.b, 1);
     // Same heading (same p), so the boxes overlap by exactly 0.5 m across.
-    EXPECT_NEAR(c.depth, 0.5, 1e-9) << "step " << n;
+    EXPECT_NEAR(c.depth, 0.5, bodyTol(0.5 * 20.0, 1e-9)) << "step " << n;
   }
   EXPECT_EQ(action.contactSteps(), 900);
   EXPECT_EQ(action.contactPairsTotal(), 900);
@@ -591,12 +601,12 @@ TEST_F(FormationActionTest, DynamicBodiesStillFallAndRestWhileTheFormationRuns) 
     path.append(team.leaderControls().K, team.leaderControls().u * kDt);
     d += team.leaderControls().u * kDt;
     const btVector3 lo = action.leaderBody()->getWorldTransform().getOrigin();
-    ASSERT_NEAR(path.poseAt(d).x, lo.x(), 1e-9);
-    ASSERT_NEAR(path.poseAt(d).y, lo.y(), 1e-9);
+    ASSERT_NEAR(path.poseAt(d).x, lo.x(), bodyTol(path.poseAt(d).x, 1e-9));
+    ASSERT_NEAR(path.poseAt(d).y, lo.y(), bodyTol(path.poseAt(d).y, 1e-9));
     const double z = sphere->getWorldTransform().getOrigin().z();
     if (n <= 30) {
       // Free fall, integrated by Bullet's semi-implicit Euler: z_n = z0 − g·dt²·n(n+1)/2.
-      ASSERT_NEAR(z, kZ0 - kG * kDt * kDt * n * (n + 1) / 2.0, 1e-9) << "step " << n;
+      ASSERT_NEAR(z, kZ0 - kG * kDt * kDt * n * (n + 1) / 2.0, bodyTol(kZ0, 1e-9)) << "step " << n;
     }
     for (std::size_t i = 0; i < team.followers().size(); ++i) {
       const FollowerState& f = team.followers()[i];
@@ -607,8 +617,8 @@ TEST_F(FormationActionTest, DynamicBodiesStillFallAndRestWhileTheFormationRuns) 
       maxError = std::max(maxError, std::hypot(o.x() - x, o.y() - y));
       maxHeadingError = std::max(maxHeadingError,
                                  std::abs(geometry::wrapAngle(yawOf(action.followerBody(i)->getWorldTransform()) - path.poseAt(d + slot.p).th)));
-      ASSERT_NEAR(o.x(), f.pose.x, 1e-12);
-      ASSERT_NEAR(o.y(), f.pose.y, 1e-12);
+      ASSERT_NEAR(o.x(), f.pose.x, bodyTol(f.pose.x, 1e-12));
+      ASSERT_NEAR(o.y(), f.pose.y, bodyTol(f.pose.y, 1e-12));
     }
   }
   const btVector3 rest = sphere->getWorldTransform().getOrigin();
@@ -616,8 +626,8 @@ TEST_F(FormationActionTest, DynamicBodiesStillFallAndRestWhileTheFormationRuns) 
   EXPECT_NEAR(rest.x(), -30.0, 1e-9);
   EXPECT_NEAR(rest.y(), -40.0, 1e-9);
   EXPECT_LT(sphere->getLinearVelocity().length(), 1e-2);
-  EXPECT_LT(maxError, 1e-9);
-  EXPECT_LT(maxHeadingError, 1e-9);
+  EXPECT_LT(maxError, bodyTol(10.0, 1e-9));  // positions of tens of metres
+  EXPECT_LT(maxHeadingError, bodyTol(1.0, 1e-9));
   EXPECT_EQ(action.contactSteps(), 0);
   std::printf("[ rest ] sphere z %.6f m (radius %.3f); formation error %.3g m, %.3g rad\n", rest.z(), kRadius, maxError,
               maxHeadingError);
@@ -676,8 +686,8 @@ TEST_F(FormationActionTest, VirtualLeaderHasNoBodyAndFollowersStillMove) {
   }
   // Follower 0 is the reference agent itself: it drove the leader's path.
   const btVector3 f0 = action.followerBody(0)->getWorldTransform().getOrigin();
-  EXPECT_NEAR(f0.x(), team.leaderPose().x, 1e-9);
-  EXPECT_NEAR(f0.y(), team.leaderPose().y, 1e-9);
+  EXPECT_NEAR(f0.x(), team.leaderPose().x, bodyTol(team.leaderPose().x, 1e-9));
+  EXPECT_NEAR(f0.y(), team.leaderPose().y, bodyTol(team.leaderPose().y, 1e-9));
   for (std::size_t i = 0; i < 3; ++i)
     EXPECT_GT((action.followerBody(i)->getWorldTransform().getOrigin() - start[i]).length(), 15.0);
   EXPECT_EQ(action.contactSteps(), 0);
@@ -755,8 +765,8 @@ TEST_F(FormationActionTest, AFollowerBodyRemovedByTheUserIsReportedOnceAndTheTea
   // The body is still the action's and still follows its vehicle.
   EXPECT_EQ(action.vehicleOf(body), std::optional<VehicleId>(1));
   const FollowerState& f1 = action.team().followers()[1];
-  EXPECT_NEAR(body->getWorldTransform().getOrigin().x(), f1.pose.x, 1e-12);
-  EXPECT_NEAR(body->getWorldTransform().getOrigin().y(), f1.pose.y, 1e-12);
+  EXPECT_NEAR(body->getWorldTransform().getOrigin().x(), f1.pose.x, bodyTol(f1.pose.x, 1e-12));
+  EXPECT_NEAR(body->getWorldTransform().getOrigin().y(), f1.pose.y, bodyTol(f1.pose.y, 1e-12));
 
   // Added back with the action's filter: its contact is found again, and nothing is reported.
   world_.addRigidBody(body, kVehicleGroup, kVehicleMask);
@@ -928,7 +938,7 @@ TEST_F(FormationActionTest, DebugDrawShowsPathSlotsAndBoundedTrails) {
       pathError = std::max({pathError, distanceToOffsetCurve(a, s1, kK, 0.0), distanceToOffsetCurve(b, s1, kK, 0.0)});
     } else if (sameColor(l.color, kSlotColor)) {
       ++slotLines;
-      EXPECT_NEAR((a - b).norm(), 2.0 * kSlotCrossHalfSize, 1e-12);
+      EXPECT_NEAR((a - b).norm(), 2.0 * kSlotCrossHalfSize, bodyTol(std::max(a.norm(), b.norm()), 1e-12));
       if (slotLines % 2 == 1) crossCentres.push_back(0.5 * (a + b));
     } else if (sameColor(l.color, kTrailColor)) {
       ++trailLines;
@@ -942,10 +952,10 @@ TEST_F(FormationActionTest, DebugDrawShowsPathSlotsAndBoundedTrails) {
     }
   }
   EXPECT_GT(pathLines, 100);
-  EXPECT_LT(pathError, 1e-9);  // every path line lies on the leader's closed-form path
+  EXPECT_LT(pathError, bodyTol(1.0 / kK, 1e-9));  // every path line lies on the leader's closed-form path
   EXPECT_EQ(slotLines, 2 * static_cast<int>(slots.size()));
   EXPECT_GT(trailLines, 10);
-  EXPECT_LT(trailError, 1e-9);  // trails lie on the followers' closed-form offset curves
+  EXPECT_LT(trailError, bodyTol(1.0 / kK, 1e-9));  // trails lie on the followers' closed-form offset curves
 
   // Crosses sit at the closed-form slot positions γ(d + p) + q·n(d + p).
   ASSERT_EQ(crossCentres.size(), slots.size());
@@ -954,7 +964,7 @@ TEST_F(FormationActionTest, DebugDrawShowsPathSlotsAndBoundedTrails) {
   for (std::size_t i = 0; i < slots.size(); ++i) {
     const geometry::Pose2 g = scriptedPose(d + slots[i].p, s1, kK);
     const Eigen::Vector2d want = g.position() + slots[i].q * g.normal();
-    EXPECT_NEAR((crossCentres[i] - want).norm(), 0.0, 1e-9) << "slot " << i;
+    EXPECT_NEAR((crossCentres[i] - want).norm(), 0.0, bodyTol(want.norm(), 1e-9)) << "slot " << i;
   }
 
   // The path drawing ends at the leader.
@@ -962,7 +972,7 @@ TEST_F(FormationActionTest, DebugDrawShowsPathSlotsAndBoundedTrails) {
   double nearest = std::numeric_limits<double>::infinity();
   for (const RecordingDrawer::Line& l : drawer.lines)
     if (sameColor(l.color, kPathColor)) nearest = std::min(nearest, std::hypot(l.to.x() - leader.x, l.to.y() - leader.y));
-  EXPECT_LT(nearest, 1e-9);
+  EXPECT_LT(nearest, bodyTol(leader.position().norm(), 1e-9));
 
   // Through the world (as a viewer would call it) the action draws too.
   RecordingDrawer viaWorld;

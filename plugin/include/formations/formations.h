@@ -2,6 +2,7 @@
 /// @file
 /// Umbrella header: the core (pure math), the Bullet adapter and scenario files.
 #include <formations/bullet/formation_action.h>
+#include <formations/bullet/precision.h>
 #include <formations/bullet/plan_checker.h>
 #include <formations/control/admissible.h>
 #include <formations/control/assignment.h>

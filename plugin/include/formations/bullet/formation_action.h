@@ -1,6 +1,7 @@
 #pragma once
 /// @file
 /// The Bullet adapter: a btActionInterface that drives a Team's vehicles as kinematic bodies.
+#include <formations/bullet/precision.h>
 #include <formations/team.h>
 
 #include <BulletDynamics/Dynamics/btActionInterface.h>
@@ -20,6 +21,7 @@ class btIDebugDraw;
 class btRigidBody;
 
 namespace formations::bullet {
+inline namespace FORMATIONS_BULLET_PRECISION_NAMESPACE {
 
 /// Collision group of formation vehicles. Kinematic bodies added with Bullet's defaults are
 /// put in StaticFilter with a mask that drops kinematic–kinematic pairs; vehicles use this
@@ -73,6 +75,10 @@ struct ActionOptions {
   double bodyZ = 0.0;          ///< height of the bodies' centres above the plane z = 0, m
   int group = kVehicleGroup;   ///< collision group of the vehicle bodies
   int mask = kVehicleMask;     ///< collision mask of the vehicle bodies
+  /// The fixed substep the world is stepped with, s (0: none given). Single-precision Bullet
+  /// hands updateAction its substep rounded to float; when that dt is this value rounded to
+  /// btScalar, the team is stepped by this value itself (see FormationAction, "Precision").
+  double fixedTimeStep = 0.0;
   /// Called once for each misuse detected (the library prints nothing; misuseCount() counts them too).
   MisuseHandler onMisuse;
 };
@@ -103,6 +109,17 @@ struct ActionOptions {
 /// - updateAction called with another world: asserted in debug builds, otherwise reported as
 ///   Misuse::kWrongWorld and ignored.
 ///
+/// Precision: the team (Formations::core) computes in double in both adapter builds. With the
+/// single-precision adapter (Formations::bullet) a body's transform and velocities are the
+/// core's rounded to float: about 4 mm of position 100 km from the origin, 1 µm within 10 m.
+/// Bullet's float substep would step the team by dt rounded to float (1/60 s becomes
+/// 0.0166666675 s), so the team is stepped by ActionOptions::fixedTimeStep when dt is that value
+/// rounded to float, else by 1/n s when dt is 1/n rounded to float (n = 1, 2, ...), else by
+/// dt; the team's poses are then the same bits as with the double-precision adapter. Contacts
+/// are Bullet's, on the rounded poses: 100 km out, pairs closer than a few millimetres may be
+/// told apart differently than in double. BulletPlanChecker decides in a frame centred on the
+/// candidate, so its answers do not depend on the precision.
+///
 /// Each body's user index is its VehicleId + 2 (the leader's is 1, follower i's is i + 2), so
 /// that other code can tell vehicles apart; vehicleOf() also checks that a body is its own.
 ///
@@ -115,7 +132,8 @@ struct ActionOptions {
 class FormationAction : public btActionInterface {
  public:
   /// Builds one kinematic box body per vehicle (the vehicle type's length × width × height)
-  /// and adds them to `world`. Throws ConfigError (path `options.bodyZ`) for a non-finite bodyZ.
+  /// and adds them to `world`. Throws ConfigError (path `options.bodyZ` or `options.fixedTimeStep`)
+  /// for a non-finite bodyZ or a fixedTimeStep that is not a finite value >= 0.
   FormationAction(btDiscreteDynamicsWorld& world, std::unique_ptr<Team> team, ActionOptions options = {});
   ~FormationAction() override;
   FormationAction(const FormationAction&) = delete;
@@ -157,6 +175,7 @@ class FormationAction : public btActionInterface {
 
  private:
   void writeBodies(double dt) noexcept;
+  double teamStep(btScalar dt) const noexcept;
   void collectContacts() noexcept;
   bool worldGone() const noexcept;
   void checkBodies();
@@ -178,4 +197,5 @@ class FormationAction : public btActionInterface {
   std::array<std::int64_t, static_cast<std::size_t>(Misuse::kCount)> misuses_{};
 };
 
+}  // namespace FORMATIONS_BULLET_PRECISION_NAMESPACE
 }  // namespace formations::bullet

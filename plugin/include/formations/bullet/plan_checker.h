@@ -1,6 +1,7 @@
 #pragma once
 /// @file
 /// Collision checking of acquisition curves with Bullet's collision world.
+#include <formations/bullet/precision.h>
 #include <formations/team.h>
 
 #include <array>
@@ -18,6 +19,7 @@ class btCollisionDispatcher;
 class btBroadphaseInterface;
 
 namespace formations::bullet {
+inline namespace FORMATIONS_BULLET_PRECISION_NAMESPACE {
 
 /// A vehicle's inflated box seen from above, as the checker's conservative advancement uses it.
 struct Footprint {
@@ -51,6 +53,11 @@ struct Footprint {
 /// where the inflated boxes' bounding spheres are apart by G skip the next G/(2g) metres of d
 /// (conservative advancement: no centre moves faster than g), so Bullet is asked only where
 /// two bodies can touch.
+///
+/// Precision: every pose, bound and cull is computed in double; Bullet is asked in a frame
+/// centred on the candidate's pose at each sample (offsets taken in double), so its
+/// coordinates are a few body lengths whatever the distance from the origin, and the
+/// single-precision adapter gives the answers of the double one (tests: FarFromOrigin, 100 km out).
 class BulletPlanChecker final : public PlanChecker {
  public:
   /// Builds the checker's collision world for `team`'s vehicles. `clearance` (m) is added to
@@ -118,4 +125,5 @@ class BulletPlanChecker final : public PlanChecker {
   std::int64_t work_ = 0;
 };
 
+}  // namespace FORMATIONS_BULLET_PRECISION_NAMESPACE
 }  // namespace formations::bullet
