@@ -69,6 +69,23 @@ if(TARGET Formations::bullet AND TARGET Formations::bullet_double)
       -P "${CMAKE_CURRENT_SOURCE_DIR}/cmake_export/run.cmake")
   set_tests_properties(formations_cmake_export_float PROPERTIES TIMEOUT 300 LABELS package)
 endif()
+# Programs that mix Bullet precisions (tests/cmake_export/mixed): each must fail to build with a
+# message naming the precision.
+set(_formations_installed_adapters "")
+foreach(_adapter IN ITEMS bullet bullet_double)
+  if(TARGET Formations::${_adapter})
+    list(APPEND _formations_installed_adapters ${_adapter})
+  endif()
+endforeach()
+string(REPLACE ";" "," _formations_adapters_arg "${_formations_installed_adapters}")
+add_test(NAME formations_bullet_mixed
+  COMMAND "${CMAKE_COMMAND}"
+    "-DBUILD_DIR=${PROJECT_BINARY_DIR}" "-DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/bullet_mixed"
+    "-DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/cmake_export/mixed" "-DCONFIG=$<CONFIG>"
+    "-DCXX_COMPILER=${CMAKE_CXX_COMPILER}" "-DGENERATOR=${CMAKE_GENERATOR}"
+    "-DADAPTERS=${_formations_adapters_arg}"
+    -P "${CMAKE_CURRENT_SOURCE_DIR}/cmake_export/mixed.cmake")
+set_tests_properties(formations_bullet_mixed PROPERTIES TIMEOUT 300 LABELS package)
 # The same consumer against a shared build of the project, installed and then moved elsewhere
 # (a relocatable package). Builds the libraries once more, so not under sanitizers.
 if(NOT FORMATIONS_SANITIZE AND NOT BUILD_SHARED_LIBS)
