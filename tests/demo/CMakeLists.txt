@@ -38,3 +38,19 @@ target_include_directories(formations_check_tests PRIVATE ${PROJECT_SOURCE_DIR}/
 target_compile_definitions(formations_check_tests PRIVATE FORMATIONS_DEMO_EXE="$<TARGET_FILE:formations_demo>"
   FORMATIONS_CHECK_EXE="$<TARGET_FILE:formations_check>" FORMATIONS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(formations_check_tests formations_demo formations_check)
+# The demo once more against the single-precision adapter: its telemetry on every shipped
+# scenario (static, switching and acquiring formations) must be byte-identical to the default
+# demo's (the double-precision adapter), since the core decides every pose.
+if(TARGET Formations::bullet AND TARGET Formations::bullet_double)
+  add_executable(formations_demo_float ${PROJECT_SOURCE_DIR}/demo/formation_demo.cpp
+                 ${PROJECT_SOURCE_DIR}/demo/telemetry_output.cpp ${PROJECT_SOURCE_DIR}/demo/render_output.cpp)
+  target_link_libraries(formations_demo_float PRIVATE Formations::scenario Formations::bullet Formations::render
+                        formations_warnings)
+  target_compile_definitions(formations_demo_float PRIVATE FORMATIONS_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
+  add_test(NAME formations_demo_precision_telemetry
+    COMMAND "${CMAKE_COMMAND}" "-DDEMO_DOUBLE=$<TARGET_FILE:formations_demo>"
+      "-DDEMO_FLOAT=$<TARGET_FILE:formations_demo_float>" "-DSCENARIOS=${PROJECT_SOURCE_DIR}/assets/scenarios"
+      "-DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/precision_telemetry"
+      -P "${CMAKE_CURRENT_SOURCE_DIR}/precision_telemetry.cmake")
+  set_tests_properties(formations_demo_precision_telemetry PROPERTIES TIMEOUT 600 LABELS float)
+endif()
