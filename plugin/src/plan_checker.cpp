@@ -5,6 +5,7 @@
 #include <btBulletCollisionCommon.h>
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 
 namespace formations::bullet {
@@ -110,9 +111,25 @@ BulletPlanChecker::BulletPlanChecker(const Team& team, double clearance, double 
     obj->setCollisionShape(shape.get());
     obj->setUserIndex(static_cast<int>(k) - 1);  // −1 leader, i follower i
     world_->addCollisionObject(obj.get());
-    btVector3 center;
-    btScalar r;
-    shape->getBoundingSphere(center, r);
+    // The box's bounding sphere as Bullet's getBoundingSphere computes it (half the diagonal of
+    // its AABB, whose half extents are (h − margin) + margin), but in double whatever btScalar
+    // is: a radius rounded to float would move the culling and skipping bounds, and with them
+    // the first conflict found.
+    const double margin = static_cast<double>(shape->getMargin());
+    auto withMargin = [margin](double h) { return 2.0 * ((h - margin) + margin); };
+    const double ex = withMargin(0.5 * vt.length + grow), ey = withMargin(0.5 * vt.width + grow),
+                 ez = withMargin(0.5 * vt.height);
+    const double r = std::sqrt(ex * ex + ey * ey + ez * ez) * 0.5;
+#ifndef NDEBUG
+    {
+      btVector3 center;
+      btScalar bulletR;
+      shape->getBoundingSphere(center, bulletR);
+      // The same bits as Bullet's where btScalar is double; rounded to float otherwise.
+      assert(sizeof(btScalar) == sizeof(double) ? r == static_cast<double>(bulletR)
+                                                : std::abs(r - static_cast<double>(bulletR)) <= 1e-6 * r);
+    }
+#endif
     radius_.push_back(r);
     const double hx = 0.5 * vt.length + grow, hy = 0.5 * vt.width + grow;
     footprint_.push_back({hx, hy, 1.0 + std::hypot(hx, hy) * vt.limits.K_max});

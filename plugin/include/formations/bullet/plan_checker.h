@@ -56,8 +56,11 @@ struct Footprint {
 ///
 /// Precision: every pose, bound and cull is computed in double; Bullet is asked in a frame
 /// centred on the candidate's pose at each sample (offsets taken in double), so its
-/// coordinates are a few body lengths whatever the distance from the origin, and the
-/// single-precision adapter gives the answers of the double one (tests: FarFromOrigin, 100 km out).
+/// coordinates are a few body lengths whatever the distance from the origin, and the bounding
+/// spheres are computed in double. The single-precision adapter so gives the answers of the
+/// double one in the tests (FarFromOrigin, 100 km out) and in every shipped scenario; Bullet's
+/// float box–box test can still decide a pair that touches to within its rounding (µm)
+/// differently, which changes the packed-cars planning benchmark (docs: README, Performance).
 class BulletPlanChecker final : public PlanChecker {
  public:
   /// Builds the checker's collision world for `team`'s vehicles. `clearance` (m) is added to
