@@ -15,18 +15,19 @@
 ///   FORMATIONS_BULLET_ADAPTER_DOUBLE, and a static_assert below compares it with the btScalar
 ///   this file is compiled with;
 /// - every declaration of the adapter lives in the inline namespace
-///   formations::bullet::single_precision or ::double_precision, chosen by
-///   BT_USE_DOUBLE_PRECISION, so that code compiled for one precision does not link against the
+///   `formations::bullet::single_precision` or `formations::bullet::double_precision`, chosen
+///   by `BT_USE_DOUBLE_PRECISION`, so that code compiled for one precision does not link against the
 ///   other's library even without the imported targets;
 /// - the imported target sets FORMATIONS_BULLET_MIXED_SINGLE_LIBRARIES (or _DOUBLE_) when the
 ///   program also lists the other precision's Bullet libraries in target_link_libraries
-///   (cmake/FormationsBullet.cmake), which the #error below reports.
+///   (cmake/FormationsBullet.cmake), which an `#error` below reports.
 #include <LinearMath/btScalar.h>
 
 #if defined(BT_USE_DOUBLE_PRECISION)
 /// The inline namespace of the adapter's declarations, by Bullet precision.
 #define FORMATIONS_BULLET_PRECISION_NAMESPACE double_precision
 #else
+/// The inline namespace of the adapter's declarations, by Bullet precision.
 #define FORMATIONS_BULLET_PRECISION_NAMESPACE single_precision
 #endif
 
