@@ -1,5 +1,7 @@
 # formation_demo: runs a scenario file in a Bullet world, writes telemetry.csv and summary.json.
-add_executable(formations_demo formation_demo.cpp output_budget.cpp run_folder.cpp telemetry_output.cpp)
+# scenario_run.cpp is what both tools share: the command line, signals, loading, the world and the
+# output folder (lock, staging, budget).
+add_executable(formations_demo formation_demo.cpp scenario_run.cpp output_budget.cpp run_folder.cpp telemetry_output.cpp)
 set_target_properties(formations_demo PROPERTIES
   OUTPUT_NAME formation_demo
   RUNTIME_OUTPUT_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")

@@ -4,28 +4,13 @@
 // Exit codes: 0 success, 1 runtime failure (I/O during the run, internal error), 2 bad usage or
 // bad scenario or unusable output folder (also one in use by another run), 3 a vehicle–vehicle contact happened, 4 a follower
 // control left its limits (a defect), 128 + signal when interrupted (130 SIGINT, 143 SIGTERM).
-#include <formations/bullet/formation_action.h>
-#include <formations/bullet/plan_checker.h>
-#include <formations/scenario/scenario.h>
-#include <formations/scenario/telemetry.h>
-
 #include "output_budget.h"
 #include "render_output.h"
-#include "run_folder.h"
+#include "scenario_run.h"
 #include "telemetry_output.h"
-
-#include <BulletCollision/BroadphaseCollision/btDbvtBroadphase.h>
-#include <BulletCollision/CollisionDispatch/btCollisionDispatcher.h>
-#include <BulletCollision/CollisionDispatch/btDefaultCollisionConfiguration.h>
-#include <BulletDynamics/ConstraintSolver/btSequentialImpulseConstraintSolver.h>
-#include <BulletDynamics/Dynamics/btDiscreteDynamicsWorld.h>
-
-#include <signal.h>
 
 #include <algorithm>
 #include <chrono>
-#include <cmath>
-#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
@@ -36,15 +21,11 @@
 #include <system_error>
 #include <vector>
 
-#ifndef FORMATIONS_ASSETS_DIR
-#error "FORMATIONS_ASSETS_DIR must be defined (demo/CMakeLists.txt sets it)"
-#endif
-
 namespace {
 
 namespace fs = std::filesystem;
+namespace fd = formations::demo;
 using formations::scenario::Scenario;
-using formations::scenario::ScenarioError;
 
 constexpr int kExitOk = 0;
 constexpr int kExitFailure = 1;
@@ -57,31 +38,26 @@ constexpr double kProgressDelay = 1.0;     // s of wall time before the first pr
 constexpr double kProgressInterval = 0.2;  // s between progress lines
 constexpr std::int64_t kMaxEventLines = 40;  // events printed one per line; the rest only counted
 
-volatile std::sig_atomic_t gSignal = 0;
-extern "C" void onSignal(int signo) { gSignal = signo; }
-
 // ----------------------------------------------------------------------------- command line
 
 /// What the command line asked for.
 struct Options {
   std::optional<fs::path> scenario;  ///< none: the built-in default
   std::optional<fs::path> out;       ///< none: out/<scenario name>
-  formations::demo::RenderSettings render;  ///< frames, plots, video (demo/render_output.h)
-  formations::demo::TelemetrySettings telemetry;  ///< --telemetry-every, --telemetry-vehicles (demo/telemetry_output.h)
+  fd::RenderSettings render;  ///< frames, plots, video (demo/render_output.h)
+  fd::TelemetrySettings telemetry;  ///< --telemetry-every, --telemetry-vehicles (demo/telemetry_output.h)
   std::optional<int> threads;        ///< --threads: overrides the scenario's "threads"
-  std::string threadsError;          ///< a bad --threads value, reported after parsing
-  std::uint64_t maxOutputBytes = formations::demo::kDefaultMaxOutputBytes;  ///< --max-output-bytes
-  std::string maxOutputError;        ///< a bad --max-output-bytes value
+  std::uint64_t maxOutputBytes = fd::kDefaultMaxOutputBytes;  ///< --max-output-bytes
+  std::string error;                 ///< the first bad value, reported after parsing
   bool help = false;
 };
 
+void fail(Options& o, const std::optional<std::string>& message) {
+  if (message && o.error.empty()) o.error = *message;
+}
+
 /// One flag. New modes (the renderer's --frames DIR, --width N, ...) are added as rows here.
-struct Flag {
-  const char* name;
-  const char* value;  ///< name of the value in the help text, or nullptr for a switch
-  const char* help;
-  std::function<void(Options&, const std::string&)> apply;
-};
+using Flag = fd::CommandFlag<Options>;
 
 const std::vector<Flag>& flags() {
   static const std::vector<Flag> table = [] {
@@ -92,30 +68,17 @@ const std::vector<Flag>& flags() {
        [](Options& o, const std::string&) { o.render.enabled = false; }},
       {"--threads", "N", "threads that advance the followers, 0 to 256 (0: one per core; default: the scenario's "
                          "\"threads\", else 0); telemetry and summary are identical for every N",
-       [](Options& o, const std::string& v) {
-         const bool digits = !v.empty() && v.size() <= 3 && std::all_of(v.begin(), v.end(), [](char c) { return c >= '0' && c <= '9'; });
-         if (!digits || std::stoi(v) > 256) {
-           if (o.threadsError.empty()) o.threadsError = "--threads: must be a whole number from 0 to 256, got '" + v + "'";
-           return;
-         }
-         o.threads = std::stoi(v);
-       }},
+       [](Options& o, const std::string& v) { fail(o, fd::parseThreads(v, o.threads)); }},
       {"--max-output-bytes", "BYTES", "refuse a run estimated to write more than BYTES (suffix k, M, G, T: powers of "
                                       "1000; default 10G); the free space is checked as well",
-       [](Options& o, const std::string& v) {
-         if (const auto n = formations::demo::parseByteCount(v)) {
-           o.maxOutputBytes = *n;
-         } else if (o.maxOutputError.empty()) {
-           o.maxOutputError = "--max-output-bytes: must be a whole number of bytes, optionally with k, M, G or T, got '" + v + "'";
-         }
-       }},
+       [](Options& o, const std::string& v) { fail(o, fd::parseMaxOutputBytes(v, o.maxOutputBytes)); }},
       {"--help", nullptr, "print this help and exit", [](Options& o, const std::string&) { o.help = true; }},
     };
     // The render flags (demo/render_output.h), before --help.
-    for (const formations::demo::RenderFlag& f : formations::demo::renderFlags())
+    for (const fd::RenderFlag& f : fd::renderFlags())
       t.insert(t.end() - 1, {f.name, f.value, f.help, [&f](Options& o, const std::string& v) { f.apply(o.render, v); }});
     // The telemetry flags (demo/telemetry_output.h), before --help.
-    for (const formations::demo::TelemetryFlag& f : formations::demo::telemetryFlags())
+    for (const fd::TelemetryFlag& f : fd::telemetryFlags())
       t.insert(t.end() - 1, {f.name, f.value, f.help, [&f](Options& o, const std::string& v) { f.apply(o.telemetry, v); }});
     return t;
   }();
@@ -127,60 +90,17 @@ std::string usage() {
   for (const Flag& f : flags()) s += std::string(" [") + f.name + (f.value ? std::string(" ") + f.value : "") + "]";
   s += "\n\nRuns SCENARIO.json (default: the built-in " + std::string(kDefaultScenario) +
        " from the assets folder;\nFORMATIONS_ASSETS_DIR overrides where that is) in a Bullet world.\n\noptions:\n";
-  for (const Flag& f : flags()) {
-    std::string left = std::string("  ") + f.name + (f.value ? std::string(" ") + f.value : "");
-    left.resize(std::max<std::size_t>(left.size() + 2, 18), ' ');
-    s += left + f.help + "\n";
-  }
+  s += fd::flagHelp(flags(), 18);
   s += "\nexit codes: 0 ok, 1 runtime failure, 2 bad usage/scenario/output folder, 3 vehicle contact,\n"
        "            4 limit violation, 130/143 interrupted by SIGINT/SIGTERM\n";
   return s;
 }
 
-std::string validFlags() {
-  std::string s;
-  for (const Flag& f : flags()) s += (s.empty() ? "" : ", ") + std::string(f.name);
-  return s;
-}
-
 /// Parses argv; on a usage error returns the message (the caller exits with code 2).
 std::optional<std::string> parseArgs(int argc, char** argv, Options& o) {
-  bool positionalOnly = false;
-  for (int k = 1; k < argc; ++k) {
-    const std::string arg = argv[k];
-    if (positionalOnly || arg.empty() || arg[0] != '-' || arg == "-") {
-      if (o.scenario) return "more than one scenario given ('" + o.scenario->string() + "' and '" + arg + "')";
-      o.scenario = fs::path(arg);
-      continue;
-    }
-    if (arg == "--") {
-      positionalOnly = true;
-      continue;
-    }
-    const std::size_t eq = arg.find('=');
-    const std::string name = arg.substr(0, eq);
-    const Flag* flag = nullptr;
-    for (const Flag& f : flags())
-      if (name == f.name) flag = &f;
-    if (!flag) return "unknown option '" + name + "' (valid options: " + validFlags() + ")";
-    std::string value;
-    if (flag->value) {
-      if (eq != std::string::npos) {
-        value = arg.substr(eq + 1);
-      } else if (k + 1 < argc) {
-        value = argv[++k];
-      } else {
-        return "option " + name + " needs a value " + flag->value;
-      }
-      if (value.empty()) return "option " + name + " needs a non-empty value " + flag->value;
-    } else if (eq != std::string::npos) {
-      return "option " + name + " takes no value";
-    }
-    flag->apply(o, value);
-  }
-  if (!o.threadsError.empty()) return o.threadsError;
-  if (!o.maxOutputError.empty()) return o.maxOutputError;
-  return formations::demo::validate(o.render);
+  if (auto error = fd::parseCommandLine(argc, argv, flags(), o, o.scenario)) return error;
+  if (!o.error.empty()) return o.error;
+  return fd::validate(o.render);
 }
 
 // ----------------------------------------------------------------------------- helpers
@@ -200,11 +120,6 @@ std::optional<std::int64_t> forcedLimitViolation(std::string& error) {
   return std::stoll(s);
 }
 
-fs::path assetsDir() {
-  const char* env = std::getenv("FORMATIONS_ASSETS_DIR");  // also where the renderer looks for meshes/
-  return fs::path(env && *env ? env : FORMATIONS_ASSETS_DIR);
-}
-
 // A scenario name as a folder name: letters, digits and ._- kept, everything else '_'.
 std::string folderName(const std::string& name) {
   std::string s;
@@ -214,32 +129,6 @@ std::string folderName(const std::string& name) {
   }
   if (s.empty() || s == "." || s == "..") s = "run";
   return s;
-}
-
-void installSignalHandlers() {
-  struct sigaction sa {};
-  sa.sa_handler = onSignal;
-  sigemptyset(&sa.sa_mask);
-  sa.sa_flags = 0;  // no SA_RESTART: nothing here blocks, and a second signal just sets the flag again
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
-}
-
-const char* signalName(int signo) { return signo == SIGINT ? "SIGINT" : signo == SIGTERM ? "SIGTERM" : "a signal"; }
-
-/// Holds SIGINT and SIGTERM pending from now on, so that what the run reports stays true.
-void blockSignals() {
-  sigset_t set;
-  sigemptyset(&set);
-  sigaddset(&set, SIGINT);
-  sigaddset(&set, SIGTERM);
-  sigprocmask(SIG_BLOCK, &set, nullptr);
-}
-
-/// A signal before the first step: nothing was written (the output folder keeps its files).
-int interruptedBeforeRun(const char* during) {
-  std::fprintf(stderr, "\n%s: interrupted by %s during %s; nothing written\n", kProgram, signalName(gSignal), during);
-  return 128 + gSignal;
 }
 
 /// Progress line on stderr: silent for the first second, then at most five updates a second.
@@ -305,167 +194,81 @@ std::int64_t printEvents(formations::Team& team, std::int64_t printedSoFar, Prog
 // ----------------------------------------------------------------------------- the run
 
 int run(const Options& options, std::optional<std::int64_t> forcedViolationStep) {
-  const fs::path scenarioFile = options.scenario ? *options.scenario : assetsDir() / kDefaultScenario;
-  Scenario sc;
-  try {
-    sc = formations::scenario::loadScenario(scenarioFile);
-  } catch (const ScenarioError& e) {
-    // A signal while reading (a FIFO that never delivers, a huge file) is an interrupt, however
-    // the read ended.
-    if (gSignal) return interruptedBeforeRun("loading the scenario");
-    std::fprintf(stderr, "%s: %s\n", kProgram, e.what());
-    return kExitUsage;
-  }
-  if (gSignal) return interruptedBeforeRun("loading the scenario");
+  const fs::path scenarioFile = options.scenario ? *options.scenario : fd::assetsDir() / kDefaultScenario;
+  int loadCode = fd::kRunExitBadInput;
+  std::optional<Scenario> loaded = fd::loadScenarioForRun(kProgram, scenarioFile, loadCode);
+  if (!loaded) return loadCode;
+  Scenario& sc = *loaded;
   // The renderer draws a type with one of its built-in meshes, chosen by the mesh file's name;
   // a file that is not there is most likely a typo.
+  const fs::path assets = fd::assetsDir();
   for (const formations::VehicleType& type : sc.team.vehicleTypes) {
     std::error_code ec;
-    if (type.mesh.empty() || fs::exists(assetsDir() / "meshes" / type.mesh, ec) || fs::exists(assetsDir() / type.mesh, ec))
+    if (type.mesh.empty() || fs::exists(assets / "meshes" / type.mesh, ec) || fs::exists(assets / type.mesh, ec))
       continue;
     std::fprintf(stderr, "%s: warning: %s: vehicle_types.%s.mesh: no file \"%s\" in %s; vehicles of this type are drawn with the built-in %s mesh\n",
-                 kProgram, scenarioFile.string().c_str(), type.name.c_str(), type.mesh.c_str(), (assetsDir() / "meshes").string().c_str(),
-                 formations::demo::vehicleKind(type) == formations::render::VehicleKind::kAircraft ? "aircraft" : "car");
+                 kProgram, scenarioFile.string().c_str(), type.name.c_str(), type.mesh.c_str(), (assets / "meshes").string().c_str(),
+                 fd::vehicleKind(type) == formations::render::VehicleKind::kAircraft ? "aircraft" : "car");
   }
   if (options.threads) sc.team.threads = *options.threads;
-  if (const auto error = formations::demo::checkSelection(options.telemetry.vehicles, sc.team.followers.size())) {
+  if (const auto error = fd::checkSelection(options.telemetry.vehicles, sc.team.followers.size())) {
     std::fprintf(stderr, "%s: %s\n", kProgram, error->c_str());
     return kExitUsage;
   }
 
+  // Within the output budget, one run per folder, everything staged in DIR/partial until the
+  // run has complete files (demo/scenario_run.h).
   const fs::path out = options.out ? *options.out : fs::path("out") / folderName(sc.name);
-  {
-    // What the run will write, before anything is: a long scenario must not fill the disk.
-    const formations::demo::TelemetrySettings& t = options.telemetry;
-    const auto vehicles = static_cast<std::int64_t>(t.vehicles.all ? 1 + sc.team.followers.size()
-                                                                   : (t.vehicles.leader ? 1 : 0) + t.vehicles.followers.size());
-    std::int64_t frames = 0;
-    const formations::demo::RenderSettings& r = options.render;
-    if (r.enabled)
-      frames = std::max<std::int64_t>(1, r.every > 0 ? (sc.steps() + r.every - 1) / r.every
-                                                     : static_cast<std::int64_t>(std::ceil(static_cast<double>(sc.steps()) * sc.dt * r.fps - 1e-6)));
-    const auto estimate = formations::demo::estimateOutput(sc.steps(), vehicles, t.every, frames, r.width, r.height);
-    if (const auto error = formations::demo::checkBudget(estimate, options.maxOutputBytes, out)) {
-      std::fprintf(stderr, "%s: %s: %s\n", kProgram, scenarioFile.string().c_str(), error->c_str());
-      return kExitUsage;
-    }
-  }
-  // One run per folder; everything goes to DIR/partial and moves into DIR only once the run
-  // has complete files (demo/run_folder.h).
-  std::optional<formations::demo::RunFolder> folder;
+  std::optional<fd::RunOutput> output;
   try {
-    folder.emplace(out);
-  } catch (const formations::demo::RunFolderError& e) {
+    output.emplace(out, scenarioFile, sc, options.telemetry, options.render, options.maxOutputBytes);
+  } catch (const fd::RunOutputError& e) {
     std::fprintf(stderr, "%s: %s\n", kProgram, e.what());
     return kExitUsage;
   }
-  const fs::path stage = folder->staging();
-  const fs::path csvPath = out / "telemetry.csv", summaryPath = out / "summary.json";
-  std::optional<formations::demo::Telemetry> telemetry;  // rows as --telemetry-every/--telemetry-vehicles ask
-  try {
-    telemetry.emplace(stage / "telemetry.csv", options.telemetry, sc.steps());
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "%s: output folder %s is not writable: %s\n", kProgram, out.string().c_str(), e.what());
-    return kExitUsage;
-  }
+  fd::Telemetry& telemetry = output->telemetry();  // rows as --telemetry-every/--telemetry-vehicles ask
 
   const std::int64_t steps = sc.steps();
   formations::scenario::SummaryBuilder summary;
-  btDefaultCollisionConfiguration collisionConfig;
-  btCollisionDispatcher dispatcher(&collisionConfig);
-  btDbvtBroadphase broadphase;
-  // Every vehicle moves every step: leaves stretched half a box along their motion leave the
-  // tree a few times less often (a 10 000-vehicle world steps 1.8x faster; the contacts found
-  // are the same, tests/benchmarks BM_WorldStep/formation_predict).
-  broadphase.setVelocityPrediction(0.5);
-  btSequentialImpulseConstraintSolver solver;
-  btDiscreteDynamicsWorld world(&dispatcher, &broadphase, &solver, &collisionConfig);
-  world.setGravity(btVector3(0.0, 0.0, -9.81));
-
-  formations::bullet::ActionOptions actionOptions;
-  actionOptions.virtualLeader = sc.virtualLeader;
-  actionOptions.onMisuse = [](formations::bullet::Misuse kind, formations::bullet::VehicleId vehicle) {
-    std::fprintf(stderr, "%s: misuse: %s (vehicle %d)\n", kProgram, formations::bullet::toString(kind), vehicle);
-  };
-  formations::bullet::FormationAction action(world, std::make_unique<formations::Team>(sc.team), actionOptions);
-  const formations::Team& team = action.team();
-  // Acquisition curves are checked against the other vehicles with Bullet before a follower
-  // commits to one (scenario "collision_checking", default on).
-  std::optional<formations::bullet::BulletPlanChecker> checker;
-  if (sc.collisionChecking) {
-    checker.emplace(team);
-    action.team().setPlanChecker(&*checker);
-  }
-  std::size_t nextDisturbance = 0;
+  fd::RunWorld world(sc, kProgram);
+  formations::bullet::FormationAction& action = world.action();
+  const formations::Team& team = world.team();
   const formations::control::SpeedInterval speeds = team.admissible().straightSpeeds();
   std::fprintf(stderr, "%s: %s: %zu followers, %lld steps of %.9g s; admissible leader |K| <= %.6g 1/m, u in [%.6g, %.6g] m/s\n",
                kProgram, sc.name.c_str(), team.followers().size(), static_cast<long long>(steps), sc.dt,
                team.admissible().curvatureBound(), speeds.lo, speeds.hi);
 
-  world.addAction(&action);
   const auto start = Progress::Clock::now();
   Progress progress(steps, start);
   std::int64_t done = 0, printedEvents = 0;
-  std::optional<formations::demo::RenderOutput> render;  // frames, plots and video (demo/render_output.h)
+  std::optional<fd::RenderOutput> render;  // frames, plots and video (demo/render_output.h)
   try {
-    render.emplace(options.render, stage, sc, action, assetsDir(), [] { return gSignal != 0; });
-    if (gSignal) return interruptedBeforeRun("the fixed camera's pre-pass");
+    render.emplace(options.render, output->staging(), sc, action, assets, [] { return fd::receivedSignal() != 0; });
+    if (fd::receivedSignal()) return fd::interruptedBeforeRun(kProgram, "the fixed camera's pre-pass");
     progress.detail = [&render] { return render->progressText(); };
-    telemetry->write(team);
+    telemetry.write(team);
     summary.observe(team);
     render->observe();
-    for (; done < steps && !gSignal; ++done) {
-      // Scenario disturbances due by the middle of this step knock a follower out of place.
-      while (nextDisturbance < sc.disturbances.size() &&
-             sc.disturbances[nextDisturbance].t <= team.time() + 0.5 * sc.dt) {
-        const auto& dist = sc.disturbances[nextDisturbance++];
-        action.team().disturb(dist.follower, dist.dx, dist.dy, dist.dtheta);
-      }
-      // One fixed substep per call: Bullet's accumulator then holds exactly 0 after each call.
-      world.stepSimulation(sc.dt, 1, sc.dt);
-      if (team.stepCount() != done + 1) {
-        std::fprintf(stderr, "%s: internal error: Bullet ran %lld team steps after %lld calls\n", kProgram,
-                     static_cast<long long>(team.stepCount()), static_cast<long long>(done + 1));
-        return kExitFailure;
-      }
-      telemetry->write(team);
+    for (; done < steps && !fd::receivedSignal(); ++done) {
+      world.step();
+      telemetry.write(team);
       summary.observe(team);
       render->observe();
       printedEvents += printEvents(action.team(), printedEvents, progress);
       progress.update(done + 1);
     }
     progress.finish(done);
-    if (done == 0 && gSignal) return interruptedBeforeRun("the first step");
-    world.removeAction(&action);
-    telemetry->finish(team);  // an interrupted run's last step too
+    if (done == 0 && fd::receivedSignal()) return fd::interruptedBeforeRun(kProgram, "the first step");
+    world.stop();
+    telemetry.finish(team);  // an interrupted run's last step too
     const double wall = Progress::seconds(Progress::Clock::now() - start);
     std::fprintf(stderr, "%s: %lld steps (%.6g s simulated) in %.3g s wall\n", kProgram, static_cast<long long>(done),
                  team.time(), wall);
-    render->finish(gSignal != 0);
-
-    // From here on a signal stays pending (and is dropped at exit): summary.json's
-    // "interrupted" and the exit code both read gSignal once, now.
-    blockSignals();
-    const bool interrupted = gSignal != 0;
-    const fs::path stagedVideo = stage / "run.mp4";
-    std::error_code ec;
-    if (fs::exists(stagedVideo, ec)) {
-      if (interrupted) {
-        // A signal during ffmpeg: whatever it wrote is not the whole run.
-        fs::rename(stagedVideo, stage / "run.partial.mp4", ec);
-        std::fprintf(stderr, "%s: interrupted while making the video: the partial video is %s\n", kProgram,
-                     (out / "run.partial.mp4").string().c_str());
-      } else if (render->videoFile().empty()) {
-        fs::remove(stagedVideo, ec);  // ffmpeg failed: its output is no video of the run
-      }
-    }
-    summary.write(stage / "summary.json", team, sc.name, action.contactSteps(), action.contactPairsTotal(), wall, interrupted);
-    for (const std::string& removed : folder->commit())
-      std::fprintf(stderr, "%s: removed %s of an earlier run (this run made none)\n", kProgram, removed.c_str());
+    render->finish(fd::receivedSignal() != 0);
+    output->commit(kProgram, summary, action, sc.name, wall, *render);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "\n%s: %s\n", kProgram, e.what());
-    folder->discard();
-    std::fprintf(stderr, "%s: this run's outputs were discarded; %s keeps what it held before\n", kProgram, out.string().c_str());
+    output->discard(kProgram);
     return kExitFailure;
   }
 
@@ -474,7 +277,7 @@ int run(const Options& options, std::optional<std::int64_t> forcedViolationStep)
   std::fprintf(stderr, "%s: max err_pos %.3g m static, %.3g m switching, %.3g m acquiring; max |err_theta| %.3g rad static\n",
                kProgram, summary.maxErrPos(FollowerMode::kStatic), summary.maxErrPos(FollowerMode::kSwitching),
                summary.maxErrPos(FollowerMode::kAcquiring), summary.maxErrThetaStatic());
-  std::fprintf(stderr, "%s: %s\n", kProgram, formations::demo::formationReport(summary.formationTime()).c_str());
+  std::fprintf(stderr, "%s: %s\n", kProgram, fd::formationReport(summary.formationTime()).c_str());
   std::string events;
   std::int64_t totalEvents = 0;
   for (int k = 0; k < static_cast<int>(formations::EventKind::kCount); ++k) {
@@ -504,14 +307,14 @@ int run(const Options& options, std::optional<std::int64_t> forcedViolationStep)
                  kProgram, static_cast<long long>(*forcedViolationStep));
     code = kExitLimitViolation;
   }
-  std::printf("%s: wrote %s (%lld rows) and %s\n", kProgram, csvPath.string().c_str(),
-              static_cast<long long>(telemetry->rows()), summaryPath.string().c_str());
+  std::printf("%s: wrote %s (%lld rows) and %s\n", kProgram, output->csvPath().string().c_str(),
+              static_cast<long long>(telemetry.rows()), output->summaryPath().string().c_str());
   render->printOutputs(out);
   if (code == kExitOk && !render->ok()) code = kExitFailure;  // gnuplot or ffmpeg ran and failed
-  if (gSignal) {
-    std::fprintf(stderr, "%s: interrupted by %s after %lld of %lld steps\n", kProgram, signalName(gSignal),
+  if (const int signo = fd::receivedSignal()) {
+    std::fprintf(stderr, "%s: interrupted by %s after %lld of %lld steps\n", kProgram, fd::signalName(signo),
                  static_cast<long long>(done), static_cast<long long>(steps));
-    return 128 + gSignal;
+    return 128 + signo;
   }
   return code;
 }
@@ -520,13 +323,13 @@ int run(const Options& options, std::optional<std::int64_t> forcedViolationStep)
 
 int main(int argc, char** argv) {
   // From the start, so that a Ctrl-C while loading still ends in complete files.
-  installSignalHandlers();
+  fd::installSignalHandlers();
   Options options;
   if (const auto error = parseArgs(argc, argv, options)) {
     std::fprintf(stderr, "%s: %s\n%s: try '%s --help'\n", kProgram, error->c_str(), kProgram, kProgram);
     return kExitUsage;
   }
-  if (const auto error = formations::demo::validate(options.telemetry)) {
+  if (const auto error = fd::validate(options.telemetry)) {
     std::fprintf(stderr, "%s: %s\n%s: try '%s --help'\n", kProgram, error->c_str(), kProgram, kProgram);
     return kExitUsage;
   }
