@@ -17,7 +17,8 @@ target_link_libraries(formations_demo PRIVATE Formations::render)
 # line states (contacts, limits, formation time, error bounds, golden telemetry); installed and
 # exported as Formations::formation_check for formations_add_scenario_test
 # (cmake/FormationsScenarioTest.cmake).
-add_executable(formations_check formation_check.cpp scenario_check.cpp golden.cpp render_output.cpp)
+add_executable(formations_check formation_check.cpp scenario_check.cpp golden.cpp render_output.cpp
+               scenario_run.cpp output_budget.cpp run_folder.cpp telemetry_output.cpp)
 add_executable(Formations::formation_check ALIAS formations_check)
 set_target_properties(formations_check PROPERTIES
   OUTPUT_NAME formation_check EXPORT_NAME formation_check

@@ -4,28 +4,17 @@
 // control outside its limits always fails. Each failure is one line naming the vehicle, the time
 // and the value. CMake's formations_add_scenario_test (cmake/FormationsScenarioTest.cmake)
 // registers a run of it as a ctest case.
-#include <formations/bullet/formation_action.h>
-#include <formations/bullet/plan_checker.h>
-#include <formations/scenario/scenario.h>
-#include <formations/scenario/telemetry.h>
-
 #include "golden.h"
+#include "output_budget.h"
 #include "render_output.h"
 #include "scenario_check.h"
+#include "scenario_run.h"
 
-#include <BulletCollision/BroadphaseCollision/btDbvtBroadphase.h>
-#include <BulletCollision/CollisionDispatch/btCollisionDispatcher.h>
-#include <BulletCollision/CollisionDispatch/btDefaultCollisionConfiguration.h>
-#include <BulletDynamics/ConstraintSolver/btSequentialImpulseConstraintSolver.h>
-#include <BulletDynamics/Dynamics/btDiscreteDynamicsWorld.h>
-
-#include <signal.h>
 #include <stdlib.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
@@ -36,21 +25,13 @@
 #include <system_error>
 #include <vector>
 
-#ifndef FORMATIONS_ASSETS_DIR
-#error "FORMATIONS_ASSETS_DIR must be defined (demo/CMakeLists.txt sets it)"
-#endif
-
 namespace {
 
 namespace fs = std::filesystem;
 namespace fd = formations::demo;
 using formations::scenario::Scenario;
-using formations::scenario::ScenarioError;
 
 constexpr const char* kProgram = "formation_check";
-
-volatile std::sig_atomic_t gSignal = 0;
-extern "C" void onSignal(int signo) { gSignal = signo; }
 
 // ----------------------------------------------------------------------------- command line
 
@@ -60,21 +41,17 @@ struct Options {
   std::optional<fs::path> golden;       // --golden FILE
   std::optional<fs::path> writeGolden;  // --write-golden FILE
   std::optional<int> threads;
+  std::uint64_t maxOutputBytes = fd::kDefaultMaxOutputBytes;  // --max-output-bytes
   fd::CheckSpec spec;
   fd::RenderSettings render;            // off unless --frames (or --plots)
   std::string error;                    // the first bad value, reported after parsing
   bool help = false;
 };
 
-struct Flag {
-  const char* name;
-  const char* value;  // nullptr: a switch
-  const char* help;
-  std::function<void(Options&, const std::string&)> apply;
-};
+using Flag = fd::CommandFlag<Options>;
 
-void fail(Options& o, const std::string& message) {
-  if (o.error.empty()) o.error = message;
+void fail(Options& o, const std::optional<std::string>& message) {
+  if (message && o.error.empty()) o.error = *message;
 }
 
 // A finite number >= lo (> lo when `open`); records an error naming the flag otherwise.
@@ -109,11 +86,10 @@ const std::vector<Flag>& flags() {
         {"--frames", nullptr, "also render frames, plots and video into DIR as formation_demo does (needs --out)",
          [](Options& o, const std::string&) { o.render.enabled = true; }},
         {"--threads", "N", "threads that advance the followers, 0 to 256 (0: one per core); results do not change",
-         [](Options& o, const std::string& v) {
-           const bool digits = !v.empty() && v.size() <= 3 && std::all_of(v.begin(), v.end(), [](char c) { return c >= '0' && c <= '9'; });
-           if (!digits || std::stoi(v) > 256) return fail(o, "--threads: must be a whole number from 0 to 256, got '" + v + "'");
-           o.threads = std::stoi(v);
-         }},
+         [](Options& o, const std::string& v) { fail(o, fd::parseThreads(v, o.threads)); }},
+        {"--max-output-bytes", "BYTES", "refuse a run estimated to write more than BYTES (suffix k, M, G, T: powers of "
+                                        "1000; default 10G); the free space is checked as well (exit 2)",
+         [](Options& o, const std::string& v) { fail(o, fd::parseMaxOutputBytes(v, o.maxOutputBytes)); }},
         {"--debug-limits-scale", "F",
          "TESTING AID: enforce every follower's limits shrunk by F (0 < F <= 1) about their middle, so that a valid "
          "scene breaches them (exit 4)",
@@ -135,16 +111,14 @@ const std::vector<Flag>& flags() {
 std::string usage() {
   std::string s = std::string("usage: ") + kProgram +
                   " SCENARIO.json [--no-contacts] [--formation-by S] [--max-static-error M] [--max-switch-error M]\n"
-                  "       [--golden FILE | --write-golden FILE] [--out DIR [--frames]] [--threads N] [--debug-limits-scale F]\n\n"
+                  "       [--golden FILE | --write-golden FILE] [--out DIR [--frames]] [--threads N] [--max-output-bytes BYTES]\n"
+                  "       [--debug-limits-scale F]\n\n"
                   "Runs SCENARIO.json headless in a Bullet world, exactly as formation_demo runs it (the same\n"
                   "telemetry bytes), and checks what the options state. A follower control outside its vehicle's\n"
                   "limits always fails; contacts are reported, and fail with --no-contacts. Each failure is one line\n"
-                  "'FAIL <check>: <vehicle> at t = <s> s: <value and bound>'.\n\noptions:\n";
-  for (const Flag& f : flags()) {
-    std::string left = std::string("  ") + f.name + (f.value ? std::string(" ") + f.value : "");
-    left.resize(std::max<std::size_t>(left.size() + 2, 24), ' ');
-    s += left + f.help + "\n";
-  }
+                  "'FAIL <check>: <vehicle> at t = <s> s: <value and bound>'. One run at a time uses an output\n"
+                  "folder; its files appear there only once the run has ended or was interrupted.\n\noptions:\n";
+  s += fd::flagHelp(flags(), 24);
   s += "\nexit codes (with several failures, the first of 4, 3, 5, 6, 7 that applies):\n"
        "  0 every check holds          1 runtime failure            2 bad argument, scenario or golden file\n"
        "  3 vehicle contact            4 limit breach               5 formation time missed\n"
@@ -152,43 +126,9 @@ std::string usage() {
   return s;
 }
 
-std::string validFlags() {
-  std::string s;
-  for (const Flag& f : flags()) s += (s.empty() ? "" : ", ") + std::string(f.name);
-  return s;
-}
-
 std::optional<std::string> parseArgs(int argc, char** argv, Options& o) {
   o.render.enabled = false;
-  bool positionalOnly = false;
-  for (int k = 1; k < argc; ++k) {
-    const std::string arg = argv[k];
-    if (positionalOnly || arg.empty() || arg[0] != '-' || arg == "-") {
-      if (o.scenario) return "more than one scenario given ('" + o.scenario->string() + "' and '" + arg + "')";
-      o.scenario = fs::path(arg);
-      continue;
-    }
-    if (arg == "--") {
-      positionalOnly = true;
-      continue;
-    }
-    const std::size_t eq = arg.find('=');
-    const std::string name = arg.substr(0, eq);
-    const Flag* flag = nullptr;
-    for (const Flag& f : flags())
-      if (name == f.name) flag = &f;
-    if (!flag) return "unknown option '" + name + "' (valid options: " + validFlags() + ")";
-    std::string value;
-    if (flag->value) {
-      if (eq != std::string::npos) value = arg.substr(eq + 1);
-      else if (k + 1 < argc) value = argv[++k];
-      else return "option " + name + " needs a value " + flag->value;
-      if (value.empty()) return "option " + name + " needs a non-empty value " + flag->value;
-    } else if (eq != std::string::npos) {
-      return "option " + name + " takes no value";
-    }
-    flag->apply(o, value);
-  }
+  if (auto error = fd::parseCommandLine(argc, argv, flags(), o, o.scenario)) return error;
   if (!o.error.empty()) return o.error;
   if (o.help) return std::nullopt;
   if (!o.scenario) return std::string("no scenario given (formation_check SCENARIO.json [options])");
@@ -200,19 +140,6 @@ std::optional<std::string> parseArgs(int argc, char** argv, Options& o) {
 }
 
 // ----------------------------------------------------------------------------- helpers
-
-fs::path assetsDir() {
-  const char* env = std::getenv("FORMATIONS_ASSETS_DIR");
-  return fs::path(env && *env ? env : FORMATIONS_ASSETS_DIR);
-}
-
-void installSignalHandlers() {
-  struct sigaction sa {};
-  sa.sa_handler = onSignal;
-  sigemptyset(&sa.sa_mask);
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
-}
 
 std::string number(double v) {
   char buf[40];
@@ -260,13 +187,10 @@ std::string largest(const fd::RunObserver& run, bool statics) {
 // ----------------------------------------------------------------------------- the run
 
 int run(const Options& options) {
-  Scenario sc;
-  try {
-    sc = formations::scenario::loadScenario(*options.scenario);
-  } catch (const ScenarioError& e) {
-    std::fprintf(stderr, "%s: %s\n", kProgram, e.what());
-    return fd::kExitBadInput;
-  }
+  int loadCode = fd::kExitBadInput;
+  std::optional<Scenario> loaded = fd::loadScenarioForRun(kProgram, *options.scenario, loadCode);
+  if (!loaded) return loadCode;
+  Scenario& sc = *loaded;
   if (options.threads) sc.team.threads = *options.threads;
   std::optional<fd::TelemetryDigest> golden;
   if (options.golden) {
@@ -278,111 +202,86 @@ int run(const Options& options) {
     }
   }
 
+  // Within the output budget, one run per folder, everything staged in DIR/partial until the
+  // run has ended (demo/scenario_run.h): a failed or concurrent check leaves DIR as it was.
   ScratchDir scratch;
   const fs::path out = options.out ? *options.out : scratch.path();
-  std::error_code ec;
-  if (out.empty() || (fs::create_directories(out, ec), ec) || !fs::is_directory(out)) {
-    std::fprintf(stderr, "%s: cannot create output folder %s: %s\n", kProgram, out.string().c_str(),
-                 ec ? ec.message().c_str() : "exists and is not a folder");
+  if (out.empty()) {
+    std::fprintf(stderr, "%s: cannot create a temporary output folder in %s\n", kProgram,
+                 fs::temp_directory_path().string().c_str());
     return fd::kExitBadInput;
   }
-  const fs::path csvPath = out / "telemetry.csv", summaryPath = out / "summary.json";
-  std::optional<formations::scenario::TelemetryWriter> telemetry;
+  std::optional<fd::RunOutput> output;
   try {
-    telemetry.emplace(csvPath);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "%s: output folder %s is not writable: %s\n", kProgram, out.string().c_str(), e.what());
+    output.emplace(out, *options.scenario, sc, fd::TelemetrySettings{}, options.render, options.maxOutputBytes);
+  } catch (const fd::RunOutputError& e) {
+    std::fprintf(stderr, "%s: %s\n", kProgram, e.what());
     return fd::kExitBadInput;
   }
+  fd::Telemetry& telemetry = output->telemetry();
 
   // The world exactly as formation_demo builds it, so that the telemetry is the same bytes.
   const std::int64_t steps = sc.steps();
   formations::scenario::SummaryBuilder summary;
-  btDefaultCollisionConfiguration collisionConfig;
-  btCollisionDispatcher dispatcher(&collisionConfig);
-  btDbvtBroadphase broadphase;
-  broadphase.setVelocityPrediction(0.5);
-  btSequentialImpulseConstraintSolver solver;
-  btDiscreteDynamicsWorld world(&dispatcher, &broadphase, &solver, &collisionConfig);
-  world.setGravity(btVector3(0.0, 0.0, -9.81));
-  formations::bullet::ActionOptions actionOptions;
-  actionOptions.virtualLeader = sc.virtualLeader;
-  actionOptions.onMisuse = [](formations::bullet::Misuse kind, formations::bullet::VehicleId vehicle) {
-    std::fprintf(stderr, "%s: misuse: %s (vehicle %d)\n", kProgram, formations::bullet::toString(kind), vehicle);
-  };
-  formations::bullet::FormationAction action(world, std::make_unique<formations::Team>(sc.team), actionOptions);
-  const formations::Team& team = action.team();
-  std::optional<formations::bullet::BulletPlanChecker> checker;
-  if (sc.collisionChecking) {
-    checker.emplace(team);
-    action.team().setPlanChecker(&*checker);
-  }
+  fd::RunWorld world(sc, kProgram);
+  formations::bullet::FormationAction& action = world.action();
+  const formations::Team& team = world.team();
   std::fprintf(stderr, "%s: %s: %zu followers, %lld steps of %.9g s\n", kProgram, sc.name.c_str(), team.followers().size(),
                static_cast<long long>(steps), sc.dt);
 
   fd::RunObserver observer(team, options.spec);
-  world.addAction(&action);
-  std::size_t nextDisturbance = 0;
   std::int64_t done = 0;
+  bool interrupted = false;
+  fd::TelemetryDigest digest;
   const auto start = std::chrono::steady_clock::now();
   std::optional<fd::RenderOutput> render;
   try {
-    render.emplace(options.render, out, sc, action, assetsDir());
-    telemetry->write(team);
+    render.emplace(options.render, output->staging(), sc, action, fd::assetsDir(), [] { return fd::receivedSignal() != 0; });
+    if (fd::receivedSignal()) return fd::interruptedBeforeRun(kProgram, "the fixed camera's pre-pass");
+    telemetry.write(team);
     summary.observe(team);
     observer.observe(team, {}, team.time());
     render->observe();
     action.team().clearEvents();
-    for (; done < steps && !gSignal; ++done) {
-      while (nextDisturbance < sc.disturbances.size() &&
-             sc.disturbances[nextDisturbance].t <= team.time() + 0.5 * sc.dt) {
-        const auto& dist = sc.disturbances[nextDisturbance++];
-        action.team().disturb(dist.follower, dist.dx, dist.dy, dist.dtheta);
-      }
+    for (; done < steps && !fd::receivedSignal(); ++done) {
       // Bullet's collision pass of this substep sees the poses written by the previous one.
       const double posesAt = team.time();
-      world.stepSimulation(sc.dt, 1, sc.dt);
-      if (team.stepCount() != done + 1) {
-        std::fprintf(stderr, "%s: internal error: Bullet ran %lld team steps after %lld calls\n", kProgram,
-                     static_cast<long long>(team.stepCount()), static_cast<long long>(done + 1));
-        return fd::kExitRuntime;
-      }
-      telemetry->write(team);
+      world.step();
+      telemetry.write(team);
       summary.observe(team);
       observer.observe(team, action.contacts(), posesAt);
       render->observe();
       action.team().clearEvents();
     }
+    if (done == 0 && fd::receivedSignal()) return fd::interruptedBeforeRun(kProgram, "the first step");
     // One more collision pass, over the final poses, which no step's pass saw.
     action.detectContactsNow();
     observer.observeContacts(action.contacts(), team.time());
-    world.removeAction(&action);
-    telemetry->finish(team);
+    world.stop();
+    telemetry.finish(team);
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    summary.write(summaryPath, team, sc.name, action.contactSteps(), action.contactPairsTotal(), wall, gSignal != 0);
-    render->finish(gSignal != 0);
+    render->finish(fd::receivedSignal() != 0);
+    // The digest of the staged file, and the golden written from it, before the commit: a check
+    // that cannot do either commits nothing.
+    if (!fd::receivedSignal()) {
+      digest = fd::digestTelemetry(output->staging() / "telemetry.csv", sc.name, steps);
+      if (options.writeGolden) {
+        // File names only: the golden is committed, the folders are the writer's.
+        const std::string regenerate = std::string(kProgram) + " " + options.scenario->filename().string() +
+                                       " --write-golden " + options.writeGolden->filename().string();
+        fd::writeGolden(*options.writeGolden, digest, regenerate);
+      }
+    }
+    interrupted = output->commit(kProgram, summary, action, sc.name, wall, *render);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "%s: %s\n", kProgram, e.what());
+    output->discard(kProgram);
     return fd::kExitRuntime;
   }
-  if (gSignal) {
+  if (interrupted) {
     std::fprintf(stderr, "%s: interrupted after %lld of %lld steps: nothing checked\n", kProgram,
                  static_cast<long long>(done), static_cast<long long>(steps));
-    return 128 + gSignal;
-  }
-
-  fd::TelemetryDigest digest;
-  try {
-    digest = fd::digestTelemetry(csvPath, sc.name, steps);
-    if (options.writeGolden) {
-      // File names only: the golden is committed, the folders are the writer's.
-      const std::string regenerate = std::string(kProgram) + " " + options.scenario->filename().string() +
-                                     " --write-golden " + options.writeGolden->filename().string();
-      fd::writeGolden(*options.writeGolden, digest, regenerate);
-    }
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "%s: %s\n", kProgram, e.what());
-    return fd::kExitRuntime;
+    return 128 + fd::receivedSignal();
   }
 
   std::vector<fd::Failure> failures = observer.failures(options.spec);
@@ -402,7 +301,7 @@ int run(const Options& options) {
               largest(observer, true).c_str(), largest(observer, false).c_str(), fd::hex64(digest.file).c_str());
   if (options.writeGolden) std::printf("%s: wrote golden %s\n", kProgram, options.writeGolden->string().c_str());
   if (options.out) std::printf("%s: telemetry and summary in %s\n", kProgram, out.string().c_str());
-  render->printOutputs();
+  render->printOutputs(out);
 
   const fd::ExitCode code = fd::exitCodeOf(failures);
   if (code == fd::kExitPass) {
@@ -432,7 +331,7 @@ int run(const Options& options) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  installSignalHandlers();
+  fd::installSignalHandlers();
   Options options;
   if (const auto error = parseArgs(argc, argv, options)) {
     std::fprintf(stderr, "%s: %s\n%s: try '%s --help'\n", kProgram, error->c_str(), kProgram, kProgram);

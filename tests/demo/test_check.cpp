@@ -5,6 +5,10 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
 #include <array>
 #include <cmath>
 #include <set>
@@ -15,7 +19,7 @@ namespace {
 using namespace formations::testing;
 using Json = nlohmann::json;
 
-constexpr int kPass = 0, kBadInput = 2, kContact = 3, kLimit = 4, kLate = 5, kErrorBound = 6;
+constexpr int kPass = 0, kRuntime = 1, kBadInput = 2, kContact = 3, kLimit = 4, kLate = 5, kErrorBound = 6;
 constexpr double kDt = 1.0 / 60.0;
 
 ProgramResult check(const TempDir& dir, const fs::path& scenario, std::vector<std::string> args) {
@@ -218,6 +222,83 @@ TEST(Check, SeveralFailuresAllPrintedAndTheExitCodeFollowsTheDocumentedOrder) {
   r = check(dir, s, {"--formation-by", "0", "--max-static-error", "1e-12"});
   EXPECT_EQ(r.exitCode, kLate) << r.out;
   EXPECT_FALSE(failLines(r.out, "static error").empty());
+}
+
+// An earlier check's complete files in dir/run, as it left them.
+struct EarlierRun {
+  std::string telemetry, summary;
+};
+EarlierRun earlierCheck(const TempDir& dir) {
+  const ProgramResult r = check(dir, scene("straight_line.json"), {});
+  EXPECT_EQ(r.exitCode, kPass) << r.out << r.err;
+  return {readFile(dir.path() / "run" / "telemetry.csv"), readFile(dir.path() / "run" / "summary.json")};
+}
+
+void expectUntouched(const TempDir& dir, const EarlierRun& e) {
+  EXPECT_TRUE(readFile(dir.path() / "run" / "telemetry.csv") == e.telemetry) << "telemetry.csv replaced";
+  EXPECT_TRUE(readFile(dir.path() / "run" / "summary.json") == e.summary) << "summary.json replaced";
+  EXPECT_FALSE(fs::exists(dir.path() / "run" / "partial")) << "no staging left behind";
+}
+
+TEST(Check, ABusyOutputFolderExitsTwoAndTouchesNothing) {
+  TempDir dir;
+  const EarlierRun e = earlierCheck(dir);
+  ASSERT_FALSE(e.telemetry.empty());
+  // Another run's hold on the folder, as formation_demo and formation_check take it.
+  const int fd = ::open((dir.path() / "run" / ".lock").c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  ASSERT_GE(fd, 0);
+  ASSERT_EQ(::flock(fd, LOCK_EX | LOCK_NB), 0);
+  ASSERT_EQ(::ftruncate(fd, 0), 0);
+  ASSERT_EQ(::pwrite(fd, "4242\n", 5, 0), 5);
+  Json j = Json::parse(readFile(scene("straight_line.json")));
+  j["name"] = "second";
+  writeFile(dir.path() / "second.json", j.dump());
+  const ProgramResult r = check(dir, dir.path() / "second.json", {"--write-golden", "second.golden"});
+  ::close(fd);
+  EXPECT_EQ(r.exitCode, kBadInput) << r.out << r.err;
+  EXPECT_NE(r.err.find("output folder run is in use by another run (pid 4242)"), std::string::npos) << r.err;
+  EXPECT_EQ(r.out.find("PASS"), std::string::npos) << r.out;
+  expectUntouched(dir, e);
+  EXPECT_FALSE(fs::exists(dir.path() / "second.golden")) << "no golden from a run that did not happen";
+}
+
+TEST(Check, AFailedCheckLeavesTheEarlierRunsFilesAlone) {
+  TempDir dir;
+  const EarlierRun e = earlierCheck(dir);
+  Json j = Json::parse(readFile(scene("straight_line.json")));
+  j["name"] = "second";
+  j["duration"] = 3.0;
+  writeFile(dir.path() / "second.json", j.dump());
+  // The golden file cannot be written (a folder is in its place): the run fails after its last step.
+  fs::create_directories(dir.path() / "in_the_way.golden");
+  const ProgramResult r = check(dir, dir.path() / "second.json", {"--write-golden", "in_the_way.golden"});
+  EXPECT_EQ(r.exitCode, kRuntime) << r.out << r.err;
+  EXPECT_NE(r.err.find("in_the_way.golden"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("this run's outputs were discarded; run keeps what it held before"), std::string::npos) << r.err;
+  expectUntouched(dir, e);
+
+  // A full disk while rendering: a 40 kB file size limit that the first large frame exceeds.
+  const std::string command = "cd '" + dir.path().string() + "' && ulimit -f 80 && trap '' XFSZ && exec '" +
+                              std::string(FORMATIONS_CHECK_EXE) +
+                              "' second.json --out run --frames --frames-only --width 2560 --height 1440 > c.stdout 2> c.stderr";
+  const int status = std::system(command.c_str());
+  ASSERT_TRUE(WIFEXITED(status));
+  const std::string err = readFile(dir.path() / "c.stderr");
+  EXPECT_EQ(WEXITSTATUS(status), kRuntime) << err;
+  expectUntouched(dir, e);
+  EXPECT_FALSE(fs::exists(dir.path() / "run" / "frames")) << "no frame of the failed run";
+}
+
+TEST(Check, ARunOverTheOutputBudgetExitsTwoAndTouchesNothing) {
+  TempDir dir;
+  const EarlierRun e = earlierCheck(dir);
+  // straight_line: 1 + followers vehicles' rows for every step, about 170 bytes each.
+  const ProgramResult r = check(dir, scene("straight_line.json"), {"--max-output-bytes", "10k"});
+  EXPECT_EQ(r.exitCode, kBadInput) << r.out << r.err;
+  EXPECT_NE(r.err.find("--max-output-bytes"), std::string::npos) << r.err;
+  expectUntouched(dir, e);
+  EXPECT_EQ(runProgram(FORMATIONS_CHECK_EXE, {scene("straight_line.json").string(), "--max-output-bytes", "lots"}, dir.path()).exitCode,
+            kBadInput);
 }
 
 TEST(Check, BadInputExitsTwoNamingWhatWouldBeValid) {
