@@ -213,7 +213,11 @@ int run(const Options& options) {
   }
   std::optional<fd::RunOutput> output;
   try {
-    output.emplace(out, *options.scenario, sc, fd::TelemetrySettings{}, options.render, options.maxOutputBytes);
+    fd::BudgetAdvice advice;
+    advice.overLimit = "fewer frames (--fps, --every, or no --frames), a shorter scene or a larger --max-output-bytes BYTES allow it";
+    advice.overFreeSpace = options.out ? "choose another --out or write less (fewer frames, a shorter scene)"
+                                       : "set TMPDIR to a larger file system, or give --out DIR elsewhere";
+    output.emplace(out, *options.scenario, sc, fd::TelemetrySettings{}, options.render, options.maxOutputBytes, advice);
   } catch (const fd::RunOutputError& e) {
     std::fprintf(stderr, "%s: %s\n", kProgram, e.what());
     return fd::kExitBadInput;
@@ -333,10 +337,7 @@ int run(const Options& options) {
 int main(int argc, char** argv) {
   fd::installSignalHandlers();
   Options options;
-  if (const auto error = parseArgs(argc, argv, options)) {
-    std::fprintf(stderr, "%s: %s\n%s: try '%s --help'\n", kProgram, error->c_str(), kProgram, kProgram);
-    return fd::kExitBadInput;
-  }
+  if (const auto error = parseArgs(argc, argv, options)) return fd::usageError(kProgram, *error);
   if (options.help) {
     std::fputs(usage().c_str(), stdout);
     return fd::kExitPass;

@@ -325,14 +325,8 @@ int main(int argc, char** argv) {
   // From the start, so that a Ctrl-C while loading still ends in complete files.
   fd::installSignalHandlers();
   Options options;
-  if (const auto error = parseArgs(argc, argv, options)) {
-    std::fprintf(stderr, "%s: %s\n%s: try '%s --help'\n", kProgram, error->c_str(), kProgram, kProgram);
-    return kExitUsage;
-  }
-  if (const auto error = fd::validate(options.telemetry)) {
-    std::fprintf(stderr, "%s: %s\n%s: try '%s --help'\n", kProgram, error->c_str(), kProgram, kProgram);
-    return kExitUsage;
-  }
+  if (const auto error = parseArgs(argc, argv, options)) return fd::usageError(kProgram, *error);
+  if (const auto error = fd::validate(options.telemetry)) return fd::usageError(kProgram, *error);
   if (options.help) {
     std::fputs(usage().c_str(), stdout);
     return kExitOk;

@@ -51,7 +51,8 @@ std::string formatBytes(double bytes) {
   return text;
 }
 
-std::optional<std::string> checkBudget(const OutputEstimate& estimate, std::uint64_t limit, const std::filesystem::path& folder) {
+std::optional<std::string> checkBudget(const OutputEstimate& estimate, std::uint64_t limit, const std::filesystem::path& folder,
+                                       const BudgetAdvice& advice) {
   const double total = estimate.total();
   auto detail = [&] {
     std::string s = formatBytes(estimate.telemetryBytes) + " of telemetry (" + std::to_string(estimate.telemetryRows) + " rows)";
@@ -61,9 +62,7 @@ std::optional<std::string> checkBudget(const OutputEstimate& estimate, std::uint
   };
   if (total > static_cast<double>(limit))
     return "the run would write about " + formatBytes(total) + ": " + detail() + ", over --max-output-bytes " +
-           formatBytes(static_cast<double>(limit)) +
-           "; fewer telemetry rows (--telemetry-every N, --telemetry-vehicles LIST), fewer frames (--fps, --every, "
-           "--no-render) or a larger --max-output-bytes BYTES allow it";
+           formatBytes(static_cast<double>(limit)) + "; " + advice.overLimit;
   // The folder may not exist yet: ask its nearest existing parent's file system.
   std::error_code ec;
   std::filesystem::path at = std::filesystem::absolute(folder.empty() ? std::filesystem::path(".") : folder, ec);
@@ -74,7 +73,7 @@ std::optional<std::string> checkBudget(const OutputEstimate& estimate, std::uint
     const double free = static_cast<double>(fs.f_bavail) * static_cast<double>(fs.f_frsize);
     if (total > free)
       return "the run would write about " + formatBytes(total) + " (" + detail() + ") but the file system of " +
-             folder.string() + " has " + formatBytes(free) + " free; choose another --out or write less (--telemetry-every N, --no-render)";
+             folder.string() + " has " + formatBytes(free) + " free; " + advice.overFreeSpace;
   }
   return std::nullopt;
 }

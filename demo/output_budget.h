@@ -38,9 +38,19 @@ std::optional<std::uint64_t> parseByteCount(const std::string& text);
 /// "12.3 GB" (powers of 1000, three significant digits).
 std::string formatBytes(double bytes);
 
+/// How a tool's user writes less, in the budget's messages: formation_demo's flags by default.
+struct BudgetAdvice {
+  /// What lets a run over the limit go ahead.
+  std::string overLimit = "fewer telemetry rows (--telemetry-every N, --telemetry-vehicles LIST), fewer frames (--fps, "
+                          "--every, --no-render) or a larger --max-output-bytes BYTES allow it";
+  /// What a run over the free space can do.
+  std::string overFreeSpace = "choose another --out or write less (--telemetry-every N, --no-render)";
+};
+
 /// A message naming the estimate and what lifts the limit when `estimate` is over `limit`, or
 /// over the free space of the file system that holds `folder` (its nearest existing parent);
 /// std::nullopt when the run fits.
-std::optional<std::string> checkBudget(const OutputEstimate& estimate, std::uint64_t limit, const std::filesystem::path& folder);
+std::optional<std::string> checkBudget(const OutputEstimate& estimate, std::uint64_t limit, const std::filesystem::path& folder,
+                                       const BudgetAdvice& advice = {});
 
 }  // namespace formations::demo

@@ -1,7 +1,5 @@
 #include "scenario_run.h"
 
-#include "output_budget.h"
-
 #include <signal.h>
 
 #include <algorithm>
@@ -29,7 +27,8 @@ bool isWholeNumber(const std::string& v, std::size_t maxDigits) {
 
 // Throws RunOutputError unless the run fits the budget; the folder is not touched.
 const fs::path& checkedAgainstBudget(const fs::path& out, const fs::path& scenarioFile, const scenario::Scenario& sc,
-                                     const TelemetrySettings& t, const RenderSettings& r, std::uint64_t maxBytes) {
+                                     const TelemetrySettings& t, const RenderSettings& r, std::uint64_t maxBytes,
+                                     const BudgetAdvice& advice) {
   const auto vehicles = static_cast<std::int64_t>(t.vehicles.all ? 1 + sc.team.followers.size()
                                                                  : (t.vehicles.leader ? 1 : 0) + t.vehicles.followers.size());
   std::int64_t frames = 0;
@@ -37,13 +36,18 @@ const fs::path& checkedAgainstBudget(const fs::path& out, const fs::path& scenar
     frames = std::max<std::int64_t>(1, r.every > 0 ? (sc.steps() + r.every - 1) / r.every
                                                    : static_cast<std::int64_t>(std::ceil(static_cast<double>(sc.steps()) * sc.dt * r.fps - 1e-6)));
   const OutputEstimate estimate = estimateOutput(sc.steps(), vehicles, t.every, frames, r.width, r.height);
-  if (const auto error = checkBudget(estimate, maxBytes, out)) throw RunOutputError(scenarioFile.string() + ": " + *error);
+  if (const auto error = checkBudget(estimate, maxBytes, out, advice)) throw RunOutputError(scenarioFile.string() + ": " + *error);
   return out;
 }
 
 }  // namespace
 
 // ----------------------------------------------------------------------------- command line
+
+int usageError(const char* program, const std::string& message) {
+  std::fprintf(stderr, "%s: %s\n%s: try '%s --help'\n", program, message.c_str(), program, program);
+  return kRunExitBadInput;
+}
 
 std::optional<std::string> parseThreads(const std::string& value, std::optional<int>& threads) {
   if (!isWholeNumber(value, 3) || std::stoi(value) > 256)
@@ -170,8 +174,9 @@ void RunWorld::step() {
 // ----------------------------------------------------------------------------- the output
 
 RunOutput::RunOutput(const fs::path& out, const fs::path& scenarioFile, const scenario::Scenario& sc,
-                     const TelemetrySettings& telemetry, const RenderSettings& render, std::uint64_t maxBytes)
-    : folder_(checkedAgainstBudget(out, scenarioFile, sc, telemetry, render, maxBytes)) {
+                     const TelemetrySettings& telemetry, const RenderSettings& render, std::uint64_t maxBytes,
+                     const BudgetAdvice& advice)
+    : folder_(checkedAgainstBudget(out, scenarioFile, sc, telemetry, render, maxBytes, advice)) {
   try {
     telemetry_.emplace(folder_.staging() / "telemetry.csv", telemetry, sc.steps());
   } catch (const std::exception& e) {

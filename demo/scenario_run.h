@@ -9,6 +9,7 @@
 #include <formations/scenario/scenario.h>
 #include <formations/scenario/telemetry.h>
 
+#include "output_budget.h"
 #include "render_output.h"
 #include "run_folder.h"
 #include "telemetry_output.h"
@@ -108,6 +109,9 @@ std::optional<std::string> parseCommandLine(int argc, char** argv, const std::ve
   return std::nullopt;
 }
 
+/// Prints "PROGRAM: MESSAGE" and "PROGRAM: try 'PROGRAM --help'" on stderr and returns 2.
+int usageError(const char* program, const std::string& message);
+
 /// Parses --threads: a whole number from 0 to 256 into `threads`, or the message naming the flag.
 std::optional<std::string> parseThreads(const std::string& value, std::optional<int>& threads);
 
@@ -204,9 +208,11 @@ class RunOutput {
  public:
   /// Refuses (RunOutputError, touching nothing) a run of `sc` estimated to write more than
   /// `maxBytes` or than the free space, or whose folder `out` is busy or unusable; then opens
-  /// the telemetry. `scenarioFile` names the scenario in the budget's message.
+  /// the telemetry. `scenarioFile` names the scenario in the budget's message, `advice` how the
+  /// tool's user writes less.
   RunOutput(const std::filesystem::path& out, const std::filesystem::path& scenarioFile, const scenario::Scenario& sc,
-            const TelemetrySettings& telemetry, const RenderSettings& render, std::uint64_t maxBytes);
+            const TelemetrySettings& telemetry, const RenderSettings& render, std::uint64_t maxBytes,
+            const BudgetAdvice& advice = {});
 
   /// The folder the user sees.
   const std::filesystem::path& out() const noexcept { return folder_.out(); }

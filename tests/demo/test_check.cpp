@@ -295,7 +295,8 @@ TEST(Check, ARunOverTheOutputBudgetExitsTwoAndTouchesNothing) {
   // straight_line: 1 + followers vehicles' rows for every step, about 170 bytes each.
   const ProgramResult r = check(dir, scene("straight_line.json"), {"--max-output-bytes", "10k"});
   EXPECT_EQ(r.exitCode, kBadInput) << r.out << r.err;
-  EXPECT_NE(r.err.find("--max-output-bytes"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("over --max-output-bytes 10 kB; fewer frames (--fps, --every, or no --frames)"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("--telemetry-every"), std::string::npos) << "a flag formation_check does not have: " << r.err;
   expectUntouched(dir, e);
   EXPECT_EQ(runProgram(FORMATIONS_CHECK_EXE, {scene("straight_line.json").string(), "--max-output-bytes", "lots"}, dir.path()).exitCode,
             kBadInput);
