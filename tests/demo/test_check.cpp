@@ -289,6 +289,32 @@ TEST(Check, AFailedCheckLeavesTheEarlierRunsFilesAlone) {
   EXPECT_FALSE(fs::exists(dir.path() / "run" / "frames")) << "no frame of the failed run";
 }
 
+TEST(Check, AnInterruptedCheckCommitsItsFilesAndExits130) {
+  TempDir dir;
+  earlierCheck(dir);  // replaced: an interrupted run's files are whole
+  Json j = Json::parse(readFile(scene("straight_line.json")));
+  j["name"] = "long";
+  j["duration"] = 36000.0;
+  writeFile(dir.path() / "long.json", j.dump());
+  const std::string command = "cd '" + dir.path().string() + "' && exec timeout --preserve-status -s INT 0.5 '" +
+                              std::string(FORMATIONS_CHECK_EXE) + "' long.json --out run > c.stdout 2> c.stderr";
+  const int status = std::system(command.c_str());
+  ASSERT_TRUE(WIFEXITED(status));
+  const std::string err = readFile(dir.path() / "c.stderr");
+  ASSERT_EQ(WEXITSTATUS(status), 130) << err;
+  EXPECT_NE(err.find("nothing checked"), std::string::npos) << err;
+  // The interrupted run's own files, agreeing with each other and with the exit code.
+  const Json summary = Json::parse(readFile(dir.path() / "run" / "summary.json"));
+  EXPECT_EQ(summary["scenario"], "long");
+  EXPECT_EQ(summary["interrupted"], true);
+  const std::vector<Row> rows = telemetry(dir);
+  ASSERT_FALSE(rows.empty());
+  EXPECT_GT(rows.back().step, 0);
+  EXPECT_EQ(rows.back().step, summary["steps"].get<std::int64_t>());
+  EXPECT_LT(rows.back().step, 2160000);
+  EXPECT_FALSE(fs::exists(dir.path() / "run" / "partial"));
+}
+
 TEST(Check, ARunOverTheOutputBudgetExitsTwoAndTouchesNothing) {
   TempDir dir;
   const EarlierRun e = earlierCheck(dir);
