@@ -1,5 +1,7 @@
 # formation_demo: runs a scenario file in a Bullet world, writes telemetry.csv and summary.json.
-add_executable(formations_demo formation_demo.cpp output_budget.cpp run_folder.cpp telemetry_output.cpp)
+# scenario_run.cpp is what both tools share: the command line, signals, loading, the world and the
+# output folder (lock, staging, budget).
+add_executable(formations_demo formation_demo.cpp scenario_run.cpp output_budget.cpp run_folder.cpp telemetry_output.cpp)
 set_target_properties(formations_demo PROPERTIES
   OUTPUT_NAME formation_demo
   RUNTIME_OUTPUT_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
@@ -15,7 +17,8 @@ target_link_libraries(formations_demo PRIVATE Formations::render)
 # line states (contacts, limits, formation time, error bounds, golden telemetry); installed and
 # exported as Formations::formation_check for formations_add_scenario_test
 # (cmake/FormationsScenarioTest.cmake).
-add_executable(formations_check formation_check.cpp scenario_check.cpp golden.cpp render_output.cpp)
+add_executable(formations_check formation_check.cpp scenario_check.cpp golden.cpp render_output.cpp
+               scenario_run.cpp output_budget.cpp run_folder.cpp telemetry_output.cpp)
 add_executable(Formations::formation_check ALIAS formations_check)
 set_target_properties(formations_check PROPERTIES
   OUTPUT_NAME formation_check EXPORT_NAME formation_check

@@ -5,6 +5,10 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
 #include <array>
 #include <cmath>
 #include <set>
@@ -15,7 +19,7 @@ namespace {
 using namespace formations::testing;
 using Json = nlohmann::json;
 
-constexpr int kPass = 0, kBadInput = 2, kContact = 3, kLimit = 4, kLate = 5, kErrorBound = 6;
+constexpr int kPass = 0, kRuntime = 1, kBadInput = 2, kContact = 3, kLimit = 4, kLate = 5, kErrorBound = 6;
 constexpr double kDt = 1.0 / 60.0;
 
 ProgramResult check(const TempDir& dir, const fs::path& scenario, std::vector<std::string> args) {
@@ -218,6 +222,110 @@ TEST(Check, SeveralFailuresAllPrintedAndTheExitCodeFollowsTheDocumentedOrder) {
   r = check(dir, s, {"--formation-by", "0", "--max-static-error", "1e-12"});
   EXPECT_EQ(r.exitCode, kLate) << r.out;
   EXPECT_FALSE(failLines(r.out, "static error").empty());
+}
+
+// An earlier check's complete files in dir/run, as it left them.
+struct EarlierRun {
+  std::string telemetry, summary;
+};
+EarlierRun earlierCheck(const TempDir& dir) {
+  const ProgramResult r = check(dir, scene("straight_line.json"), {});
+  EXPECT_EQ(r.exitCode, kPass) << r.out << r.err;
+  return {readFile(dir.path() / "run" / "telemetry.csv"), readFile(dir.path() / "run" / "summary.json")};
+}
+
+void expectUntouched(const TempDir& dir, const EarlierRun& e) {
+  EXPECT_TRUE(readFile(dir.path() / "run" / "telemetry.csv") == e.telemetry) << "telemetry.csv replaced";
+  EXPECT_TRUE(readFile(dir.path() / "run" / "summary.json") == e.summary) << "summary.json replaced";
+  EXPECT_FALSE(fs::exists(dir.path() / "run" / "partial")) << "no staging left behind";
+}
+
+TEST(Check, ABusyOutputFolderExitsTwoAndTouchesNothing) {
+  TempDir dir;
+  const EarlierRun e = earlierCheck(dir);
+  ASSERT_FALSE(e.telemetry.empty());
+  // Another run's hold on the folder, as formation_demo and formation_check take it.
+  const int fd = ::open((dir.path() / "run" / ".lock").c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  ASSERT_GE(fd, 0);
+  ASSERT_EQ(::flock(fd, LOCK_EX | LOCK_NB), 0);
+  ASSERT_EQ(::ftruncate(fd, 0), 0);
+  ASSERT_EQ(::pwrite(fd, "4242\n", 5, 0), 5);
+  Json j = Json::parse(readFile(scene("straight_line.json")));
+  j["name"] = "second";
+  writeFile(dir.path() / "second.json", j.dump());
+  const ProgramResult r = check(dir, dir.path() / "second.json", {"--write-golden", "second.golden"});
+  ::close(fd);
+  EXPECT_EQ(r.exitCode, kBadInput) << r.out << r.err;
+  EXPECT_NE(r.err.find("output folder run is in use by another run (pid 4242)"), std::string::npos) << r.err;
+  EXPECT_EQ(r.out.find("PASS"), std::string::npos) << r.out;
+  expectUntouched(dir, e);
+  EXPECT_FALSE(fs::exists(dir.path() / "second.golden")) << "no golden from a run that did not happen";
+}
+
+TEST(Check, AFailedCheckLeavesTheEarlierRunsFilesAlone) {
+  TempDir dir;
+  const EarlierRun e = earlierCheck(dir);
+  Json j = Json::parse(readFile(scene("straight_line.json")));
+  j["name"] = "second";
+  j["duration"] = 3.0;
+  writeFile(dir.path() / "second.json", j.dump());
+  // The golden file cannot be written (a folder is in its place): the run fails after its last step.
+  fs::create_directories(dir.path() / "in_the_way.golden");
+  const ProgramResult r = check(dir, dir.path() / "second.json", {"--write-golden", "in_the_way.golden"});
+  EXPECT_EQ(r.exitCode, kRuntime) << r.out << r.err;
+  EXPECT_NE(r.err.find("in_the_way.golden"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("this run's outputs were discarded; run keeps what it held before"), std::string::npos) << r.err;
+  expectUntouched(dir, e);
+
+  // A full disk while rendering: a 40 kB file size limit that the first large frame exceeds.
+  const std::string command = "cd '" + dir.path().string() + "' && ulimit -f 80 && trap '' XFSZ && exec '" +
+                              std::string(FORMATIONS_CHECK_EXE) +
+                              "' second.json --out run --frames --frames-only --width 2560 --height 1440 > c.stdout 2> c.stderr";
+  const int status = std::system(command.c_str());
+  ASSERT_TRUE(WIFEXITED(status));
+  const std::string err = readFile(dir.path() / "c.stderr");
+  EXPECT_EQ(WEXITSTATUS(status), kRuntime) << err;
+  expectUntouched(dir, e);
+  EXPECT_FALSE(fs::exists(dir.path() / "run" / "frames")) << "no frame of the failed run";
+}
+
+TEST(Check, AnInterruptedCheckCommitsItsFilesAndExits130) {
+  TempDir dir;
+  earlierCheck(dir);  // replaced: an interrupted run's files are whole
+  Json j = Json::parse(readFile(scene("straight_line.json")));
+  j["name"] = "long";
+  j["duration"] = 36000.0;
+  writeFile(dir.path() / "long.json", j.dump());
+  const std::string command = "cd '" + dir.path().string() + "' && exec timeout --preserve-status -s INT 0.5 '" +
+                              std::string(FORMATIONS_CHECK_EXE) + "' long.json --out run > c.stdout 2> c.stderr";
+  const int status = std::system(command.c_str());
+  ASSERT_TRUE(WIFEXITED(status));
+  const std::string err = readFile(dir.path() / "c.stderr");
+  ASSERT_EQ(WEXITSTATUS(status), 130) << err;
+  EXPECT_NE(err.find("nothing checked"), std::string::npos) << err;
+  // The interrupted run's own files, agreeing with each other and with the exit code.
+  const Json summary = Json::parse(readFile(dir.path() / "run" / "summary.json"));
+  EXPECT_EQ(summary["scenario"], "long");
+  EXPECT_EQ(summary["interrupted"], true);
+  const std::vector<Row> rows = telemetry(dir);
+  ASSERT_FALSE(rows.empty());
+  EXPECT_GT(rows.back().step, 0);
+  EXPECT_EQ(rows.back().step, summary["steps"].get<std::int64_t>());
+  EXPECT_LT(rows.back().step, 2160000);
+  EXPECT_FALSE(fs::exists(dir.path() / "run" / "partial"));
+}
+
+TEST(Check, ARunOverTheOutputBudgetExitsTwoAndTouchesNothing) {
+  TempDir dir;
+  const EarlierRun e = earlierCheck(dir);
+  // straight_line: 1 + followers vehicles' rows for every step, about 170 bytes each.
+  const ProgramResult r = check(dir, scene("straight_line.json"), {"--max-output-bytes", "10k"});
+  EXPECT_EQ(r.exitCode, kBadInput) << r.out << r.err;
+  EXPECT_NE(r.err.find("over --max-output-bytes 10 kB; fewer frames (--fps, --every, or no --frames)"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("--telemetry-every"), std::string::npos) << "a flag formation_check does not have: " << r.err;
+  expectUntouched(dir, e);
+  EXPECT_EQ(runProgram(FORMATIONS_CHECK_EXE, {scene("straight_line.json").string(), "--max-output-bytes", "lots"}, dir.path()).exitCode,
+            kBadInput);
 }
 
 TEST(Check, BadInputExitsTwoNamingWhatWouldBeValid) {
