@@ -173,6 +173,18 @@ std::optional<std::string> parseArgs(int argc, char** argv, Options& o) {
 /// Testing aid (README, exit codes): FORMATIONS_DEBUG_FORCE_LIMIT_VIOLATION=STEP counts one
 /// follower limit violation once the run has taken STEP steps, so that tests can reach exit code
 /// 4 and its precedence without a defect. Unset: none. Sets `error` for a value that is no step.
+// The clearance bound and the pair of slots that binds it, for the start-up line.
+std::string clearanceText(const formations::Team& team) {
+  const formations::TeamClearance& c = team.clearance();
+  if (c.formation < 0) return "clearance: no two footprints meet within it";
+  const std::string f = "formations." + team.formations()[static_cast<std::size_t>(c.formation)].name;
+  const std::string a = c.a < 0 ? std::string("the leader") : f + "[" + std::to_string(c.a) + "]";
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "clearance |K| <= %.6g 1/m (%s and %s[%d] meet at K = %.6g 1/m)", c.K, a.c_str(), f.c_str(),
+                c.b, c.contactK);
+  return buf;
+}
+
 std::optional<std::int64_t> forcedLimitViolation(std::string& error) {
   const char* v = std::getenv("FORMATIONS_DEBUG_FORCE_LIMIT_VIOLATION");
   if (!v) return std::nullopt;
@@ -338,6 +350,8 @@ int run(const Options& options, std::optional<std::int64_t> forcedViolationStep)
   std::fprintf(stderr, "%s: %s: %zu followers, %lld steps of %.9g s; admissible leader |K| <= %.6g 1/m, u in [%.6g, %.6g] m/s\n",
                kProgram, sc.name.c_str(), team.followers().size(), static_cast<long long>(steps), sc.dt,
                team.admissible().curvatureBound(), speeds.lo, speeds.hi);
+  std::fprintf(stderr, "%s: curvature bounds: limits |K| <= %.6g 1/m; %s\n", kProgram, team.clearance().limitK,
+               clearanceText(team).c_str());
 
   world.addAction(&action);
   const auto start = Progress::Clock::now();

@@ -2,7 +2,7 @@
 # and the system's threads (Team's parallel follower updates).
 find_package(Threads REQUIRED)
 add_library(formations_core
-  src/arc.cpp src/leader_path.cpp src/admissible.cpp src/leader_controller.cpp
+  src/arc.cpp src/leader_path.cpp src/admissible.cpp src/clearance.cpp src/leader_controller.cpp
   src/switching.cpp src/hermite.cpp src/assignment.cpp src/team.cpp src/worker_pool.cpp)
 add_library(Formations::core ALIAS formations_core)
 set_target_properties(formations_core PROPERTIES EXPORT_NAME core OUTPUT_NAME formations_core)

@@ -394,7 +394,7 @@ ScheduleEntry Reader::scheduleEntry(const Json& j, const std::string& path, bool
 Scenario Reader::read(const Json& root) {
   keys(root, "", {"name", "dt", "duration", "vehicle_types", "leader", "formations", "followers", "schedule"},
        {"seed", "pieces_per_step", "history_margin", "disturbances", "collision_checking", "reacquire",
-        "assign_slots", "max_steps", "threads", "parallel_min_followers"});
+        "assign_slots", "max_steps", "threads", "parallel_min_followers", "allow_overlapping_slots"});
   Scenario sc;
   sc.file = file_;
   sc.name = string(root["name"], "name", "scenario name");
@@ -459,6 +459,7 @@ Scenario Reader::read(const Json& root) {
   const auto pose = tuple(leader["pose"], "leader.pose", 3, "[x, y, heading]", {"x, m", "y, m", "heading, rad"});
   team.leaderPose = {pose[0], pose[1], pose[2]};
   if (leader.contains("virtual")) sc.virtualLeader = boolean(leader["virtual"], "leader.virtual", "the leader has no body");
+  team.leaderBody = !sc.virtualLeader;  // no footprint for slots to keep clear of
   sc.makeController = controller(leader["controller"], "leader.controller");
   team.controller = sc.makeController();
 
@@ -498,6 +499,9 @@ Scenario Reader::read(const Json& root) {
   // acquisition: collision checking, error correction, disturbances
   if (root.contains("collision_checking"))
     sc.collisionChecking = boolean(root["collision_checking"], "collision_checking", "check acquisition curves for collisions");
+  if (root.contains("allow_overlapping_slots"))
+    team.allowOverlappingSlots = boolean(root["allow_overlapping_slots"], "allow_overlapping_slots",
+                                         "a testing aid: accept slots whose footprints overlap");
   if (root.contains("assign_slots"))
     team.assignSlots = boolean(root["assign_slots"], "assign_slots", "followers starting away from their slots trade slots");
   if (root.contains("reacquire")) {

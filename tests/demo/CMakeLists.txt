@@ -4,10 +4,14 @@ formations_add_test(formations_demo_tests SOURCES test_demo.cpp LIBS nlohmann_js
 formations_add_test(formations_acceptance_tests SOURCES test_acceptance.cpp LIBS nlohmann_json::nlohmann_json)
 # Every exit code and their precedence (FORMATIONS_DEBUG_FORCE_LIMIT_VIOLATION forces 4).
 formations_add_test(formations_demo_exit_tests SOURCES test_exit_codes.cpp LIBS nlohmann_json::nlohmann_json)
-foreach(test formations_demo_tests formations_acceptance_tests formations_demo_exit_tests)
+formations_add_test(formations_guarantee_tests SOURCES test_guarantees.cpp LIBS nlohmann_json::nlohmann_json)
+foreach(test formations_demo_tests formations_acceptance_tests formations_demo_exit_tests formations_guarantee_tests)
   target_compile_definitions(${test} PRIVATE FORMATIONS_DEMO_EXE="$<TARGET_FILE:formations_demo>")
   add_dependencies(${test} formations_demo)
 endforeach()
+target_compile_definitions(formations_guarantee_tests PRIVATE FORMATIONS_CHECK_EXE="$<TARGET_FILE:formations_check>"
+  FORMATIONS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(formations_guarantee_tests formations_check)
 # Frames, plots and video through the real binary; PNGs read back with stb_image.
 find_path(FORMATIONS_STB_IMAGE_DIR stb_image.h PATH_SUFFIXES stb REQUIRED DOC "libstb-dev (stb_image.h)")
 formations_add_test(formations_demo_render_tests SOURCES test_render_output.cpp LIBS nlohmann_json::nlohmann_json)
@@ -29,6 +33,8 @@ target_compile_definitions(formations_demo_threads_tests PRIVATE FORMATIONS_DEMO
 add_dependencies(formations_demo_threads_tests formations_demo)
 # The shipped scenes through formations_add_scenario_test (formation_check from the build tree).
 include("${CMAKE_CURRENT_SOURCE_DIR}/scenarios.cmake")
+# Scenes that once broke a guarantee (limits, contacts), kept as formation_check cases.
+include("${CMAKE_CURRENT_SOURCE_DIR}/scenes/scenes.cmake")
 # formation_check (demo/formation_check.cpp) and the formation time, through the real binaries;
 # the golden files' hash also as a unit.
 formations_add_test(formations_check_tests SOURCES test_check.cpp test_formation_time.cpp test_golden.cpp

@@ -329,6 +329,7 @@ TEST(Demo, VehicleContactExitsWith3) {
   Json j = Json::parse(smallScenario(2.0, 2));
   j["formations"]["vee"][0] = Json::array({-8, 1});  // two 4 m x 2 m cars 1 m apart sideways
   j["formations"]["vee"][1] = Json::array({-8, 0});
+  j["allow_overlapping_slots"] = true;  // the testing aid: such slots are refused otherwise
   writeFile(dir.path() / "crash.json", j.dump());
   const DemoResult r = runDemo({"crash.json", "--out", "run", "--no-render"}, dir.path());
   EXPECT_EQ(r.exitCode, 3) << r.err;
@@ -342,6 +343,7 @@ TEST(Demo, VirtualLeaderHasNoBody) {
   TempDir dir;
   Json j = Json::parse(smallScenario(1.0, 1));
   j["formations"]["vee"][0] = Json::array({0, 0});
+  j["allow_overlapping_slots"] = true;  // the testing aid: such slots are refused otherwise
   writeFile(dir.path() / "real.json", j.dump());
   j["leader"]["virtual"] = true;
   writeFile(dir.path() / "virtual.json", j.dump());

@@ -30,7 +30,10 @@ std::string scenario(double duration, bool contact) {
     "schedule": [{"at": 0, "formation": "vee"}]
   })");
   j["duration"] = duration;
-  if (contact) j["formations"]["vee"] = Json::parse("[[-8, 1], [-8, 0]]");
+  if (contact) {
+    j["formations"]["vee"] = Json::parse("[[-8, 1], [-8, 0]]");
+    j["allow_overlapping_slots"] = true;  // the testing aid: such slots are refused otherwise
+  }
   return j.dump();
 }
 

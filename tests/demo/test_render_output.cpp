@@ -290,6 +290,7 @@ TEST(DemoRender, ContactsAreHighlightedInRed) {
   Json j = Json::parse(carScenario(1.0));
   j["formations"]["vee"][0] = Json::array({-8, 1});  // two 4 m x 2 m cars 1 m apart sideways
   j["formations"]["vee"][1] = Json::array({-8, 0});
+  j["allow_overlapping_slots"] = true;  // the testing aid: such slots are refused otherwise
   j["schedule"] = Json::array({Json{{"at", 0}, {"formation", "vee"}}});
   writeFile(dir.path() / "crash.json", j.dump());
   const DemoResult r = runDemo({"crash.json", "--out", "run", "--frames-only", "--width", "320", "--height", "180"}, dir.path());

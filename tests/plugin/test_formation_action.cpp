@@ -70,6 +70,7 @@ TeamSpec makeSpec(std::vector<Slot> slots, std::vector<ScriptSegment> script, ge
   s.formations = {{"f", std::move(slots)}};
   for (std::size_t i = 0; i < s.formations.front().slots.size(); ++i) s.followers.push_back({"car", std::nullopt});
   s.schedule = {{0.0, "f"}};
+  s.allowOverlappingSlots = true;  // the contact tests place bodies on top of each other on purpose
   return s;
 }
 
@@ -501,13 +502,16 @@ TEST_F(FormationActionTest, ContactsAgreeWithExactRectangleOverlap) {
     const char* name;
     std::vector<Slot> slots;
     std::vector<ScriptSegment> script;
+    bool overlaps = true;
   };
   std::vector<ScriptSegment> sharp{{1.0, 2.0, 0.0}, {3.0, 2.0, 0.18}, {1.0, 2.0, 0.0},  {3.0, 2.0, -0.18},
                                    {2.0, 2.0, 0.1}, {2.0, 2.0, -0.05}, {2.0, 2.0, 0.15}};
   std::vector<ScriptSegment> mild{{1.0, 2.0, 0.0}, {3.0, 2.0, 0.12}, {2.0, 2.0, 0.0}, {3.0, 2.0, -0.12}, {3.0, 2.0, 0.06}};
   const std::vector<Config> configs{
-      // A column 4.1 m apart (0.1 m gap on a straight): the inner corners overlap in turns.
-      {"column", {{-4.1, 0.0}, {-8.2, 0.0}, {-12.3, 0.0}}, sharp},
+      // A column 4.1 m apart (0.1 m gap on a straight): its inner corners would overlap in the
+      // sharp turns asked for, but the team's clearance bound holds the leader's curvature to
+      // where they stay apart (Team::clearance()); Bullet must agree that they never touch.
+      {"column", {{-4.1, 0.0}, {-8.2, 0.0}, {-12.3, 0.0}}, sharp, false},
       // Staggered, at different headings when the path bends.
       {"staggered", {{-4.5, 1.9}, {-5.5, -1.9}, {-8.0, 0.2}, {-9.0, 2.1}}, mild},
       // Crowded: overlaps the leader and each other on a straight, more or less in turns.
@@ -531,7 +535,12 @@ TEST_F(FormationActionTest, ContactsAgreeWithExactRectangleOverlap) {
       compare(action.contacts(), previous, 1.5, now, where + " (now)");
       if (HasFatalFailure()) return;
     }
-    EXPECT_GT(now.overlapsAgreed, 0);
+    if (config.overlaps) {
+      EXPECT_GT(now.overlapsAgreed, 0);
+    } else {
+      EXPECT_EQ(now.overlapsAgreed, 0);
+      EXPECT_LT(action.team().clearance().K, 0.18);
+    }
     EXPECT_GT(now.separationsAgreed, 0);
     for (const Agreement* t : {&now, &lagged}) {
       EXPECT_GE(t->depthExact, 0.9 * t->overlapsAgreed);
@@ -546,7 +555,7 @@ TEST_F(FormationActionTest, ContactsAgreeWithExactRectangleOverlap) {
                 "max error %.3g m (%.0f%%); lagged check: %d/%d, depth exact in %d\n",
                 config.name, now.overlapsAgreed, now.separationsAgreed, now.ambiguous, now.depthExact, now.maxDepthError,
                 100.0 * now.maxRelativeDepthError, lagged.overlapsAgreed, lagged.separationsAgreed, lagged.depthExact);
-    EXPECT_GT(action.contactSteps(), 0);
+    EXPECT_EQ(action.contactSteps() > 0, config.overlaps);
     expectNoDefects(action.team());
     world_.removeAction(owned.get());
   }

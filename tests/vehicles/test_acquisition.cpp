@@ -352,6 +352,7 @@ TEST(Acquisition, NarrowSpeedRangeStillPlansSafely) {
   // Fuzz regression: u_max/u_min < 1.004 left no speed inside the planning margins.
   VehicleType t = ft::aircraftType("slow");
   t.limits = {1.0, 1.00001, 0.1};
+  t.length = t.width = t.radius = 1.0;  // its slot is 5 m behind the leader
   TeamSpec spec;
   spec.vehicleTypes = {t};
   spec.leaderType = "slow";

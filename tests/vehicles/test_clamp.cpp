@@ -71,11 +71,14 @@ TEST(ClampLeader, MatchesBruteForceOnRandomPaths) {
     VehicleType slow = ft::aircraftType("slow");
     slow.limits = {25.0, 100.0, 0.012};
     s.vehicleTypes.push_back(slow);
+    // Slots drawn at random (the first beside the leader): small bodies, so that no two
+    // footprints overlap (the team refuses those) and clearance does not bind the curvature.
+    for (VehicleType& t : s.vehicleTypes) t.length = t.width = t.radius = 0.01;
     s.followers.clear();
     std::mt19937_64 rng(100 + seed);
     std::uniform_real_distribution<double> q(-120.0, 120.0);
     for (int i = 0; i < 24; ++i) {
-      s.formations[0].slots.push_back({-30.0 * (i / 5), i == 0 ? 0.0 : q(rng)});
+      s.formations[0].slots.push_back({i == 0 ? -1.0 : -30.0 * (i / 5), i == 0 ? 0.0 : q(rng)});
       s.followers.push_back({i % 3 == 0 ? "slow" : "aircraft", std::nullopt});
     }
     s.threads = 1;

@@ -33,6 +33,7 @@ std::shared_ptr<control::LeaderController> wigglingLeader() {
 TeamSpec longRunSpec(double leaderDistance, double heading) {
   TeamSpec s = ft::basicSpec(wigglingLeader(), {ft::vee(60.0), {"line", {{-60, 0}, {-120, 0}, {-180, 0}, {-240, 0}, {-300, 0}}}});
   s.vehicleTypes[0].limits = {20.0, 120.0, 0.01};
+  s.vehicleTypes[0].width = 10.0;  // the rows' slots are 13 m apart across
   s.leaderPose = {100.0, -20.0, heading};
   s.leaderDistance = leaderDistance;
   return s;
@@ -127,6 +128,7 @@ Formation rows() {
 TeamSpec rowsSpec(double leaderDistance, double heading, std::vector<Slot> slots = rows().slots) {
   TeamSpec s = ft::basicSpec(wigglingLeader(), {Formation{"rows", std::move(slots)}});
   s.vehicleTypes[0].limits = {20.0, 120.0, 0.01};
+  s.vehicleTypes[0].width = 10.0;  // the rows' slots are 13 m apart across
   s.leaderPose = {100.0, -20.0, heading};
   s.leaderDistance = leaderDistance;
   s.reacquireDistance = 0.0;  // a disturbed follower stays static (RowMatesChangeNoBit)

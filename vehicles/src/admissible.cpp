@@ -38,6 +38,7 @@ AdmissibleLeaderSet::AdmissibleLeaderSet(const VehicleLimits& leader,
     }
   }
   curvatureBound_ = lo;
+  limitBound_ = lo;
 }
 
 }  // namespace formations::control

@@ -113,6 +113,7 @@ const char* toString(EventKind kind) noexcept {
     case EventKind::kAcquireMissed: return "acquire_missed";
     case EventKind::kInvalidStep: return "invalid_step";
     case EventKind::kSlotsSwapped: return "slots_swapped";
+    case EventKind::kFollowerClamped: return "follower_clamped";
     case EventKind::kCount: break;
   }
   return "unknown";
@@ -235,6 +236,40 @@ Team::Team(TeamSpec spec) : spec_(std::move(spec)) {
     pending_.push_back({e, f, false});
   }
 
+  // --- slots whose vehicles' footprints overlap on a straight path (boxes along the heading)
+  for (const Formation& f : spec_.allowOverlappingSlots ? std::vector<Formation>{} : spec_.formations) {
+    const VehicleType& lt = spec_.vehicleTypes[leaderType_];
+    struct Body {
+      double p, q, length, width;
+      int slot;  // -1: the leader
+    };
+    std::vector<Body> bodies;
+    if (spec_.leaderBody) bodies.push_back({0.0, 0.0, lt.length, lt.width, -1});
+    double longest = lt.length;
+    for (std::size_t i = 0; i < n; ++i) {
+      const VehicleType& t = spec_.vehicleTypes[followers_[i].type];
+      bodies.push_back({f.slots[i].p, f.slots[i].q, t.length, t.width, static_cast<int>(i)});
+      longest = std::max(longest, t.length);
+    }
+    std::sort(bodies.begin(), bodies.end(), [](const Body& x, const Body& y) { return x.p > y.p || (x.p == y.p && x.slot < y.slot); });
+    const std::string path = "formations." + f.name;
+    auto name = [&](const Body& b) { return b.slot < 0 ? std::string("the leader (slot [0, 0])") : path + "[" + std::to_string(b.slot) + "]"; };
+    for (std::size_t x = 0; x < bodies.size(); ++x)
+      for (std::size_t y = x + 1; y < bodies.size() && bodies[x].p - bodies[y].p < longest; ++y) {
+        const Body& a = bodies[x];
+        const Body& b = bodies[y];
+        const double dp = std::abs(a.p - b.p), dq = std::abs(a.q - b.q);
+        const double needP = 0.5 * (a.length + b.length), needQ = 0.5 * (a.width + b.width);
+        if (!(dp < needP && dq < needQ)) continue;
+        const Body& later = a.slot < b.slot ? b : a;
+        const Body& other = a.slot < b.slot ? a : b;
+        throw ConfigError(name(later), "the footprints of its vehicle and of " + name(other) +
+                                           " overlap: their centres are " + num(std::hypot(dp, dq)) + " m apart (|Δp| = " +
+                                           num(dp) + " m, |Δq| = " + num(dq) + " m); they need |Δp| >= " + num(needP) +
+                                           " m or |Δq| >= " + num(needQ) + " m (half their lengths, widths)");
+      }
+  }
+
   // --- admissible set over every slot a follower can hold (any formation, and by monotonicity
   // of the smoothstep any q between two of them)
   std::vector<control::AdmissibleMember> members;
@@ -248,6 +283,42 @@ Team::Team(TeamSpec spec) : spec_(std::move(spec)) {
   if (!(admissible_.curvatureBound() > 0.0))
     throw ConfigError("formations", "the leader could not turn at all without some follower leaving its limits "
                                     "(a slot is too far out for its vehicle type); bring |q| in");
+
+  // --- clearance: curvilinear slots crowd on the inside of a turn, and the bodies turn with
+  // the path; the leader may turn only as far as no two footprints of a formation meet.
+  clearance_.limitK = admissible_.curvatureBound();
+  for (std::size_t fi = 0; fi < spec_.formations.size(); ++fi) {
+    const Formation& f = spec_.formations[fi];
+    const VehicleType& lt = spec_.vehicleTypes[leaderType_];
+    // The leader (if it has a body) is member 0, follower i member i + first.
+    const int first = spec_.leaderBody ? 1 : 0;
+    std::vector<control::ClearanceMember> members;
+    const double gap = control::kClearanceGap;
+    if (spec_.leaderBody) members.push_back({0.0, 0.0, lt.length + gap, lt.width + gap});
+    for (std::size_t i = 0; i < n; ++i) {
+      const VehicleType& t = spec_.vehicleTypes[followers_[i].type];
+      members.push_back({f.slots[i].p, f.slots[i].q, t.length + gap, t.width + gap});
+    }
+    const control::ClearanceBound b = control::clearanceBound(members, std::min(clearance_.K, clearance_.limitK), spec_.allowOverlappingSlots);
+    if (b.K < clearance_.K) {
+      clearance_.K = b.K;
+      clearance_.formation = static_cast<int>(fi);
+      clearance_.a = b.a - first;
+      clearance_.b = b.b - first;
+      if (clearance_.a > clearance_.b) std::swap(clearance_.a, clearance_.b);
+      clearance_.contactK = b.contactK;
+    }
+  }
+  if (clearance_.formation >= 0) {
+    const TeamClearance& c = clearance_;
+    const std::string where = "formations." + spec_.formations[c.formation].name;
+    const std::string first = c.a < 0 ? std::string("the leader (slot [0, 0])") : where + "[" + std::to_string(c.a) + "]";
+    if (!(c.K > 0.0))
+      throw ConfigError(where + "[" + std::to_string(c.b) + "]",
+                        "the footprints of " + first + " and this slot touch: the leader could not turn at all "
+                        "without them meeting; move the slots apart");
+    admissible_.narrowCurvature(c.K);
+  }
 
   minP_ = 0.0;
   for (const Formation& f : spec_.formations)
@@ -288,12 +359,11 @@ Team::Team(TeamSpec spec) : spec_(std::move(spec)) {
   leaderControls_ = {admissible_.straightSpeeds().lo, 0.0};
   for (std::size_t i = 0; i < n; ++i) {
     // In its slot on the straight prehistory: Eq. 9 with K = 0.
-    followers_[i].controls = {leaderControls_.u, 0.0};
+    const control::VehicleLimits& lim = spec_.vehicleTypes[followers_[i].type].limits;
+    followers_[i].controls = control::clampToLimits(lim, {leaderControls_.u, 0.0});
     if (!spec_.followers[i].pose) continue;
     // Starts elsewhere: acquires its slot (Hermite curve) from its first step on.
-    const control::VehicleLimits& lim = spec_.vehicleTypes[followers_[i].type].limits;
     followers_[i].pose = *spec_.followers[i].pose;
-    followers_[i].controls = {std::clamp(leaderControls_.u, lim.u_min, lim.u_max), 0.0};
     followers_[i].mode = FollowerMode::kAcquiring;
     internal_[i].acquiring = true;
     internal_[i].exact = false;
@@ -670,8 +740,32 @@ Controls Team::clampLeader(Controls req, double dt) noexcept {
 }
 
 Team::LimitBounds Team::limitBounds(const control::VehicleLimits& lim) noexcept {
-  return {lim.u_min * (1.0 - kLimitSlack), lim.u_max * (1.0 + kLimitSlack), -lim.K_max * (1.0 + kLimitSlack),
+  return {lim, lim.u_min * (1.0 - kLimitSlack), lim.u_max * (1.0 + kLimitSlack), -lim.K_max * (1.0 + kLimitSlack),
           lim.K_max * (1.0 + kLimitSlack)};
+}
+
+template <class Exact>
+inline void Team::drive(std::size_t i, Pose2& pose, Controls& controls, const Controls& c, double time,
+                        const LimitBounds& lim, Exact&& exact) noexcept {
+  // Every control law is meant to stay inside the limits (the admissible set, the checked
+  // switch and acquisition plans), but a plan is checked at samples and the leader's speed is
+  // chosen from sampled ranges: between samples a piece may leave the limits by a little. The
+  // guarantee is this gate, not those checks.
+  const Controls inside = control::clampToLimits(lim.exact, c);
+  if (c.u >= lim.uLo && c.u <= lim.uHi && c.K >= lim.kLo && c.K <= lim.kHi) {
+    exact(pose);  // inside up to rounding: the producer's own motion, bit for bit
+  } else {
+    report(EventKind::kFollowerClamped, static_cast<int>(i), c.u, c.K);
+    internal_[i].exact = false;
+    pose = geometry::advanceArc(pose, inside.K, inside.u * time);
+  }
+  controls = inside;
+  if (!lim.exact.admits(inside, 0.0)) report(EventKind::kLimitViolation, static_cast<int>(i), inside.u, inside.K);
+}
+
+void Team::driveArc(std::size_t i, const Controls& c, double time, const LimitBounds& lim) noexcept {
+  FollowerState& f = followers_[i];
+  drive(i, f.pose, f.controls, c, time, lim, [&](Pose2& pose) { pose = geometry::advanceArc(pose, c.K, c.u * time); });
 }
 
 inline void Team::applyStaticPiece(std::size_t i, Pose2& pose, Controls& controls, double q, double uL,
@@ -682,28 +776,28 @@ inline void Team::applyStaticPiece(std::size_t i, Pose2& pose, Controls& control
     const double N = control::speedRatio(q, piece.K);
     if (N > 0.0) {
       const Controls c{uL * N, piece.K / N};
-      const double chord = (piece.len * N) * piece.sincHalf;
-      double dx = piece.c, dy = piece.s;
-      // A follower whose heading is not the path's (it acquired its slot, or was disturbed):
-      // the chord direction turned by the difference.
-      const double off = pose.theta - piece.theta;
-      if (off != 0.0) {
-        double so = 0.0, co = 1.0;
-        smallSinCos(off, so, co);
-        dx = piece.c * co - piece.s * so;
-        dy = piece.s * co + piece.c * so;
-      }
-      pose.x += chord * dx;
-      pose.y += chord * dy;
-      pose.theta += piece.dTheta;
-      controls = c;
-      // VehicleLimits::admits(c, kLimitSlack), its bounds computed once per step.
-      if (!(c.u >= lim.uLo && c.u <= lim.uHi && c.K <= lim.kHi && c.K >= lim.kLo))
-        report(EventKind::kLimitViolation, static_cast<int>(i), c.u, c.K);
+      drive(i, pose, controls, c, piece.len / uL, lim, [&](Pose2& at) {
+        const double chord = (piece.len * N) * piece.sincHalf;
+        double dx = piece.c, dy = piece.s;
+        // A follower whose heading is not the path's (it acquired its slot, or was disturbed):
+        // the chord direction turned by the difference.
+        const double off = at.theta - piece.theta;
+        if (off != 0.0) {
+          double so = 0.0, co = 1.0;
+          smallSinCos(off, so, co);
+          dx = piece.c * co - piece.s * so;
+          dy = piece.s * co + piece.c * so;
+        }
+        at.x += chord * dx;
+        at.y += chord * dy;
+        at.theta += piece.dTheta;
+      });
     } else {
       // Safe command: keep the previous controls rather than stop or reverse.
       report(EventKind::kSpeedRatioNonPositive, static_cast<int>(i), piece.K, q);
-      pose = geometry::advanceArc(pose, controls.K, controls.u * piece.len / uL);
+      const Controls held = controls;
+      const double time = piece.len / uL;
+      drive(i, pose, controls, held, time, lim, [&](Pose2& at) { at = geometry::advanceArc(at, held.K, held.u * time); });
       internal_[i].exact = false;
     }
   }
@@ -851,7 +945,7 @@ void Team::advancePieces(std::size_t i, double a, double b, double uL, Fn&& unit
   // give each the constant arc whose length ∫u/u_L dd and turn ∫K·u/u_L dd match the ideal
   // follower's (3-point Gauss–Legendre), so heading and distance are right to high order.
   FollowerState& f = followers_[i];
-  const control::VehicleLimits& lim = spec_.vehicleTypes[f.type].limits;
+  const LimitBounds lim = limitBounds(spec_.vehicleTypes[f.type].limits);
   const int m = std::max(spec_.piecesPerStep,
                          static_cast<int>(std::min(4096.0, std::ceil((b - a) / spec_.maxPieceLength))));
   const double h = (b - a) / m;
@@ -870,13 +964,11 @@ void Team::advancePieces(std::size_t i, double a, double b, double uL, Fn&& unit
     if (!ok || !(length > 0.0)) {
       // Safe command: keep the previous controls rather than stop or reverse.
       report(EventKind::kSpeedRatioNonPositive, static_cast<int>(i), pa, 0.0);
-      f.pose = geometry::advanceArc(f.pose, f.controls.K, f.controls.u * h / uL);
+      driveArc(i, Controls{f.controls}, h / uL, lim);
       continue;
     }
     const Controls c{uL * length / h, turn / length};
-    f.pose = geometry::advanceArc(f.pose, c.K, length);
-    f.controls = c;
-    if (!lim.admits(c, kLimitSlack)) report(EventKind::kLimitViolation, static_cast<int>(i), c.u, c.K);
+    drive(i, f.pose, f.controls, c, h / uL, lim, [&](Pose2& at) { at = geometry::advanceArc(at, c.K, length); });
   }
 }
 
@@ -1022,10 +1114,7 @@ void Team::advanceAcquiring(std::size_t i, double dBegin, double L, double uL, d
   if (!in.planned) {
     // Approaching the leader (no projection point yet) or waiting for a feasible/conflict-free
     // curve: drive by time with controls inside the limits.
-    const Controls c = in.holdFallback ? in.fallback : waitingControls(i);
-    f.pose = geometry::advanceArc(f.pose, c.K, c.u * dt);
-    f.controls = c;
-    if (!lim.admits(c, kLimitSlack)) report(EventKind::kLimitViolation, static_cast<int>(i), c.u, c.K);
+    driveArc(i, in.holdFallback ? in.fallback : waitingControls(i), dt, limitBounds(lim));
     return;
   }
   const control::AcquisitionPlan& plan = in.plan;

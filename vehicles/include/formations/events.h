@@ -9,7 +9,7 @@ namespace formations {
 enum class EventKind : std::uint8_t {
   kLeaderClamped,         ///< leader request left the admissible set; value = {u requested, K requested}
   kLeaderCommandInvalid,  ///< leader request was not finite; the previous controls were held
-  kLimitViolation,        ///< a follower control left its limits (a defect; must never happen); value = {u, K}
+  kLimitViolation,        ///< a follower control left its limits after Team's gate clamped it (a defect; the gate makes it impossible); value = {u, K}
   kSpeedRatioNonPositive, ///< N = 1 − q·K <= 0 under a follower; it held its previous controls
   kSwitchStarted,         ///< a formation switch began; value = {d0, Δd}
   kSwitchEnded,           ///< a formation switch completed; value = {d, 0}
@@ -32,6 +32,7 @@ enum class EventKind : std::uint8_t {
   kAcquireMissed,         ///< a curve ended more than 5 mm from the slot (the leader turned and no replan was possible); it plans again; value = {err_pos, 0}
   kInvalidStep,           ///< step() was called with dt <= 0 or not finite; nothing moved; value = {dt, 0}
   kSlotsSwapped,          ///< a follower long blocked from its slot took the neighbouring slot of a static follower nearer to it, which moves into the freed slot; or two staged followers, each holding the other's slot, traded; value = {other follower, slot distance}
+  kFollowerClamped,       ///< a follower control piece lay outside its limits by more than rounding and was clamped into them before it moved the follower (Team's single gate); value = {u, K} before the clamp
   kCount
 };
 

@@ -2,6 +2,7 @@
 /// @file
 /// A leader and its followers: the pure core of the formation method (no Bullet).
 #include <formations/control/admissible.h>
+#include <formations/control/clearance.h>
 #include <formations/control/hermite.h>
 #include <formations/control/leader_controller.h>
 #include <formations/control/limits.h>
@@ -83,6 +84,12 @@ struct TeamSpec {
   /// The followers, in slot order (follower i holds slot i unless assignSlots swaps them).
   std::vector<FollowerSpec> followers;
   std::vector<ScheduleEntry> schedule;  ///< first entry (at = 0) picks the initial formation
+  /// Whether the leader has a body (false: a virtual reference agent); slots must keep their
+  /// footprints clear of a leader's with one, at (0, 0) and in turns (Team::clearance()).
+  bool leaderBody = true;
+  /// A testing aid for contact handling: accept slots whose footprints overlap (on a straight
+  /// path), which the team otherwise refuses, and leave those pairs out of the clearance bound.
+  bool allowOverlappingSlots = false;
   double historyMargin = 50.0;          ///< leader history kept beyond the farthest follower, m
   int piecesPerStep = 4;                ///< fewest sub-pieces per step for varying controls (switching, acquiring)
   double maxPieceLength = 0.025;        ///< longest sub-piece, m of leader distance (the error is second order in it)
@@ -192,6 +199,20 @@ struct FollowerState {
   double sinTheta = 0.0;      ///< sin(headingOf)
 };
 
+/// The clearance bound of a team's formations and the pair of vehicles that binds it.
+struct TeamClearance {
+  /// Largest |K| (1/m) of a leader path of constant curvature at which no two footprints of a
+  /// formation (the leader's at slot (0, 0) included) come within control::kClearanceGap of
+  /// each other; infinity when none do up to the
+  /// limit-based bound. The leader's admissible curvature (and so the curvature a switch locks)
+  /// is the smaller of the two.
+  double K = std::numeric_limits<double>::infinity();
+  double limitK = 0.0;     ///< the bound from the vehicles' limits alone, 1/m
+  int formation = -1;      ///< formation of the binding pair (−1: none binds)
+  int a = -1, b = -1;      ///< its two slots (−1: the leader); a < b unless a is the leader
+  double contactK = 0.0;   ///< the signed curvature just above K at which their footprints meet, 1/m
+};
+
 /// A leader and its followers, stepped at a fixed dt. Pure math: no Bullet.
 class Team {
  public:
@@ -257,6 +278,8 @@ class Team {
   int switchTarget() const noexcept { return switchRunning_ ? switchTarget_ : -1; }
   /// The admissible leader set of the team.
   const control::AdmissibleLeaderSet& admissible() const noexcept { return admissible_; }
+  /// The clearance bound of the formations (computed at construction) and its binding pair.
+  const TeamClearance& clearance() const noexcept { return clearance_; }
   /// Whether the leader's curvature is locked for a switch.
   bool curvatureLocked() const noexcept { return lock_.active; }
 
@@ -400,11 +423,22 @@ class Team {
     double cosEnd = 1.0;                       ///< cos(thetaEnd)
     double sinEnd = 0.0;                       ///< sin(thetaEnd)
   };
-  /// VehicleLimits::admits(·, kLimitSlack) as four precomputed bounds.
+  /// A vehicle type's limits, and VehicleLimits::admits(·, kLimitSlack) as four precomputed bounds.
   struct LimitBounds {
+    control::VehicleLimits exact;
     double uLo = 0.0, uHi = 0.0, kLo = 0.0, kHi = 0.0;
   };
   static LimitBounds limitBounds(const control::VehicleLimits& lim) noexcept;
+  /// The single gate of follower motion: every piece of every mode moves follower i through it.
+  /// Controls `c` inside `lim` up to rounding (kLimitSlack) move `pose` by the producer's own
+  /// motion `exact(pose)` (an exact arc of c over `time` seconds, or Eq. 9's closed form);
+  /// others are clamped into the limits and drive that arc instead (kFollowerClamped). Either
+  /// way `controls` becomes c clamped into the limits exactly.
+  template <class Exact>
+  void drive(std::size_t i, geometry::Pose2& pose, control::Controls& controls, const control::Controls& c,
+             double time, const LimitBounds& lim, Exact&& exact) noexcept;
+  /// drive() for an exact arc of c over `time` seconds (every mode but a static piece).
+  void driveArc(std::size_t i, const control::Controls& c, double time, const LimitBounds& lim) noexcept;
   template <class Fn>
   geometry::LeaderPath::Index walkStatic(double sa, double sb, geometry::LeaderPath::Index hint,
                                          Fn&& emit) const noexcept;
@@ -445,6 +479,7 @@ class Team {
   TeamSpec spec_;
   int leaderType_ = 0;
   control::AdmissibleLeaderSet admissible_;
+  TeamClearance clearance_;
   geometry::LeaderPath path_;
   control::Controls leaderControls_;
   std::vector<FollowerState> followers_;

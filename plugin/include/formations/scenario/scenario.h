@@ -22,7 +22,9 @@
 ///                       controller: {kind: "script", segments: [[duration > 0, u > 0, K], ...]}
 ///                                or {kind: "waypoints", targets: [[x, y], ...], loop?: bool,
 ///                                    gains?: [kp, ki, kd] (>= 0), arrive_radius?, slow_radius? (>= 0)}}
-///     formations       {"NAME": [[p <= 0, q], ...]}, slot i belongs to follower i
+///     formations       {"NAME": [[p <= 0, q], ...]}, slot i belongs to follower i; no two slots (nor a
+///                      slot and a leader with a body, at [0, 0]) whose vehicles' footprints overlap
+///     allow_overlapping_slots? bool, a testing aid for contact handling: accept such slots
 ///     followers        [{type: NAME, pose?: [x, y, heading]}, ...]; no pose: starts in its slot
 ///     schedule         [{at: 0, formation: NAME},                         the initial formation
 ///                       {at: d0, formation: NAME, over: Δd > 0, p_profile?: "linear" | "cubic"}, ...]

@@ -44,6 +44,13 @@ class AdmissibleLeaderSet {
   bool feasible() const noexcept { return feasible_; }
   /// Kc above, 1/m (0 when infeasible).
   double curvatureBound() const noexcept { return curvatureBound_; }
+  /// The curvature bound from the limits alone, 1/m (before narrowCurvature()).
+  double limitCurvatureBound() const noexcept { return limitBound_; }
+  /// Narrows curvatureBound() to `Kc` (1/m) when that is smaller: a bound from outside the
+  /// limits, such as the formation's clearance (control::clearanceBound).
+  void narrowCurvature(double Kc) noexcept {
+    if (Kc < curvatureBound_) curvatureBound_ = Kc > 0.0 ? Kc : 0.0;
+  }
   /// Leader speeds (m/s) that suit every member on a straight line (K = 0).
   SpeedInterval straightSpeeds() const noexcept { return straight_; }
 
@@ -54,6 +61,7 @@ class AdmissibleLeaderSet {
  private:
   bool feasible_ = false;
   double curvatureBound_ = 0.0;
+  double limitBound_ = 0.0;
   SpeedInterval straight_;
 };
 

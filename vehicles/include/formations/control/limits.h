@@ -1,6 +1,7 @@
 #pragma once
 /// @file
 /// Control limits of a simple car (Eq. 2 of the paper).
+#include <cmath>
 
 namespace formations::control {
 
@@ -22,5 +23,15 @@ struct VehicleLimits {
            (c.K <= K_max * (1.0 + rel)) && (c.K >= -K_max * (1.0 + rel));
   }
 };
+
+/// `c` moved into `limits` exactly: u into [u_min, u_max], K into [−K_max, K_max]. A NaN
+/// component becomes the nearest admissible value to 0 (u_min, K = 0), so the result always
+/// satisfies limits.admits(result, 0).
+inline Controls clampToLimits(const VehicleLimits& limits, const Controls& c) noexcept {
+  Controls r;
+  r.u = c.u >= limits.u_min ? (c.u <= limits.u_max ? c.u : limits.u_max) : limits.u_min;
+  r.K = c.K >= -limits.K_max ? (c.K <= limits.K_max ? c.K : limits.K_max) : (c.K < 0.0 ? -limits.K_max : 0.0);
+  return r;
+}
 
 }  // namespace formations::control

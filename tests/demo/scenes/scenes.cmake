@@ -1,0 +1,13 @@
+# Scenes that once broke one of the headline guarantees, kept as formations_add_scenario_test
+# cases (label `scene`): formation_check fails with exit 4 when a follower's controls leave its
+# limits and, with NO_CONTACTS, exit 3 when two bodies overlap.
+set(_guarantee_scenes "${CMAKE_CURRENT_LIST_DIR}")
+# A short, wide vehicle acquiring its slot at K_max: its sampled Hermite curve peaked at
+# K = 2.8304 between samples (K_max = 2.83). Team's limit gate clamps such pieces.
+formations_add_scenario_test(NAME scene/lim4b SCENARIO "${_guarantee_scenes}/lim4b.json" LABELS scene)
+# 200 aircraft (17 m boxes) 40 m apart in p and q behind a leader asking to turn at the
+# limit-based bound 0.00158 1/m both ways: curvilinear slots crowd on the inside of a turn
+# (1 − q·K)·Δp, so the team holds the leader to the clearance bound 0.00148 1/m.
+formations_add_scenario_test(NAME scene/grid200_turning SCENARIO "${_guarantee_scenes}/grid200_turning.json" LABELS scene
+  NO_CONTACTS FORMATION_BY 0 MAX_STATIC_ERROR 1e-6)
+unset(_guarantee_scenes)
