@@ -12,6 +12,12 @@ endforeach()
 target_compile_definitions(formations_guarantee_tests PRIVATE FORMATIONS_CHECK_EXE="$<TARGET_FILE:formations_check>"
   FORMATIONS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(formations_guarantee_tests formations_check)
+# The long property check: 5000 random valid scenes (label "random_sweep", left out of
+# scripts/test like the collision sweep; ctest -L random_sweep).
+add_test(NAME random_sweep/RandomValidScenes5000
+         COMMAND formations_guarantee_tests --gtest_filter=Guarantees.RandomValidScenes)
+set_tests_properties(random_sweep/RandomValidScenes5000 PROPERTIES ENVIRONMENT "FORMATIONS_RANDOM_SCENES=5000"
+                     LABELS random_sweep TIMEOUT 14400)
 # Frames, plots and video through the real binary; PNGs read back with stb_image.
 find_path(FORMATIONS_STB_IMAGE_DIR stb_image.h PATH_SUFFIXES stb REQUIRED DOC "libstb-dev (stb_image.h)")
 formations_add_test(formations_demo_render_tests SOURCES test_render_output.cpp LIBS nlohmann_json::nlohmann_json)
