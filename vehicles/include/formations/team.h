@@ -209,7 +209,8 @@ struct TeamClearance {
   double K = std::numeric_limits<double>::infinity();
   double limitK = 0.0;     ///< the bound from the vehicles' limits alone, 1/m
   int formation = -1;      ///< formation of the binding pair (−1: none binds)
-  int a = -1, b = -1;      ///< its two slots (−1: the leader); a < b unless a is the leader
+  int a = -1;              ///< one slot of the binding pair (−1: the leader), the smaller index
+  int b = -1;              ///< the other slot of the binding pair
   double contactK = 0.0;   ///< the signed curvature just above K at which their footprints meet, 1/m
 };
 

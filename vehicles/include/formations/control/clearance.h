@@ -24,7 +24,9 @@ struct ClearanceMember {
 /// Pose of the point at slot (p, q) behind a leader at the origin heading along +x whose whole
 /// path has the constant curvature K (1/m), and the path heading there (rad).
 struct ClearancePose {
-  double x = 0.0, y = 0.0, theta = 0.0;
+  double x = 0.0;      ///< m, leader frame
+  double y = 0.0;      ///< m, leader frame
+  double theta = 0.0;  ///< path heading at the slot, rad
 };
 /// The slot pose above (closed form, exact for K = 0 too).
 ClearancePose slotPoseOnArc(double p, double q, double K) noexcept;
@@ -38,8 +40,8 @@ struct ClearanceBound {
   /// The largest Kc (1/m, <= the search limit) such that for every constant leader curvature K
   /// with |K| <= Kc no two members' footprints overlap; infinity when none meet up to the limit.
   double K = std::numeric_limits<double>::infinity();
-  int a = -1;  ///< the binding pair's members (indices into the members given); −1 when none bind
-  int b = -1;
+  int a = -1;  ///< one member of the binding pair (an index into the members given); −1 when none binds
+  int b = -1;  ///< the other member of the binding pair; −1 when none binds
   double contactK = 0.0;  ///< the signed curvature just above Kc at which they meet, 1/m
 };
 
