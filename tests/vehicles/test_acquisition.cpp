@@ -59,7 +59,7 @@ TEST(Hermite, PlanIsTheShortestWithinLimitsAndSpeedContinuous) {
     EXPECT_GE(c->u, r.limits.u_min);
     EXPECT_LE(c->u, r.limits.u_max);
   }
-  // Speed continuous at both ends (ERRATA on R1 and R4): u(0) = the follower's speed, u(1) = u_L·N1.
+  // Speed continuous at both ends (docs/paper-notes.md on R1 and R4): u(0) = the follower's speed, u(1) = u_L·N1.
   EXPECT_NEAR(control::hermiteControls(r.uL, plan->curve, plan->length, 0.0)->u, 45.0, 1e-9);
   EXPECT_NEAR(control::hermiteControls(r.uL, plan->curve, plan->length, 1.0)->u, 60.0 * (1 + 60.0 * 0.002), 1e-9);
   // Starts at the follower, heading along it; ends in the slot on the predicted arc.
@@ -88,7 +88,7 @@ struct PowerCubic {
   Eigen::Vector2d d2(double t) const { return 2.0 * c + 6.0 * e * t; }
 };
 
-// The curve of an acquisition over Δd = `length` as Eqs. 12–14 and ERRATA define it, built from
+// The curve of an acquisition over Δd = `length` as Eqs. 12–14 and docs/paper-notes.md define it, built from
 // the request alone: P1 the follower's position, T1 = Δd·(u_f/u_L)·its heading; the slot where
 // the leader will be after Δd + p: on the straight prehistory of an empty path behind the leader
 // (K = 0 there), on the arc of K_L ahead of it (reference_geometry's arc); T4 = Δd·N1·the path

@@ -11,7 +11,7 @@ using namespace formations;
 namespace ft = formations::testing;
 
 TEST(Admissible, MatchesTheErrataBoundForOneType) {
-  // Same type everywhere: the curvature part of ERRATA gives K_max/(1 + |q|max·K_max); the speed
+  // Same type everywhere: the curvature bound of docs/paper-notes.md gives K_max/(1 + |q|max·K_max); the speed
   // part (u_min·(1+|q|K) <= u_max·(1−|q|K)) gives (u_max − u_min)/(|q|·(u_max + u_min)).
   const control::VehicleLimits a{30.0, 120.0, 0.01};
   std::vector<control::AdmissibleMember> m{{60, a}, {-60, a}, {120, a}, {-120, a}, {0, a}};

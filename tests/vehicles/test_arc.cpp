@@ -49,7 +49,7 @@ TEST(Arc, CentreFormAgreesAwayFromZero) {
 }
 
 TEST(Arc, OffsetIsPoseOfArcPlusNormal) {
-  // Eq. 3 in ERRATA's form against the arc's end pose moved by q along its normal.
+  // Eq. 3 in the form of docs/paper-notes.md against the arc's end pose moved by q along its normal.
   for (double K : {0.0, 1e-10, 0.01, -0.02}) {
     for (double s : {0.0, 5.0, -40.0, 120.0}) {
       for (double q : {0.0, 30.0, -60.0}) {

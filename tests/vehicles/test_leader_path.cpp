@@ -51,7 +51,7 @@ TEST(LeaderPath, PoseAndPointMatchReferenceEverywhere) {
       EXPECT_NEAR(p.theta, e.theta, 0.0);
     }
   }
-  // Straight prehistory before s = 0 (ERRATA conventions).
+  // Straight prehistory before s = 0 (docs/paper-notes.md, Conventions).
   const fg::Pose2 b = rp.path.poseAt(-30.0);
   EXPECT_NEAR(b.x, 10.0 - 30.0 * std::cos(0.4), 1e-12);
   EXPECT_NEAR(b.y, -5.0 - 30.0 * std::sin(0.4), 1e-12);

@@ -59,7 +59,7 @@ double runRandomLeader(std::uint64_t seed, double minutes, double qScale, double
     }
   }
   EXPECT_EQ(team.limitViolations(), 0);
-  // Limits from the poses alone. At the admissible bound Kc (ERRATA: the smaller of
+  // Limits from the poses alone. At the admissible bound Kc (docs/paper-notes.md: the smaller of
   // K_max/(1 + |q|·K_max) and (u_max − u_min)/(|q|·(u_max + u_min))) the inner follower at
   // |q| = 120·qScale m turns at Kc/(1 − |q|·Kc): K_max itself where the curvature part binds.
   EXPECT_TRUE(motion.ok()) << motion.report();

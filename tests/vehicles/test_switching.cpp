@@ -65,7 +65,7 @@ TEST(DynamicControls, MatchFiniteDifferencesOfTheIdealTrajectory) {
 }
 
 TEST(DynamicControls, StraightLeaderFollowerTracesTheGraphOfQ) {
-  // ERRATA's check: K_L = 0 and constant p: the follower traces y = q(x) and its curvature is
+  // The check of docs/paper-notes.md: K_L = 0 and constant p: the follower traces y = q(x) and its curvature is
   // q''/(1+q'²)^{3/2}. The printed Eq. 8 (N·p'' in place of N·q'') would give 0.
   control::SwitchProfile prof{-60.0, 60.0, -60.0, -60.0, 0.0, 200.0, true};
   for (double d : {10.0, 50.0, 99.0, 150.0, 190.0}) {
@@ -81,7 +81,7 @@ TEST(DynamicControls, StraightLeaderFollowerTracesTheGraphOfQ) {
 TEST(DynamicControls, ProfilesMatchEq10AndCorrectedEq11) {
   control::SwitchProfile lin{-10.0, 5.0, -70.0, 25.0, 50.0, 100.0, false};
   const auto a = lin.at(75.0);
-  EXPECT_DOUBLE_EQ(a.p, -25.0);  // p0 + (p1 − p0)·τ, τ = 0.25 (the p0 that ERRATA restores)
+  EXPECT_DOUBLE_EQ(a.p, -25.0);  // p0 + (p1 − p0)·τ, τ = 0.25 (the p0 the printed Eq. 11 drops)
   EXPECT_DOUBLE_EQ(a.dp, -0.6);
   EXPECT_DOUBLE_EQ(a.ddp, 0.0);
   EXPECT_DOUBLE_EQ(a.q, 5.0 + 20.0 * 0.25 * 0.25 * 2.5);

@@ -28,7 +28,7 @@ CurvilinearJet SwitchProfile::at(double d) const noexcept {
     j.p = p0 + dp * s;
     j.dp = dp * ds;
     j.ddp = dp * dds;
-  } else {  // Eq. 11 with the offset ERRATA restores
+  } else {  // Eq. 11 with the offset p0 the printed equation drops
     j.p = p0 + dp * tau;
     j.dp = dp / length;
   }

@@ -49,7 +49,7 @@ struct Formation {
 
 /// How p(d) moves during a switch.
 enum class PProfile : std::uint8_t {
-  kLinear,  ///< Eq. 11, corrected by ERRATA: p0 + (p1 − p0)·τ (speed jumps at both ends)
+  kLinear,  ///< Eq. 11, corrected in docs/paper-notes.md: p0 + (p1 − p0)·τ (speed jumps at both ends)
   kCubic,   ///< the smoothstep of Eq. 10, like q (speed continuous at both ends)
 };
 

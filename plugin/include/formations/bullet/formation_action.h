@@ -25,7 +25,7 @@ inline namespace FORMATIONS_BULLET_PRECISION_NAMESPACE {
 
 /// Collision group of formation vehicles. Kinematic bodies added with Bullet's defaults are
 /// put in StaticFilter with a mask that drops kinematic–kinematic pairs; vehicles use this
-/// group and kVehicleMask so that vehicle–vehicle contacts reach the narrowphase (STYLE.md).
+/// group and kVehicleMask so that vehicle–vehicle contacts reach the narrowphase.
 constexpr int kVehicleGroup = 1 << 6;
 /// Collision mask of formation vehicles: other vehicles and ordinary dynamic bodies (not the
 /// static world, whose contacts would only cost time).

@@ -27,8 +27,9 @@ struct SpeedInterval {
   }
 };
 
-/// The leader's admissible controls for a static formation (ERRATA "Eq. 9 feasibility", after
-/// the authors' MIG 2010 limits, made to hold for every mix of past curvatures).
+/// The leader's admissible controls for a static formation (docs/paper-notes.md, "The
+/// leader's admissible controls", after the authors' MIG 2010 limits, made to hold for every mix
+/// of past curvatures).
 ///
 /// curvatureBound() is the largest Kc such that whenever every curvature under every follower's
 /// projection point lies in [−Kc, Kc]: N = 1 − q·K > 0, |K/N| <= K_max for each follower, and a

@@ -69,7 +69,7 @@ struct AcquisitionRequest {
 /// relative margin) and admit the current leader speed. P1/R1 come from the follower's actual
 /// pose; P4/R4 from the slot at d + Δd + p on the leader's path: the recorded path where that
 /// lies behind the leader, the arc of curvature K_L ahead of it otherwise. |R1| = u_f/u_L and
-/// |R4| = N1 keep the speed continuous at both ends (ERRATA). std::nullopt if no Δd works.
+/// |R4| = N1 keep the speed continuous at both ends (docs/paper-notes.md). std::nullopt if no Δd works.
 std::optional<AcquisitionPlan> planAcquisition(const geometry::LeaderPath& path, const AcquisitionRequest& request) noexcept;
 
 /// Where a slot (p, q) will be when the leader has covered `length` metres beyond the end of

@@ -1,6 +1,7 @@
 #pragma once
 /// @file
-/// Dynamic formations: switching p and q together (Eqs. 5–11 of the paper, with ERRATA).
+/// Dynamic formations: switching p and q together (Eqs. 5–11 of the paper, with the
+/// corrections of docs/paper-notes.md).
 #include <formations/control/limits.h>
 
 #include <cstdint>
@@ -22,7 +23,7 @@ struct CurvilinearJet {
 
 /// A transition of one follower from (p0, q0) to (p1, q1) while the leader travels from d0 to
 /// d0 + Δd. q follows the cubic smoothstep of Eq. 10; p either the same cubic or the linear
-/// profile of Eq. 11 (corrected by ERRATA: p0 + (p1 − p0)·τ). Constant outside [d0, d0 + Δd].
+/// profile of Eq. 11 (corrected in docs/paper-notes.md: p0 + (p1 − p0)·τ). Constant outside [d0, d0 + Δd].
 struct SwitchProfile {
   /// Start slot p0, m along the leader's path (q0, m along its left normal, follows).
   double p0 = 0.0, q0 = 0.0;  ///< start slot, m
@@ -37,7 +38,7 @@ struct SwitchProfile {
   CurvilinearJet at(double d) const noexcept;
 };
 
-/// Eqs. 5, 6 and the corrected Eq. 8 (ERRATA): the follower's controls for leader speed u_L
+/// Eqs. 5, 6 and the corrected Eq. 8 (docs/paper-notes.md): the follower's controls for leader speed u_L
 /// (m/s) and the leader's curvature K_L (1/m) at the projection point, held constant there:
 ///   N = 1 − q·K_L, Q = sqrt(q'² + (1+p')²·N²), u = u_L·Q,
 ///   K = (1+p')/Q·(K_L + (K_L·q'² + N·q'')/Q²) − N·p''·q'/Q³.

@@ -33,7 +33,7 @@ struct Curvilinear {
 
 /// The leader's past path as a sequence of exact arcs, indexed by arc length (m).
 /// Before its first retained segment the path is the straight line along that segment's
-/// starting heading (ERRATA conventions: the leader drove straight before t = 0).
+/// starting heading (the leader drove straight before t = 0; docs/paper-notes.md, Conventions).
 /// History is kept in a ring buffer, so trimming and appending allocate nothing once the
 /// retained length has reached its steady size.
 class LeaderPath {
@@ -89,7 +89,7 @@ class LeaderPath {
   /// Curvature at arc length s (m), 1/m; 0 outside the retained segments.
   double curvatureAt(double s) const noexcept;
   /// Position of the point with curvilinear coordinates (s, q) (Eq. 3 of the paper, exact form
-  /// of ERRATA): γ(s) + q·n(s), world frame, m.
+  /// of docs/paper-notes.md): γ(s) + q·n(s), world frame, m.
   Eigen::Vector2d pointAt(double s, double q) const noexcept;
 
   /// The projection of `point` (world, m) onto the path between arc lengths sMin and sMax: the

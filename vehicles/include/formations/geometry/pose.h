@@ -16,7 +16,7 @@ struct Pose2 {
   Eigen::Vector2d position() const { return {x, y}; }
   /// Unit heading vector (cos θ, sin θ), world frame.
   Eigen::Vector2d tangent() const { return {std::cos(theta), std::sin(theta)}; }
-  /// Unit left normal (−sin θ, cos θ), world frame (ERRATA conventions).
+  /// Unit left normal (−sin θ, cos θ), world frame (docs/paper-notes.md, Conventions).
   Eigen::Vector2d normal() const { return {-std::sin(theta), std::cos(theta)}; }
 };
 
