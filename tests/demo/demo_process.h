@@ -1,6 +1,7 @@
 #pragma once
 /// @file Runs the real formation_demo binary and reads what it wrote (telemetry CSV, summary).
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <chrono>
 #include <cstdio>
@@ -24,6 +25,22 @@ extern char** environ;
 namespace formations::testing {
 
 namespace fs = std::filesystem;
+
+/// The smallest scene the demo tests run: two cars (4 × 2 m, u in [2, 20] m/s, K_max 0.2 1/m) in
+/// a vee 8 m behind a leader driving straight at 10 m/s, 6 m to each side, for `duration` s.
+inline nlohmann::json twoCarsScenario(double duration) {
+  nlohmann::json j = nlohmann::json::parse(R"({
+    "name": "two cars",
+    "dt": 0.016666666666666666,
+    "vehicle_types": {"car": {"u_min": 2, "u_max": 20, "K_max": 0.2, "length": 4, "width": 2, "radius": 2.3}},
+    "leader": {"type": "car", "pose": [0, 0, 0], "controller": {"kind": "script", "segments": [[1, 10, 0]]}},
+    "formations": {"vee": [[-8, 6], [-8, -6]]},
+    "followers": [{"type": "car"}, {"type": "car"}],
+    "schedule": [{"at": 0, "formation": "vee"}]
+  })");
+  j["duration"] = duration;
+  return j;
+}
 
 /// How a demo run ended and what it printed.
 struct DemoResult {

@@ -19,17 +19,8 @@ using Json = nlohmann::json;
 
 // Two cars behind a straight leader; with `contact` the two sit 1 m apart sideways (2 m wide).
 std::string scenario(double duration, bool contact) {
-  Json j = Json::parse(R"({
-    "name": "exit codes",
-    "dt": 0.016666666666666666,
-    "duration": 1,
-    "vehicle_types": {"car": {"u_min": 2, "u_max": 20, "K_max": 0.2, "length": 4, "width": 2, "radius": 2.3}},
-    "leader": {"type": "car", "pose": [0, 0, 0], "controller": {"kind": "script", "segments": [[1, 10, 0]]}},
-    "formations": {"vee": [[-8, 6], [-8, -6]]},
-    "followers": [{"type": "car"}, {"type": "car"}],
-    "schedule": [{"at": 0, "formation": "vee"}]
-  })");
-  j["duration"] = duration;
+  Json j = twoCarsScenario(duration);
+  j["name"] = "exit codes";
   if (contact) {
     j["formations"]["vee"] = Json::parse("[[-8, 1], [-8, 0]]");
     j["allow_overlapping_slots"] = true;  // the testing aid: such slots are refused otherwise

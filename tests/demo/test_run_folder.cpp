@@ -22,16 +22,8 @@ using Json = nlohmann::json;
 
 // Two cars behind a straight leader for `duration` s.
 std::string scenario(double duration, const std::string& name = "run folder") {
-  Json j = Json::parse(R"({
-    "dt": 0.016666666666666666,
-    "vehicle_types": {"car": {"u_min": 2, "u_max": 20, "K_max": 0.2, "length": 4, "width": 2, "radius": 2.3}},
-    "leader": {"type": "car", "pose": [0, 0, 0], "controller": {"kind": "script", "segments": [[1, 10, 0]]}},
-    "formations": {"vee": [[-8, 6], [-8, -6]]},
-    "followers": [{"type": "car"}, {"type": "car"}],
-    "schedule": [{"at": 0, "formation": "vee"}]
-  })");
+  Json j = twoCarsScenario(duration);
   j["name"] = name;
-  j["duration"] = duration;
   return j.dump();
 }
 
