@@ -43,6 +43,24 @@ double separatingGap(const Eigen::Vector2d& between, const Eigen::Vector2d& ta, 
   return std::max(std::max(gapAlong(ta), gapAlong(na)), std::max(gapAlong(tb), gapAlong(nb)));
 }
 
+// The largest δ for which the two footprints, each grown by δ in both half extents, stay
+// `keep` (m) apart. Growing both boxes by δ narrows the gap along a unit axis n by
+// δ·(|t_a·n| + |n_a·n| + |t_b·n| + |n_b·n|), up to 2√2·δ for boxes turned 45° from n (not 2δ),
+// and two rectangles are apart by at least `keep` exactly when one of their four edge normals
+// says so. Negative if they are not `keep` apart even at δ = 0.
+double largestInflation(const Eigen::Vector2d& between, const Eigen::Vector2d& ta, const Footprint& a,
+                        const Eigen::Vector2d& tb, const Footprint& b, double keep) {
+  const Eigen::Vector2d na(-ta.y(), ta.x()), nb(-tb.y(), tb.x());
+  double best = -std::numeric_limits<double>::infinity();
+  for (const Eigen::Vector2d& axis : {ta, na, tb, nb}) {
+    const double wa = std::abs(ta.dot(axis)) + std::abs(na.dot(axis)), wb = std::abs(tb.dot(axis)) + std::abs(nb.dot(axis));
+    const double gap = std::abs(between.dot(axis)) - a.hx * std::abs(ta.dot(axis)) - a.hy * std::abs(na.dot(axis)) -
+                       b.hx * std::abs(tb.dot(axis)) - b.hy * std::abs(nb.dot(axis));
+    best = std::max(best, (gap - keep) / (wa + wb));
+  }
+  return best;
+}
+
 // A pose in the frame whose origin is `origin` (world frame, m): the offset is taken in double,
 // so Bullet sees small coordinates whatever its precision and wherever the vehicles are.
 btTransform transformOf(const geometry::Pose2& p, const Eigen::Vector2d& origin) {
@@ -71,11 +89,12 @@ BulletPlanChecker::BulletPlanChecker(const Team& team, double clearance, double 
     corner_ = std::max(corner_, 1.0 + vt.radius * vt.limits.K_max);
   }
   inflation_ = inflationFraction * minHalf;
-  // Bodies that start closer together than two inflations (a packed block) could not be told
-  // apart: their inflated boxes would meet from the first sample on, and every motion of
-  // either would conflict. The inflation is then 0.4 of the smallest gap between two
-  // footprints (with the clearance), at least 5% of the smallest half-width. Pairs are found by
-  // a sweep along x over the bodies' circumradii.
+  // Bodies that start packed (a block) could not be told apart if their inflated boxes met:
+  // every motion of either would conflict from the first sample on. The inflation is then the
+  // largest δ at which every pair of inflated boxes keeps a fifth of its gap (0.4 of the gap for
+  // two boxes side by side, less for boxes turned against each other; see largestInflation),
+  // with a floor of 0.1% of the smallest half-width against a zero sampling step. Pairs are
+  // found by a sweep along x over the bodies' circumradii.
   {
     struct Body {
       Eigen::Vector2d x, t;
@@ -93,16 +112,17 @@ BulletPlanChecker::BulletPlanChecker(const Team& team, double clearance, double 
     std::sort(bodies.begin(), bodies.end(), [](const Body& a, const Body& b) { return a.x.x() < b.x.x(); });
     double rMax = 0.0;
     for (const Body& b : bodies) rMax = std::max(rMax, b.r);
-    double gap = std::numeric_limits<double>::infinity();
-    const double reach = 2.0 * inflation_;
+    const double reach = 2.0 * std::sqrt(2.0) * inflation_;  // the most two grown boxes can lose of a gap
+    double delta = inflation_;
     for (std::size_t a = 0; a < bodies.size(); ++a)
       for (std::size_t b = a + 1; b < bodies.size() && bodies[b].x.x() - bodies[a].x.x() <= 2.0 * rMax + reach; ++b) {
         const Eigen::Vector2d between = bodies[b].x - bodies[a].x;
         if (between.norm() > bodies[a].r + bodies[b].r + reach) continue;
         const double g = separatingGap(between, bodies[a].t, bodies[a].fp, bodies[b].t, bodies[b].fp);
-        if (g > 0.0) gap = std::min(gap, g);  // bodies that start overlapping say nothing of the packing
+        if (!(g > 0.0)) continue;  // bodies that start overlapping say nothing of the packing
+        delta = std::min(delta, largestInflation(between, bodies[a].t, bodies[a].fp, bodies[b].t, bodies[b].fp, 0.2 * g));
       }
-    if (gap < reach) inflation_ = std::max(0.4 * gap, 0.05 * minHalf);
+    inflation_ = std::max(delta, 1e-3 * minHalf);
   }
   for (std::size_t k = 0; k < typeOf.size(); ++k) {
     const VehicleType& vt = types[typeOf[k]];
@@ -152,7 +172,7 @@ BulletPlanChecker::~BulletPlanChecker() {
 }
 
 template <class PoseFn>
-std::optional<std::pair<int, double>> BulletPlanChecker::check(const Team& team, std::size_t follower, double d0,
+std::optional<std::pair<int, double>> BulletPlanChecker::check(const Team& team, int self, double d0,
                                                                double end, bool extendWindow, double selfRate,
                                                                PoseFn&& candidate) {
   ++checks_;
@@ -166,7 +186,7 @@ std::optional<std::pair<int, double>> BulletPlanChecker::check(const Team& team,
   for (std::size_t j = 0; j < team.followers().size(); ++j) {
     const FollowerState& f = team.followers()[j];
     qMax = std::max(qMax, std::abs(f.reference.q));
-    if (j == follower) continue;
+    if (static_cast<int>(j) == self) continue;
     if (const auto* other = team.acquisition(j)) {
       if (extendWindow) end = std::max(end, other->d0 + other->length);
       g = std::max(g, other->hMax);
@@ -178,7 +198,7 @@ std::optional<std::pair<int, double>> BulletPlanChecker::check(const Team& team,
   const double step = 2.0 * inflation_ / (g * corner_);
   lastStep_ = step;
 
-  const int self = static_cast<int>(follower);
+  const std::size_t selfSlot = static_cast<std::size_t>(self + 1);  // in objects_, radius_, footprint_
   const int nv = static_cast<int>(team.followers().size()) + 1;  // leader first
   // Cull per window chunk: every vehicle's positions every kCoarse metres of d, boxed over a
   // chunk of kChunk coarse intervals and padded by the distance it can cover between two coarse
@@ -268,7 +288,7 @@ std::optional<std::pair<int, double>> BulletPlanChecker::check(const Team& team,
     if (v != self) park(v);
   std::vector<int>& near = near_;
   near.clear();
-  btCollisionObject* selfObj = objects_[follower + 1].get();
+  btCollisionObject* selfObj = objects_[selfSlot].get();
   const double chunkLength = kChunk * kCoarse;
   const int n = static_cast<int>(std::ceil((end - d0) / step));
   int chunk = -1;
@@ -308,14 +328,14 @@ std::optional<std::pair<int, double>> BulletPlanChecker::check(const Team& team,
     // (c_i = 1 + ρ_i·K_max,i for a point ρ_i from the centre), F/(g·(c_a + c_b)). Those samples
     // need no query; never past this chunk (new vehicles may be near in the next).
     const geometry::Pose2 selfPose = candidate(d);
-    const Footprint& selfFp = footprint_[follower + 1];
+    const Footprint& selfFp = footprint_[selfSlot];
     const Eigen::Vector2d selfT(std::cos(selfPose.theta), std::sin(selfPose.theta));
     double clear = std::numeric_limits<double>::infinity();
     for (std::size_t m = 0; m < near.size(); ++m) {
       nearPoses_[m] = team.predictPose(near[m], d);
       const std::size_t o = static_cast<std::size_t>(near[m] + 1);
       const Eigen::Vector2d between = nearPoses_[m].position() - selfPose.position();
-      const double bySpheres = (between.norm() - (radius_[follower + 1] + radius_[o])) / (2.0 * g);
+      const double bySpheres = (between.norm() - (radius_[selfSlot] + radius_[o])) / (2.0 * g);
       if (bySpheres >= clear) continue;  // this pair cannot lower `clear`
       const Footprint& fp = footprint_[o];
       const Eigen::Vector2d t(std::cos(nearPoses_[m].theta), std::sin(nearPoses_[m].theta));
@@ -355,7 +375,7 @@ std::optional<std::pair<int, double>> BulletPlanChecker::firstConflict(const Tea
   const Slot target{plan.p, plan.q};
   const double d1 = plan.d0 + plan.length;
   // The candidate: on its curve, then in its slot.
-  return check(team, follower, plan.d0, d1, true, std::max(plan.hMax, 1.0 + std::abs(target.q) * team.admissible().curvatureBound()),
+  return check(team, static_cast<int>(follower), plan.d0, d1, true, std::max(plan.hMax, 1.0 + std::abs(target.q) * team.admissible().curvatureBound()),
                [&](double d) { return d <= d1 ? plan.poseAt(d) : team.slotPose(d + target.p, target.q); });
 }
 
@@ -364,8 +384,16 @@ std::optional<std::pair<int, double>> BulletPlanChecker::firstConflictMotion(con
   const double d0 = team.leaderDistance();
   const double uL = std::max(team.leaderControls().u, 1e-9);
   const geometry::Pose2 start = team.followers()[follower].pose;
-  return check(team, follower, d0, d0 + horizon, false, c.u / uL,
+  return check(team, static_cast<int>(follower), d0, d0 + horizon, false, c.u / uL,
                [&](double d) { return geometry::advanceArc(start, c.K, c.u * (d - d0) / uL); });
+}
+
+std::optional<std::pair<int, double>> BulletPlanChecker::firstConflictLeader(const Team& team, const control::Controls& c,
+                                                                             double horizon) {
+  const double d0 = team.leaderDistance();
+  const geometry::Pose2 start = team.leaderPose();
+  return check(team, -1, d0, d0 + horizon, false, 1.0,
+               [&](double d) { return geometry::advanceArc(start, c.K, d - d0); });
 }
 
 }  // namespace FORMATIONS_BULLET_PRECISION_NAMESPACE

@@ -364,14 +364,14 @@ TEST(CollisionChecking, BlockedSlotIsReachedThroughAStagingSlot) {
               static_cast<long long>(o.plans), static_cast<long long>(o.staged), o.seconds);
 }
 
-// Distance between two disjoint rectangles (half extents h × h about their poses), brute force
-// over vertex–edge pairs; 0 if they overlap.
-double rectangleDistance(const geometry::Pose2& a, const geometry::Pose2& b, double h) {
-  if (rectanglesOverlap(a, b, h, h)) return 0.0;
+// Distance between two disjoint rectangles (half extents hl × hw about their poses, hl along
+// the heading), brute force over vertex–edge pairs; 0 if they overlap.
+double rectangleDistance(const geometry::Pose2& a, const geometry::Pose2& b, double hl, double hw) {
+  if (rectanglesOverlap(a, b, hl, hw)) return 0.0;
   auto corners = [&](const geometry::Pose2& p) {
     std::array<Eigen::Vector2d, 4> c;
     for (int k = 0; k < 4; ++k)
-      c[k] = p.position() + ((k & 1) ? h : -h) * p.tangent() + ((k & 2) ? h : -h) * p.normal();
+      c[k] = p.position() + ((k & 1) ? hl : -hl) * p.tangent() + ((k & 2) ? hw : -hw) * p.normal();
     return std::array<Eigen::Vector2d, 4>{c[0], c[1], c[3], c[2]};  // in order around the rectangle
   };
   auto toSegment = [](const Eigen::Vector2d& x, const Eigen::Vector2d& s0, const Eigen::Vector2d& s1) {
@@ -390,8 +390,8 @@ double rectangleDistance(const geometry::Pose2& a, const geometry::Pose2& b, dou
 
 TEST(CollisionChecking, InflationShrinksBelowTheGapsOfAPackedStart) {
   // The default inflation (a quarter of the 8.5 m half-width) where vehicles start far apart;
-  // in the packed block, inflated boxes must not meet at the start (2δ below every gap, found
-  // by brute force over all pairs), and δ is 0.4 of the smallest gap.
+  // in the packed block, inflated boxes must not meet at the start (every pair's distance with
+  // both boxes grown by δ, by brute force), and δ is not needlessly small.
   {
     const Scene s = makeScene(4, 20, 30);
     Team team(s.spec);
@@ -404,11 +404,56 @@ TEST(CollisionChecking, InflationShrinksBelowTheGapsOfAPackedStart) {
   for (const auto& f : team.followers()) poses.push_back(f.pose);
   double gap = std::numeric_limits<double>::infinity();
   for (std::size_t a = 0; a < poses.size(); ++a)
-    for (std::size_t b = a + 1; b < poses.size(); ++b) gap = std::min(gap, rectangleDistance(poses[a], poses[b], 8.5));
+    for (std::size_t b = a + 1; b < poses.size(); ++b) {
+      gap = std::min(gap, rectangleDistance(poses[a], poses[b], 8.5, 8.5));
+      const double grown = 8.5 + checker.inflation();
+      EXPECT_GT(rectangleDistance(poses[a], poses[b], grown, grown), 0.0) << "bodies " << a << " and " << b;
+    }
   ASSERT_LT(gap, 2.0 * 0.25 * 8.5) << "the block is not packed tighter than the default inflation";
-  EXPECT_LT(2.0 * checker.inflation(), gap);
-  EXPECT_GT(checker.inflation(), 0.3 * gap);  // not needlessly small (0.4 of a lower bound of the gap)
+  EXPECT_GT(checker.inflation(), 0.3 * gap);  // not needlessly small (the headings differ by at most 0.04 rad)
   std::printf("packed start: smallest gap %.3f m, inflation %.3f m (default %.3f m)\n", gap, checker.inflation(), 0.25 * 8.5);
+}
+
+TEST(CollisionChecking, InflatedBoxesOfCarsTurnedTowardsEachOtherDoNotMeet) {
+  // Two 4.5 m × 1.8 m cars side by side, 3.2 m apart, noses turned towards each other (+0.20
+  // and −0.23 rad): 0.47 m between their footprints, just over twice the default δ (0.225 m).
+  // Boxes turned against each other lose more than 2δ of their gap when both grow by δ, so the
+  // inflation must still shrink, or every motion of either conflicts from the first sample on.
+  TeamSpec s;
+  VehicleType car;
+  car.name = "car";
+  car.limits = {1.0, 16.0, 0.2};
+  car.length = 4.5;
+  car.width = 1.8;
+  car.height = 1.5;
+  car.radius = 2.5;
+  s.vehicleTypes = {car};
+  s.leaderType = "car";
+  s.leaderPose = {0.0, 0.0, 0.0};
+  s.controller = std::make_shared<control::ScriptController>(std::vector<control::ScriptSegment>{{1.0, 8.0, 0.0}});
+  s.formations = {{"pair", {{-10.0, -2.0}, {-10.0, 2.0}}}};
+  s.schedule = {{0.0, "pair"}};
+  const geometry::Pose2 a{-49.5, 3.2, 0.2007}, b{-49.5, 6.4, -0.2347};
+  s.followers = {{"car", a}, {"car", b}};
+  Team team(s);
+  bullet::BulletPlanChecker checker(team);
+  const double gap = rectangleDistance(a, b, 2.25, 0.9);
+  ASSERT_GT(gap, 2.0 * 0.25 * 0.9) << "the pair is not the case of a gap just over 2δ";
+  const double d = checker.inflation();
+  EXPECT_GT(rectangleDistance(a, b, 2.25 + d, 0.9 + d), 0.0) << "inflated by " << d << " m, the boxes meet";
+  EXPECT_GT(d, 0.25 * gap);  // not needlessly small: 0.28 of the gap for boxes at 45°, more here
+  // The checker agrees that neither is in conflict yet: over a horizon in which the inflated
+  // boxes close by at most half their distance (each corner moving at most u·(1 + ρ·K_max),
+  // ρ the inflated half-diagonal), no motion of car 0 can reach car 1.
+  const double inflatedGap = rectangleDistance(a, b, 2.25 + d, 0.9 + d);
+  const double rate = 1.0 + std::hypot(2.25 + d, 0.9 + d) * 0.2;
+  const double uL = team.leaderControls().u, ua = 16.0, ub = team.followers()[1].controls.u;
+  const double horizon = 0.5 * inflatedGap / (rate * (ua + ub)) * uL;  // m of leader distance
+  for (const double K : {-0.2, 0.0, 0.2}) {
+    EXPECT_FALSE(checker.firstConflictMotion(team, 0, {ua, K}, horizon).has_value()) << "K = " << K;
+    EXPECT_FALSE(checker.firstConflictMotion(team, 0, {1.0, K}, horizon).has_value()) << "K = " << K;
+  }
+  std::printf("cars turned towards each other: gap %.3f m, inflation %.3f m (default %.3f m)\n", gap, d, 0.25 * 0.9);
 }
 
 TEST(CollisionChecking, EnclosedSlotIsReachedBySwappingWithANeighbour) {
@@ -554,10 +599,10 @@ struct FarCase {
 void PrintTo(const FarCase& c, std::ostream* os) { *os << c.name; }
 
 const FarCase kFarCases[] = {
-    {"seed3", [] { return makeScene(3, 5, 20); }, 11, 14, 0, 381, 37032},
-    {"seed7", [] { return makeScene(7, 5, 20); }, 10, 21, 0, 588, 45906},
-    {"packed14", [] { return Scene{formations::testing::packedSweepScene(14, 0.0), 14}; }, 10, 14, 0, 481, 44777},
-    {"packed14_turning", [] { return Scene{formations::testing::packedSweepScene(14, 0.0015), 14}; }, 8, 15, 0, 466, 35524},
+    {"seed3", [] { return makeScene(3, 5, 20); }, 11, 14, 0, 398, 37397},
+    {"seed7", [] { return makeScene(7, 5, 20); }, 10, 21, 0, 610, 46391},
+    {"packed14", [] { return Scene{formations::testing::packedSweepScene(14, 0.0), 14}; }, 9, 14, 0, 482, 48619},
+    {"packed14_turning", [] { return Scene{formations::testing::packedSweepScene(14, 0.0015), 14}; }, 10, 14, 0, 389, 36518},
 };
 
 class FarFromOrigin : public ::testing::TestWithParam<FarCase> {};

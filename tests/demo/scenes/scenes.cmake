@@ -10,4 +10,11 @@ formations_add_scenario_test(NAME scene/lim4b SCENARIO "${_guarantee_scenes}/lim
 # (1 − q·K)·Δp, so the team holds the leader to the clearance bound 0.00148 1/m.
 formations_add_scenario_test(NAME scene/grid200_turning SCENARIO "${_guarantee_scenes}/grid200_turning.json" LABELS scene
   NO_CONTACTS FORMATION_BY 0 MAX_STATIC_ERROR 1e-6)
+# 50 cars packed in a block (3.2 m across and 6.5 m along for 4.5 × 1.8 m bodies, headings
+# within ±0.25 rad) acquiring a grid behind a straight leader at 8 m/s. The checker's inflation
+# for a packed start assumed two boxes lose 2δ of their gap when both grow by δ; boxes turned
+# against each other lose up to 2√2·δ, so inflated neighbours met from the start and every motion
+# of either "conflicted": the least-bad one ran into the other. The inflation now keeps a fifth
+# of every gap between inflated boxes.
+formations_add_scenario_test(NAME scene/packed50 SCENARIO "${_guarantee_scenes}/packed50.json" LABELS scene NO_CONTACTS)
 unset(_guarantee_scenes)

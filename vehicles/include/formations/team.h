@@ -176,6 +176,14 @@ class PlanChecker {
   /// its current speed) while the leader covers the next `horizon` metres.
   virtual std::optional<std::pair<int, double>> firstConflictMotion(const Team& team, std::size_t follower,
                                                                     const control::Controls& c, double horizon) = 0;
+  /// As firstConflictMotion, for the leader driving constant controls `c` over the next
+  /// `horizon` metres, against the followers as Team::predictPose says (their slots ahead of the
+  /// recorded path on the leader's curvature c.K). The default finds no conflict.
+  virtual std::optional<std::pair<int, double>> firstConflictLeader(const Team& team, const control::Controls& c,
+                                                                    double horizon) {
+    (void)team, (void)c, (void)horizon;
+    return std::nullopt;
+  }
   /// A deterministic measure of the checking work done so far (BulletPlanChecker: pose
   /// evaluations plus weighted contact queries; same scene, same count), reported per step by
   /// Team::stepCheckWork(); 0 when a checker does not measure it.
@@ -345,6 +353,7 @@ class Team {
     Slot stage;                     // the staging slot of a two-segment approach
     double safeUntil = 0.0;         // leader distance (m) up to which its checked fallback motion is free
     control::Controls fallback;
+    control::Controls fallbackLeader;  // the leader's controls `fallback` was checked with (they map its time to d)
     control::AcquisitionPlan plan;
     std::uint64_t stamp = 0;        // predictionStamp: set by touch() when its own prediction changes
     int swapMark = 0;               // `waited` at its last slot swap (swapSlots)
@@ -467,6 +476,9 @@ class Team {
   /// Distance from follower i's slot to the nearest other follower's slot (m), cached in `neighbour`.
   double slotSpacing(std::size_t i) noexcept;
   void chooseFallback(std::size_t i) noexcept;
+  void recheckFallback(std::size_t i) noexcept;
+  control::Controls divertLeader(control::Controls req) noexcept;
+  double fallbackHorizon() const noexcept;
   void swapSlots(std::size_t i) noexcept;
   bool tradeStages(std::size_t i) noexcept;
   std::optional<std::pair<int, double>> checkPlan(std::size_t i, const control::AcquisitionPlan& plan) noexcept;
@@ -504,6 +516,9 @@ class Team {
   double t_ = 0.0;
   double minP_ = 0.0;
   double lastDt_ = 1.0 / 60.0;
+  double leaderCheckedK_ = std::numeric_limits<double>::quiet_NaN();  ///< curvature the leader's motion was last checked with (divertLeader)
+  double leaderCheckedUntil_ = 0.0;         ///< leader distance (m) until which that check stands
+  bool leaderConflictReported_ = false;     ///< an unresolved leader conflict was reported (once per episode)
   double tBase_ = 0.0;           // time is tBase_ + (step_ − stepBase_)·lastDt_ while dt stays the same
   std::int64_t stepBase_ = 0;
   std::vector<Event> events_;

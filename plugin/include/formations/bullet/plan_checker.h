@@ -66,9 +66,11 @@ class BulletPlanChecker final : public PlanChecker {
  public:
   /// Builds the checker's collision world for `team`'s vehicles. `clearance` (m) is added to
   /// every box as a safety distance (0: bodies may touch but not overlap). The inflation δ is
-  /// `inflationFraction` of the smallest half-width, or less where two vehicles start closer
-  /// than 2δ (a packed block): 0.4 of the smallest gap between their footprints, at least 5%
-  /// of the smallest half-width, so that inflated boxes do not meet from the first sample on.
+  /// `inflationFraction` of the smallest half-width, or less where vehicles start packed: the
+  /// largest δ at which every two inflated boxes keep a fifth of the gap between their
+  /// footprints (0.4 of it for boxes side by side, down to 0.28 for boxes turned 45° against
+  /// each other), at least 0.1% of the smallest half-width, so that inflated boxes do not meet
+  /// from the first sample on.
   explicit BulletPlanChecker(const Team& team, double clearance = 0.0, double inflationFraction = 0.25);
   ~BulletPlanChecker() override;
   BulletPlanChecker(const BulletPlanChecker&) = delete;
@@ -78,6 +80,8 @@ class BulletPlanChecker final : public PlanChecker {
                                                       const control::AcquisitionPlan& plan) override;
   std::optional<std::pair<int, double>> firstConflictMotion(const Team& team, std::size_t follower,
                                                             const control::Controls& c, double horizon) override;
+  std::optional<std::pair<int, double>> firstConflictLeader(const Team& team, const control::Controls& c,
+                                                            double horizon) override;
 
   /// Candidate curves checked so far.
   std::int64_t checks() const noexcept { return checks_; }
@@ -96,7 +100,7 @@ class BulletPlanChecker final : public PlanChecker {
 
  private:
   template <class PoseFn>
-  std::optional<std::pair<int, double>> check(const Team& team, std::size_t follower, double d0, double end,
+  std::optional<std::pair<int, double>> check(const Team& team, int self, double d0, double end,
                                               bool extendWindow, double selfRate, PoseFn&& candidate);
 
   std::unique_ptr<btCollisionConfiguration> config_;
