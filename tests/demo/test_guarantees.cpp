@@ -24,7 +24,6 @@
 #include <cmath>
 #include <cstdlib>
 #include <random>
-#include <set>
 #include <string>
 
 namespace {
@@ -232,17 +231,9 @@ std::uint64_t envNumber(const char* name, std::uint64_t fallback) {
   return v && *v ? std::strtoull(v, nullptr, 10) : fallback;
 }
 
-// Seeds whose scene breaks the no-contact property: an open defect, not an accepted one. In
-// both a follower that waits for its first curve drives a fallback motion checked by time at
-// the leader's speed of that moment (the initial, slowest admissible one); the leader then
-// speeds up, the static followers come five times sooner than predicted, and one runs into the
-// waiting follower. They are still run and must not exit 1, 2 or 4; a known seed that passes
-// fails the test, so that the list shrinks with the fix.
-const std::set<std::uint64_t> kKnownContactSeeds = {76, 189};
-
 TEST(Guarantees, RandomValidScenes) {
   const std::uint64_t count = envNumber("FORMATIONS_RANDOM_SCENES", 150), first = envNumber("FORMATIONS_RANDOM_SEED", 1);
-  std::uint64_t passed = 0, apartChecked = 0, looseContacts = 0, knownFailed = 0;
+  std::uint64_t passed = 0, apartChecked = 0, looseContacts = 0;
   for (std::uint64_t k = 0; k < count; ++k) {
     const std::uint64_t seed = first + k;
     const Generated g = randomScene(seed);
@@ -254,12 +245,6 @@ TEST(Guarantees, RandomValidScenes) {
     apartChecked += strict;
     const char* exe = std::getenv("FORMATIONS_CHECK");
     const ProgramResult r = runProgram(exe && *exe ? exe : FORMATIONS_CHECK_EXE, args, dir.path());
-    const bool known = kKnownContactSeeds.count(seed) > 0;
-    if (known && strict) {
-      EXPECT_EQ(r.exitCode, 3) << "seed " << seed << " is listed in kKnownContactSeeds but now passes: remove it\n" << r.err;
-      ++knownFailed;
-      continue;
-    }
     const bool ok = r.exitCode == 0 || (!strict && r.exitCode == 3);
     looseContacts += !strict && r.exitCode == 3;
     if (!ok) {
@@ -270,12 +255,10 @@ TEST(Guarantees, RandomValidScenes) {
     }
     ++passed;
   }
-  std::printf("random valid scenes: %llu of %llu passed, %llu known contact seeds (%llu held to no contacts; %llu of "
-              "the others had contacts)\n",
+  std::printf("random valid scenes: %llu of %llu passed (%llu held to no contacts; %llu of the others had contacts)\n",
               static_cast<unsigned long long>(passed), static_cast<unsigned long long>(count),
-              static_cast<unsigned long long>(knownFailed), static_cast<unsigned long long>(apartChecked),
-              static_cast<unsigned long long>(looseContacts));
-  EXPECT_EQ(passed + knownFailed, count);
+              static_cast<unsigned long long>(apartChecked), static_cast<unsigned long long>(looseContacts));
+  EXPECT_EQ(passed, count);
 }
 
 }  // namespace

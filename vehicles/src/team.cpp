@@ -114,6 +114,7 @@ const char* toString(EventKind kind) noexcept {
     case EventKind::kInvalidStep: return "invalid_step";
     case EventKind::kSlotsSwapped: return "slots_swapped";
     case EventKind::kFollowerClamped: return "follower_clamped";
+    case EventKind::kLeaderDiverted: return "leader_diverted";
     case EventKind::kCount: break;
   }
   return "unknown";
@@ -549,9 +550,13 @@ void Team::beginSwitch(PendingSwitch& pending) noexcept {
   for (std::size_t i = 0; i < n; ++i) {
     Internal& in = internal_[i];
     if (in.acquiring) {
+      // It plans again, for the new slot, in this step's acquisition pass; its fallback motion
+      // was checked against the static motion the others now leave, so it is chosen again too.
       in.slot = to.slots[followers_[i].slot];
-      in.planned = false;  // plans again, for the new slot, next step
+      in.planned = false;
       in.neighbour = -1.0;
+      in.retryIn = 0;
+      in.safeUntil = -std::numeric_limits<double>::infinity();
       continue;
     }
     in.sw = {true, d0, d0 + length, in.slot, to.slots[followers_[i].slot], pending.entry.profile};
@@ -1255,7 +1260,7 @@ void Team::chooseFallback(std::size_t i) noexcept {
     }
   }
   const double uL = std::max(leaderControls_.u, 1e-9);
-  const double horizon = (4.0 * kRetrySteps * lastDt_ + 2.0) * uL;  // m of leader distance
+  const double horizon = fallbackHorizon();
   const double now = path_.endS();
   double latest = -1.0;
   int other = 0;
@@ -1282,9 +1287,86 @@ void Team::chooseFallback(std::size_t i) noexcept {
     if (steps < 3.0) report(EventKind::kConflictUnresolved, static_cast<int>(i), other, latest);
   }
   in.holdFallback = true;
+  in.fallbackLeader = leaderControls_;
   // predictPose extrapolates the current controls: followers choosing after this one in the
   // same step must see the motion it has just committed to.
   followers_[i].controls = in.fallback;
+}
+
+Controls Team::divertLeader(Controls req) noexcept {
+  // The followers check their own motion against the leader's predicted one; the leader's is
+  // the user's. A leader whose path turns back over its formation (static followers hold slots
+  // on its recorded path) would run into it, and nothing else could prevent that: with a body
+  // and checking on, its motion at the curvature it asks for is checked against every follower
+  // whenever that curvature changes, and at least every half horizon. If it meets someone, the
+  // leader drives the nearest curvature that is free (straight, the bound either way, half of
+  // it); if none is, what it asked for, reported once.
+  if (!checker_ || !spec_.leaderBody || lock_.active || followers_.empty()) return req;
+  const double Kb = admissible_.curvatureBound();
+  const double K0 = std::clamp(req.K, -Kb, Kb);
+  const double d = path_.endS();
+  if (K0 == leaderCheckedK_ && d < leaderCheckedUntil_) return req;
+  const double horizon = std::max(fallbackHorizon(), Kb > 0.0 ? 3.14159265358979 / Kb : 0.0);
+  const Controls saved = leaderControls_;
+  auto conflictAt = [&](double K) {
+    // The followers' slots ahead of the recorded path lie on the leader's curvature.
+    leaderControls_ = {saved.u, K};
+    newGeneration();
+    const std::int64_t w0 = checker_->work();
+    auto conflict = checker_->firstConflictLeader(*this, leaderControls_, horizon);
+    ++stepChecks_;
+    stepWork_ += checker_->work() - w0;
+    return conflict;
+  };
+  auto first = conflictAt(K0);
+  double chosen = K0;
+  if (first) {
+    double options[] = {0.0, Kb, -Kb, 0.5 * Kb, -0.5 * Kb};
+    std::stable_sort(std::begin(options), std::end(options),
+                     [&](double a, double b) { return std::abs(a - K0) < std::abs(b - K0); });
+    bool found = false;
+    for (double K : options) {
+      if (K == K0 || conflictAt(K)) continue;
+      chosen = K;
+      found = true;
+      break;
+    }
+    if (found) {
+      report(EventKind::kLeaderDiverted, -1, req.K, chosen);
+      leaderConflictReported_ = false;
+    } else if (!leaderConflictReported_) {
+      report(EventKind::kConflictUnresolved, -1, first->first, first->second);
+      leaderConflictReported_ = true;
+    }
+  } else {
+    leaderConflictReported_ = false;
+  }
+  leaderControls_ = saved;
+  newGeneration();
+  leaderCheckedK_ = chosen;
+  leaderCheckedUntil_ = first && chosen == K0 ? d : d + 0.5 * horizon;  // unresolved: look again next step
+  if (chosen != K0) req.K = chosen;
+  return req;
+}
+
+double Team::fallbackHorizon() const noexcept {
+  return (4.0 * kRetrySteps * lastDt_ + 2.0) * std::max(leaderControls_.u, 1e-9);  // m of leader distance
+}
+
+void Team::recheckFallback(std::size_t i) noexcept {
+  // A fallback is a motion in time, checked against the others' motion in leader distance d at
+  // the leader's controls of that moment: its speed maps time to d, its curvature places the
+  // slots ahead of the recorded path. New leader controls void that check, so check the motion
+  // again (the others' committed motions are checked against it only through this one), and
+  // choose a new one as soon as it meets someone within its horizon, while there is most room.
+  Internal& in = internal_[i];
+  if (!checker_ || !in.acquiring || in.planned || in.staged || !in.holdFallback) return;
+  if (in.fallbackLeader.u == leaderControls_.u && in.fallbackLeader.K == leaderControls_.K) return;
+  if (!checkMotion(i, in.fallback, fallbackHorizon())) {
+    in.fallbackLeader = leaderControls_;
+    return;
+  }
+  chooseFallback(i);
 }
 
 std::optional<std::pair<int, double>> Team::checkPlan(std::size_t i, const control::AcquisitionPlan& plan) noexcept {
@@ -1682,8 +1764,16 @@ void Team::updateAcquisitions() noexcept {
       const double planHeading = std::atan2(in.plan.curve.T4.y(), in.plan.curve.T4.x());
       const double headingTolerance = std::max(1e-9, 5e-7 * ahead);
       if ((target.position() - in.plan.curve.P4).norm() > tolerance ||
-          std::abs(geometry::wrapAngle(target.theta - planHeading)) > headingTolerance)
-        tryPlan(i, true);
+          std::abs(geometry::wrapAngle(target.theta - planHeading)) > headingTolerance) {
+        // No new curve: the committed one was checked against the others' motion on the old
+        // curvature. Keep it only while it is still free; else leave it for a checked motion.
+        if (tryPlan(i, true) != PlanResult::kPlanned && checker_ && checkPlan(i, in.plan)) {
+          in.planned = false;
+          in.retryIn = kRetrySteps;
+          in.blocking = true;
+          chooseFallback(i);
+        }
+      }
     }
   }
 }
@@ -1722,6 +1812,7 @@ void Team::step(double dt) noexcept {
     report(EventKind::kLeaderCommandInvalid, -1, req.u, req.K);
     req = leaderControls_;
   }
+  req = divertLeader(req);
   const Controls c = clampLeader(req, dt);
   leaderControls_ = c;
   newGeneration();  // predictions extrapolate the leader's controls
@@ -1736,6 +1827,7 @@ void Team::step(double dt) noexcept {
     }
     in.speedMismatch = false;
   }
+  for (std::size_t i : acquiringOrder_) recheckFallback(i);
   const double dBegin = path_.endS(), L = c.u * dt;
   path_.append(c.K, L, c.u);
   if (c.K != runK_) {

@@ -26,13 +26,14 @@ enum class EventKind : std::uint8_t {
   kAcquireInfeasible,     ///< no Hermite curve within limits was found this step (it keeps its motion); value = {p, q}
   kAcquireConflict,       ///< a candidate curve would collide; value = {other vehicle (−1 leader), d of first overlap}
   kConflictResolved,      ///< a conflict was resolved by reshaping/lengthening/delaying (variant k) or through staging slot k (100 + k); value = {variant, Δd}
-  kConflictUnresolved,    ///< no conflict-free curve this step (the start is staggered), or a fallback motion meets another vehicle within 3 steps; value = {other vehicle, d}
+  kConflictUnresolved,    ///< no conflict-free curve this step (the start is staggered), or a fallback motion meets another vehicle within 3 steps, or (follower −1) every curvature the leader could drive meets a follower; value = {other vehicle, d}
   kDisturbed,             ///< a follower's pose was moved from outside; value = {dx or dθ, dy}
   kReacquire,             ///< a static follower left its slot by more than the tolerance; value = {err_pos, err_theta}
   kAcquireMissed,         ///< a curve ended more than 5 mm from the slot (the leader turned and no replan was possible); it plans again; value = {err_pos, 0}
   kInvalidStep,           ///< step() was called with dt <= 0 or not finite; nothing moved; value = {dt, 0}
   kSlotsSwapped,          ///< a follower long blocked from its slot took the neighbouring slot of a static follower nearer to it, which moves into the freed slot; or two staged followers, each holding the other's slot, traded; value = {other follower, slot distance}
   kFollowerClamped,       ///< a follower control piece lay outside its limits by more than rounding and was clamped into them before it moved the follower (Team's single gate); value = {u, K} before the clamp
+  kLeaderDiverted,        ///< with checking on, the leader's requested curvature would run it into a follower within the check horizon (its path turning back over the formation): it drove another; value = {K requested, K driven}
   kCount
 };
 
