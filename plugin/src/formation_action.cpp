@@ -12,6 +12,7 @@
 #include <cassert>
 #include <cmath>
 #include <cstddef>
+#include <mutex>
 
 namespace formations::bullet {
 inline namespace FORMATIONS_BULLET_PRECISION_NAMESPACE {
@@ -38,6 +39,40 @@ btVector3 colorOf(const std::array<double, 3>& c) noexcept { return btVector3(c[
 bool inAWorld(const btCollisionObject& body) noexcept { return body.getBroadphaseHandle() != nullptr; }
 bool leftByADestroyedWorld(const btCollisionObject& body) noexcept {
   return body.getBroadphaseHandle() == nullptr && body.getWorldArrayIndex() >= 0;
+}
+
+// Bullet keeps a world's pre-tick callback and its actions protected; these read them (a pointer
+// to a protected member, formed in a derived class, may be applied to any object of the base).
+struct WorldInternals : btDiscreteDynamicsWorld {
+  static btInternalTickCallback preTickOf(const btDynamicsWorld& world) noexcept {
+    return world.*(&WorldInternals::m_internalPreTickCallback);
+  }
+  static const btAlignedObjectArray<btActionInterface*>& actionsOf(const btDiscreteDynamicsWorld& world) noexcept {
+    return world.*(&WorldInternals::m_actions);
+  }
+};
+
+// The pre-tick hook of a world with actions in it: the callback it replaced, called after the
+// actions' own work, and how many actions share the hook.
+struct PreTickHook {
+  const btDynamicsWorld* world = nullptr;
+  btInternalTickCallback chained = nullptr;
+  int actions = 0;
+};
+// One list for every world, searched linearly (few worlds), guarded for worlds stepped on
+// different threads.
+std::mutex& hooksMutex() {
+  static std::mutex m;
+  return m;
+}
+std::vector<PreTickHook>& hooks() {
+  static std::vector<PreTickHook> h;
+  return h;
+}
+PreTickHook* hookOf(const btDynamicsWorld* world) noexcept {
+  for (PreTickHook& h : hooks())
+    if (h.world == world) return &h;
+  return nullptr;
 }
 
 }  // namespace
@@ -91,7 +126,9 @@ FormationAction::FormationAction(btDiscreteDynamicsWorld& world, std::unique_ptr
   const std::size_t m = bodies_.size();
   contacts_.reserve(m < 2 ? 1 : std::min(m * (m - 1) / 2, 8 * m));
 
+  before_.resize(bodies_.size());
   writeBodies(0.0);
+  installPreTick();
   for (auto& body : bodies_) world_.addRigidBody(body.get(), options_.group, options_.mask);
   inWorld_.assign(bodies_.size(), 1);
 }
@@ -101,6 +138,7 @@ FormationAction::~FormationAction() {
   // touching it.
   if (worldGone()) {
     assert(!"destroy a FormationAction before its btDiscreteDynamicsWorld");
+    releasePreTick(false);
     try {
       report(Misuse::kWorldGone, -1);
     } catch (...) {
@@ -108,6 +146,7 @@ FormationAction::~FormationAction() {
     }
     return;
   }
+  releasePreTick(true);
   world_.removeAction(this);  // harmless when the user already removed it
   for (auto& body : bodies_)
     if (inAWorld(*body)) world_.removeRigidBody(body.get());
@@ -171,8 +210,14 @@ void FormationAction::updateAction(btCollisionWorld* world, btScalar dt) {
   }
   checkBodies();
   const double h = teamStep(dt);
-  team_->step(h);
+  // Stepped already in this substep's pre-tick, unless that did not run (updateAction called by
+  // hand, or the user replaced the pre-tick callback since the last substep).
+  if (preStepped_)
+    preStepped_ = false;
+  else
+    team_->step(h);
   writeBodies(h);
+  keepPreTick();
 
   // Trails sample by leader distance, so their length on screen does not depend on dt.
   const double d = team_->leaderDistance();
@@ -226,6 +271,86 @@ void FormationAction::writeBodies(double /*dt*/) noexcept {
     const bool cached = f.headingOf == f.pose.theta;
     write(*bodies_[k++], f.pose, f.controls, cached ? f.cosTheta : std::cos(f.pose.theta),
           cached ? f.sinTheta : std::sin(f.pose.theta));
+  }
+}
+
+void FormationAction::installPreTick() {
+  std::lock_guard<std::mutex> lock(hooksMutex());
+  PreTickHook* hook = hookOf(&world_);
+  if (!hook) {
+    hooks().push_back({&world_, nullptr, 0});
+    hook = &hooks().back();
+  }
+  ++hook->actions;
+  const btInternalTickCallback current = WorldInternals::preTickOf(world_);
+  if (current != &FormationAction::preTickCallback) {
+    hook->chained = current;
+    // The user info is shared with the post-tick callback: it stays the user's.
+    world_.setInternalTickCallback(&FormationAction::preTickCallback, world_.getWorldUserInfo(), true);
+  }
+}
+
+void FormationAction::keepPreTick() noexcept {
+  const btInternalTickCallback current = WorldInternals::preTickOf(world_);
+  if (current == &FormationAction::preTickCallback) return;
+  // The user set (or cleared) the pre-tick callback: call theirs after ours from now on.
+  std::lock_guard<std::mutex> lock(hooksMutex());
+  if (PreTickHook* hook = hookOf(&world_)) hook->chained = current;
+  world_.setInternalTickCallback(&FormationAction::preTickCallback, world_.getWorldUserInfo(), true);
+}
+
+void FormationAction::releasePreTick(bool worldAlive) noexcept {
+  std::lock_guard<std::mutex> lock(hooksMutex());
+  PreTickHook* hook = hookOf(&world_);
+  if (!hook || --hook->actions > 0) return;
+  if (worldAlive && WorldInternals::preTickOf(world_) == &FormationAction::preTickCallback)
+    world_.setInternalTickCallback(hook->chained, world_.getWorldUserInfo(), true);
+  hooks().erase(hooks().begin() + (hook - hooks().data()));
+}
+
+void FormationAction::preTickCallback(btDynamicsWorld* world, btScalar timeStep) {
+  btInternalTickCallback chained = nullptr;
+  {
+    std::lock_guard<std::mutex> lock(hooksMutex());
+    if (const PreTickHook* hook = hookOf(world)) chained = hook->chained;
+  }
+  // Installed only on the btDiscreteDynamicsWorld an action was built for. Its action list, not
+  // a list of our own, so that an action the user removed from the world is not stepped.
+  const btAlignedObjectArray<btActionInterface*>& actions =
+      WorldInternals::actionsOf(*static_cast<btDiscreteDynamicsWorld*>(world));
+  for (int i = 0; i < actions.size(); ++i)
+    if (auto* action = dynamic_cast<FormationAction*>(actions[i])) action->preTick(world, timeStep);
+  if (chained) chained(world, timeStep);
+}
+
+void FormationAction::preTick(const btDynamicsWorld* world, btScalar dt) noexcept {
+  if (world != &world_ || preStepped_) return;
+  const double h = teamStep(dt);
+  std::size_t k = 0;
+  if (!options_.virtualLeader) before_[k++] = team_->leaderPose();
+  for (const FollowerState& f : team_->followers()) before_[k++] = f.pose;
+  team_->step(h);
+  preStepped_ = true;
+  if (!(h > 0.0)) return;
+  // The bodies stay where they are until updateAction; the solver of this substep sees them there,
+  // moving by exactly the displacement the team just made over h (the chord of its arcs, not the
+  // tangent, so that what rides on a vehicle ends the substep where the vehicle does).
+  auto set = [h](btRigidBody& body, const geometry::Pose2& from, const geometry::Pose2& to) {
+    const btVector3 v((to.x - from.x) / h, (to.y - from.y) / h, 0.0);
+    const btVector3 w(0.0, 0.0, geometry::wrapAngle(to.theta - from.theta) / h);
+    body.setLinearVelocity(v);
+    body.setAngularVelocity(w);
+    body.setInterpolationLinearVelocity(v);
+    body.setInterpolationAngularVelocity(w);
+  };
+  k = 0;
+  if (!options_.virtualLeader) {
+    set(*bodies_[k], before_[k], team_->leaderPose());
+    ++k;
+  }
+  for (const FollowerState& f : team_->followers()) {
+    set(*bodies_[k], before_[k], f.pose);
+    ++k;
   }
 }
 

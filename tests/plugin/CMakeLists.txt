@@ -1,6 +1,6 @@
 # Bullet adapter tests (FormationAction in a real btDiscreteDynamicsWorld), once per adapter
 # (formations_add_adapter_test: formations_bullet_tests and formations_bullet_tests_float).
-formations_add_adapter_test(formations_bullet_tests SOURCES test_formation_action.cpp)
+formations_add_adapter_test(formations_bullet_tests SOURCES test_formation_action.cpp test_true_velocities.cpp)
 
 # The adapter's documented Release behaviour (misuse reported, not asserted): its own source
 # compiled once more with NDEBUG for this test, since every CI build keeps the asserts.

@@ -432,33 +432,6 @@ TEST_F(FormationActionTest, LeaderBodyDrivesTheClosedFormArc) {
   EXPECT_NEAR(action.followerBody(1)->getAngularVelocity().z(), kU * kK, bodyTol(kU * kK, 1e-12));  // same yaw rate
 }
 
-TEST_F(FormationActionTest, FirstSubstepSolverSeesKinematicVelocityResetByBullet) {
-  // Pins the behaviour the header documents: Bullet's saveKinematicState, once per
-  // stepSimulation call, replaces the velocities by (world − interpolation)/dt = 0; the solver of
-  // the later substeps sees the velocities updateAction set.
-  constexpr double kFixed = 1.0 / 64.0;
-  FormationAction& action = addFormation(makeSpec({{-6.0, 0.0}}, {{100.0, 2.0, 0.0}}));
-  std::vector<double> speeds;
-  world_.setWorldUserInfo(&speeds);
-  struct Probe {
-    static void preTick(btDynamicsWorld* w, btScalar) {
-      auto* out = static_cast<std::vector<double>*>(w->getWorldUserInfo());
-      const btCollisionObjectArray& objects = w->getCollisionObjectArray();
-      out->push_back(btRigidBody::upcast(objects[0])->getLinearVelocity().length());
-    }
-  };
-  world_.setInternalTickCallback(&Probe::preTick, &speeds, true);
-  step(1);
-  for (int call = 0; call < 10; ++call) world_.stepSimulation(4 * kFixed, 4, kFixed);
-  ASSERT_EQ(speeds.size(), 41u);
-  for (int call = 0; call < 10; ++call) {
-    EXPECT_NEAR(speeds[1 + 4 * call], 0.0, 1e-12) << "call " << call;
-    for (int k = 1; k < 4; ++k) EXPECT_NEAR(speeds[1 + 4 * call + k], 2.0, bodyTol(2.0, 1e-12)) << "call " << call << " substep " << k;
-  }
-  EXPECT_NEAR(action.leaderBody()->getLinearVelocity().length(), 2.0, bodyTol(2.0, 1e-12));
-  world_.setInternalTickCallback(nullptr, nullptr, true);
-}
-
 // --- contacts
 
 TEST_F(FormationActionTest, OverlappingSlotsReportExactlyThatPair) {

@@ -17,6 +17,7 @@
 class btBroadphaseProxy;
 class btCollisionShape;
 class btDiscreteDynamicsWorld;
+class btDynamicsWorld;
 class btIDebugDraw;
 class btRigidBody;
 
@@ -84,9 +85,10 @@ struct ActionOptions {
 };
 
 /// Drives a Team inside a user's btDiscreteDynamicsWorld. Add it with world.addAction(&action);
-/// Bullet then calls updateAction once per fixed substep, which steps the team by that dt and
-/// writes each vehicle's pose into its kinematic body (world and interpolation transforms,
-/// linear and angular velocity). The vehicles move in the world's x–y plane, z up.
+/// then in each fixed substep the team is stepped by that dt before Bullet's solver runs (see
+/// Velocities), and updateAction writes each vehicle's pose into its kinematic body (world and
+/// interpolation transforms, linear and angular velocity). The vehicles move in the world's x–y
+/// plane, z up.
 ///
 /// The action owns its bodies and shapes; it adds them to `world` on construction and removes
 /// them on destruction, so it must be destroyed before the world (asserted in debug builds).
@@ -123,12 +125,33 @@ struct ActionOptions {
 /// Each body's user index is its VehicleId + 2 (the leader's is 1, follower i's is i + 2), so
 /// that other code can tell vehicles apart; vehicleOf() also checks that a body is its own.
 ///
-/// Velocities: updateAction sets each body's linear velocity (u·cos θ, u·sin θ, 0) m/s and
-/// angular velocity (0, 0, u·K) rad/s, world frame. Bullet overwrites a kinematic body's
-/// velocities once per stepSimulation call (saveKinematicState, before the first substep) with
-/// (world − interpolation transform)/dt, which is zero here, so the constraint solver of the
-/// first substep of each stepSimulation call sees the vehicles at rest; later substeps and
-/// every caller after stepSimulation returns see the velocities above.
+/// Velocities: in every substep, the first of each stepSimulation call included, Bullet's
+/// collision detection and constraint solver see each body at its pose at the start of the
+/// substep, moving with the velocity of its exact motion over that substep: linear
+/// (Δx/dt, Δy/dt, 0) m/s and angular (0, 0, Δθ/dt) rad/s, world frame, from the team's poses in
+/// double. A dynamic body resting on a vehicle or pushed by one ends the substep where the vehicle
+/// takes it. To know that motion before the solver runs, the action steps the team in the
+/// world's pre-tick callback (which Bullet calls after saveKinematicState has reset kinematic
+/// velocities to (world − interpolation transform)/dt) and moves the bodies in updateAction, at
+/// the end of the substep. (Writing the interpolation transform one substep back instead would
+/// be exact only for calls that run one substep: saveKinematicState divides by the time of the
+/// whole call.) After stepSimulation returns, and in the post-tick callback, each body
+/// carries the vehicle's instantaneous velocity, (u·cos θ, u·sin θ, 0) m/s and (0, 0, u·K) rad/s.
+///
+/// The pre-tick callback slot (btDynamicsWorld::setInternalTickCallback(cb, info, true)) is the
+/// action's while it exists; one callback serves every action in the world:
+/// - a pre-tick callback the world had when the action was built is kept and called right after
+///   the actions' work, every substep; the world's user info (shared with the post-tick
+///   callback) stays the user's. Destroying the world's last action puts that callback back;
+/// - one set (or cleared) later is taken over at the next updateAction: the substep that runs
+///   before it sees the vehicles at rest, as above. Set your pre-tick callback before building
+///   the action to avoid that substep;
+/// - between the pre-tick and updateAction (in a chained pre-tick callback, contact callbacks or
+///   the solver) team() is already at the end of the substep while the bodies are at its start;
+/// - do not set a vehicle's velocities or transforms yourself between stepSimulation calls: the
+///   next substep's velocities are computed from the team, not from the bodies.
+/// If the pre-tick did not run for a substep (updateAction called by hand), updateAction steps
+/// the team itself.
 class FormationAction : public btActionInterface {
  public:
   /// Builds one kinematic box body per vehicle (the vehicle type's length × width × height)
@@ -139,8 +162,9 @@ class FormationAction : public btActionInterface {
   FormationAction(const FormationAction&) = delete;
   FormationAction& operator=(const FormationAction&) = delete;
 
-  /// Called by Bullet every fixed substep: steps the team by dt (s), moves the bodies and
-  /// records the vehicle–vehicle contacts of this substep's collision detection.
+  /// Called by Bullet every fixed substep: moves the bodies to the team's poses (stepping the
+  /// team by dt (s) first, unless this substep's pre-tick did) and records the vehicle–vehicle
+  /// contacts of this substep's collision detection.
   void updateAction(btCollisionWorld* world, btScalar dt) override;
   /// Draws the leader's retained path (kPathColor), a cross at each follower's current slot
   /// (kSlotColor) and each follower's recent path (kTrailColor, at most kTrailCapacity samples),
@@ -180,6 +204,11 @@ class FormationAction : public btActionInterface {
   bool worldGone() const noexcept;
   void checkBodies();
   void report(Misuse kind, VehicleId vehicle);
+  static void preTickCallback(btDynamicsWorld* world, btScalar timeStep);
+  void preTick(const btDynamicsWorld* world, btScalar dt) noexcept;
+  void installPreTick();
+  void keepPreTick() noexcept;
+  void releasePreTick(bool worldAlive) noexcept;
 
   btDiscreteDynamicsWorld& world_;
   std::unique_ptr<Team> team_;
@@ -194,6 +223,8 @@ class FormationAction : public btActionInterface {
   std::int64_t contactSteps_ = 0;
   std::int64_t contactPairsTotal_ = 0;
   std::vector<char> inWorld_;  // per body: in the world at the last check
+  std::vector<geometry::Pose2> before_;  // per body: its pose when the pre-tick stepped the team
+  bool preStepped_ = false;    // the pre-tick stepped the team for the current substep
   std::array<std::int64_t, static_cast<std::size_t>(Misuse::kCount)> misuses_{};
 };
 
