@@ -23,6 +23,7 @@ constexpr int kUserIndexOffset = 2;
 // Longest line debugDraw uses for an arc of the leader's path, m.
 constexpr double kDrawChord = 0.5;
 constexpr int kMaxLinesPerSegment = 256;
+constexpr double kPi = 3.14159265358979323846;
 
 // The body transform of a pose: heading about +z, from its cosine c and sine s (the rotation
 // matrix itself, rather than through a half-angle quaternion: one sincos per body and step).
@@ -335,13 +336,16 @@ void FormationAction::preTick(const btDynamicsWorld* world, btScalar dt) noexcep
   // The bodies stay where they are until updateAction; the solver of this substep sees them there,
   // moving by exactly the displacement the team just made over h (the chord of its arcs, not the
   // tangent, so that what rides on a vehicle ends the substep where the vehicle does).
-  auto set = [h](btRigidBody& body, const geometry::Pose2& from, const geometry::Pose2& to) {
-    const btVector3 v((to.x - from.x) / h, (to.y - from.y) / h, 0.0);
-    const btVector3 w(0.0, 0.0, geometry::wrapAngle(to.theta - from.theta) / h);
-    body.setLinearVelocity(v);
-    body.setAngularVelocity(w);
-    body.setInterpolationLinearVelocity(v);
-    body.setInterpolationAngularVelocity(w);
+  // The interpolation velocities are left as saveKinematicState set them: Bullet reads them
+  // only for bodies that are not kinematic, and updateAction writes them again.
+  const double inv = 1.0 / h;
+  auto set = [inv](btRigidBody& body, const geometry::Pose2& from, const geometry::Pose2& to) {
+    // A heading change within a substep is far below π; this only undoes a wrap of the headings.
+    double turn = to.theta - from.theta;
+    if (turn > kPi) turn -= 2.0 * kPi;
+    else if (turn < -kPi) turn += 2.0 * kPi;
+    body.setLinearVelocity(btVector3((to.x - from.x) * inv, (to.y - from.y) * inv, 0.0));
+    body.setAngularVelocity(btVector3(0.0, 0.0, turn * inv));
   };
   k = 0;
   if (!options_.virtualLeader) {
