@@ -267,6 +267,58 @@ TEST_F(TrueVelocityTest, DestroyingTheActionGivesThePreTickSlotBack) {
   world_.setInternalTickCallback(nullptr, nullptr, true);
 }
 
+TEST_F(TrueVelocityTest, TwoActionsInOneWorldShareTheHookAndARemovedOneIsNotStepped) {
+  Probe probe;
+  world_.setInternalTickCallback(&Probe::preTick, &probe, true);
+  FormationAction& first = addTeam(varyingSpec(), 1.0);
+  ActionOptions options;
+  options.bodyZ = 1.0;
+  options.fixedTimeStep = kFixed;
+  // A second team 100 m to the side: no contacts with the first.
+  TeamSpec spec = varyingSpec();
+  spec.leaderPose = {0.0, 100.0, 0.0};
+  auto second = std::make_unique<FormationAction>(world_, std::make_unique<Team>(std::move(spec)), options);
+  world_.addAction(second.get());
+  probe.bodies = {first.leaderBody(), first.followerBody(0), second->leaderBody(), second->followerBody(1)};
+  while (first.team().time() < 3.0) {
+    probe.substepInCall = 0;
+    frame();
+  }
+  EXPECT_EQ(second->team().stepCount(), first.team().stepCount());
+  EXPECT_EQ(probe.calls, first.team().stepCount()) << "the user's callback runs once per substep, not once per action";
+  // The first action leaves the world but lives on: it is not stepped any more.
+  world_.removeAction(&first);
+  const std::int64_t firstSteps = first.team().stepCount();
+  while (second->team().time() < 5.0) {
+    probe.substepInCall = 0;
+    frame();
+  }
+  EXPECT_EQ(first.team().stepCount(), firstSteps);
+  EXPECT_EQ(probe.calls, second->team().stepCount());
+  // Destroyed, it leaves the hook to the second, whose velocities stay exact.
+  world_.addAction(&first);
+  world_.removeAction(&first);
+  action_.reset();
+  probe.bodies = {second->leaderBody(), second->followerBody(0), second->followerBody(1)};
+  probe.samples.clear();
+  while (second->team().time() < 8.0) {
+    probe.substepInCall = 0;
+    frame();
+  }
+  std::vector<btTransform> last;
+  probe.capture(last);
+  const FiniteDifferenceErrors e = compare(probe, last, 0);
+  EXPECT_GT(e.firsts, 100);
+  // The last action gone, the user's callback is the world's again.
+  world_.removeAction(second.get());
+  second.reset();
+  probe.bodies.clear();
+  const int calls = probe.calls;
+  ASSERT_EQ(world_.stepSimulation(1.0 / 30.0 + 1e-9, kMaxSubSteps, kFixed), 4);
+  EXPECT_EQ(probe.calls, calls + 4);
+  world_.setInternalTickCallback(nullptr, nullptr, true);
+}
+
 // --- physics: what a crate does
 
 struct RoofRide {
