@@ -65,4 +65,21 @@ void floatAttributes(const GlApi& gl, std::initializer_list<int> sizes) {
   }
 }
 
+void IndexedStreams::create(const GlApi& gl, std::initializer_list<int> sizes) {
+  gl.GenVertexArrays(1, &vao);
+  gl.GenBuffers(1, &vertices.buffer);
+  gl.GenBuffers(1, &indices.buffer);
+  gl.BindVertexArray(vao);
+  gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, indices.buffer);
+  gl.BindBuffer(GL_ARRAY_BUFFER, vertices.buffer);
+  floatAttributes(gl, sizes);
+  gl.BindVertexArray(0);
+}
+
+void IndexedStreams::release(const GlApi& gl) {
+  gl.DeleteBuffers(1, &vertices.buffer);
+  gl.DeleteBuffers(1, &indices.buffer);
+  gl.DeleteVertexArrays(1, &vao);
+}
+
 }  // namespace formations::render::detail

@@ -1,6 +1,6 @@
 #pragma once
-// Small GL helpers shared by the passes: shader programs, vertex streams refilled every frame
-// and interleaved float attributes.
+// Small GL helpers shared by the passes: shader programs, vertex streams refilled every frame,
+// interleaved float attributes and the vertex array of an indexed pair of streams.
 #include "gl_api.h"
 
 #include <cstddef>
@@ -29,5 +29,18 @@ void refill(const GlApi& gl, GLenum target, Stream& stream, const void* data, st
 /// Attributes 0, 1, … of the bound vertex array: float vectors of these sizes, interleaved in
 /// that order in the bound GL_ARRAY_BUFFER, nothing else in a vertex.
 void floatAttributes(const GlApi& gl, std::initializer_list<int> sizes);
+
+/// A vertex array drawn with indices: interleaved float vertices and 32-bit indices, both
+/// refilled every frame.
+struct IndexedStreams {
+  GLuint vao = 0;
+  Stream vertices, indices;
+
+  /// Makes the vertex array and both streams, with float attributes of `sizes` as in
+  /// floatAttributes (context current).
+  void create(const GlApi& gl, std::initializer_list<int> sizes);
+  /// Deletes them (context current).
+  void release(const GlApi& gl);
+};
 
 }  // namespace formations::render::detail

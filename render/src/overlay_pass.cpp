@@ -8,21 +8,12 @@ namespace formations::render::detail {
 
 void OverlayPass::create(const GlApi& gl) {
   program_ = linkProgram(gl, kOverlayVertex, kOverlayFragment, "overlay");
-  gl.GenVertexArrays(1, &vao_);
-  gl.GenBuffers(1, &vertices_.buffer);
-  gl.GenBuffers(1, &indices_.buffer);
-  gl.BindVertexArray(vao_);
-  gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, indices_.buffer);
-  gl.BindBuffer(GL_ARRAY_BUFFER, vertices_.buffer);
-  floatAttributes(gl, {3, 4, 2});  // position, colour, fade
+  streams_.create(gl, {3, 4, 2});  // position, colour, fade
   static_assert(OverlayBuilder::kFloatsPerVertex == 3 + 4 + 2);
-  gl.BindVertexArray(0);
 }
 
 void OverlayPass::release(const GlApi& gl) {
-  gl.DeleteBuffers(1, &vertices_.buffer);
-  gl.DeleteBuffers(1, &indices_.buffer);
-  gl.DeleteVertexArrays(1, &vao_);
+  streams_.release(gl);
   gl.DeleteProgram(program_);
 }
 
@@ -61,9 +52,9 @@ void OverlayPass::draw(const GlApi& gl, const std::array<float, 16>& vp) {
   if (overlay_.indexCount() == 0) return;
   gl.UseProgram(program_);
   gl.UniformMatrix4fv(uniform(gl, program_, "uViewProj"), 1, GL_FALSE, vp.data());
-  gl.BindVertexArray(vao_);
-  refill(gl, GL_ARRAY_BUFFER, vertices_, overlay_.vertices().data(), overlay_.vertices().size() * sizeof(float));
-  refill(gl, GL_ELEMENT_ARRAY_BUFFER, indices_, overlay_.indices().data(),
+  gl.BindVertexArray(streams_.vao);
+  refill(gl, GL_ARRAY_BUFFER, streams_.vertices, overlay_.vertices().data(), overlay_.vertices().size() * sizeof(float));
+  refill(gl, GL_ELEMENT_ARRAY_BUFFER, streams_.indices, overlay_.indices().data(),
          overlay_.indices().size() * sizeof(std::uint32_t));
   gl.DrawElements(GL_TRIANGLES, overlay_.indexCount(), GL_UNSIGNED_INT, nullptr);
 }

@@ -27,8 +27,8 @@ class OverlayPass {
 
  private:
   OverlayBuilder overlay_;
-  GLuint program_ = 0, vao_ = 0;
-  Stream vertices_, indices_;
+  GLuint program_ = 0;
+  IndexedStreams streams_;
 };
 
 }  // namespace formations::render::detail

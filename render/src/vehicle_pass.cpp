@@ -15,21 +15,12 @@ void drawRange(const GlApi& gl, const VehicleGeometry::IndexRange& r) {
 
 void VehiclePass::create(const GlApi& gl) {
   program_ = linkProgram(gl, kMeshVertex, kMeshFragment, "mesh");
-  gl.GenVertexArrays(1, &vao_);
-  gl.GenBuffers(1, &vertices_.buffer);
-  gl.GenBuffers(1, &indices_.buffer);
-  gl.BindVertexArray(vao_);
-  gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, indices_.buffer);
-  gl.BindBuffer(GL_ARRAY_BUFFER, vertices_.buffer);
-  floatAttributes(gl, {3, 3, 4, 1});
+  streams_.create(gl, {3, 3, 4, 1});  // position, normal, colour, emissive
   static_assert(VehicleGeometry::kFloatsPerVertex == 3 + 3 + 4 + 1);
-  gl.BindVertexArray(0);
 }
 
 void VehiclePass::release(const GlApi& gl) {
-  gl.DeleteBuffers(1, &vertices_.buffer);
-  gl.DeleteBuffers(1, &indices_.buffer);
-  gl.DeleteVertexArrays(1, &vao_);
+  streams_.release(gl);
   gl.DeleteProgram(program_);
 }
 
@@ -45,9 +36,9 @@ void VehiclePass::draw(const GlApi& gl, const FrameSettings& s, VehicleGeometry&
   }
 
   gl.UseProgram(program_);
-  gl.BindVertexArray(vao_);
-  refill(gl, GL_ARRAY_BUFFER, vertices_, geometry.vertices().data(), geometry.vertices().size() * sizeof(float));
-  refill(gl, GL_ELEMENT_ARRAY_BUFFER, indices_, geometry.indices().data(),
+  gl.BindVertexArray(streams_.vao);
+  refill(gl, GL_ARRAY_BUFFER, streams_.vertices, geometry.vertices().data(), geometry.vertices().size() * sizeof(float));
+  refill(gl, GL_ELEMENT_ARRAY_BUFFER, streams_.indices, geometry.indices().data(),
          geometry.indices().size() * sizeof(std::uint32_t));
   gl.UniformMatrix4fv(uniform(gl, program_, "uViewProj"), 1, GL_FALSE, vp.data());
   gl.Uniform3f(uniform(gl, program_, "uLightDir"), static_cast<float>(kLightDir[0]), static_cast<float>(kLightDir[1]),

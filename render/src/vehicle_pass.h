@@ -29,8 +29,8 @@ class VehiclePass {
             const SceneSnapshot& scene, const CameraView& view, const std::array<float, 16>& vp, double mpp);
 
  private:
-  GLuint program_ = 0, vao_ = 0;
-  Stream vertices_, indices_;
+  GLuint program_ = 0;
+  IndexedStreams streams_;
 };
 
 }  // namespace formations::render::detail
