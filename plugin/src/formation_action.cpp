@@ -91,7 +91,7 @@ FormationAction::FormationAction(btDiscreteDynamicsWorld& world, std::unique_ptr
   const std::size_t m = bodies_.size();
   contacts_.reserve(m < 2 ? 1 : std::min(m * (m - 1) / 2, 8 * m));
 
-  writeBodies(0.0);
+  writeBodies();
   for (auto& body : bodies_) world_.addRigidBody(body.get(), options_.group, options_.mask);
   inWorld_.assign(bodies_.size(), 1);
 }
@@ -172,7 +172,7 @@ void FormationAction::updateAction(btCollisionWorld* world, btScalar dt) {
   checkBodies();
   const double h = teamStep(dt);
   team_->step(h);
-  writeBodies(h);
+  writeBodies();
 
   // Trails sample by leader distance, so their length on screen does not depend on dt.
   const double d = team_->leaderDistance();
@@ -202,7 +202,7 @@ double FormationAction::teamStep(btScalar dt) const noexcept {
   return d;
 }
 
-void FormationAction::writeBodies(double /*dt*/) noexcept {
+void FormationAction::writeBodies() noexcept {
   auto write = [&](btRigidBody& body, const geometry::Pose2& pose, const control::Controls& c, double cosine,
                    double sine) {
     const btTransform tr = transformOf(pose, cosine, sine, options_.bodyZ);

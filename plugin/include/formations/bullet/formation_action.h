@@ -174,7 +174,7 @@ class FormationAction : public btActionInterface {
   std::int64_t contactPairsTotal() const noexcept { return contactPairsTotal_; }
 
  private:
-  void writeBodies(double dt) noexcept;
+  void writeBodies() noexcept;
   double teamStep(btScalar dt) const noexcept;
   void collectContacts() noexcept;
   bool worldGone() const noexcept;
