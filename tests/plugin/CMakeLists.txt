@@ -22,9 +22,7 @@ foreach(bullet IN ITEMS Double Single)
 endforeach()
 
 # Scenario loading, validation and telemetry tests.
-if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/test_scenario.cpp")
-  formations_add_test(formations_scenario_tests SOURCES test_scenario.cpp LIBS Formations::scenario)
-endif()
+formations_add_test(formations_scenario_tests SOURCES test_scenario.cpp LIBS Formations::scenario)
 # Input that used to crash or mislead the loader (deep nesting, huge values, wrong messages).
 formations_add_test(formations_scenario_input_tests SOURCES test_scenario_input.cpp LIBS Formations::scenario)
 target_compile_definitions(formations_scenario_input_tests PRIVATE
