@@ -70,10 +70,8 @@ if(PROJECT_IS_TOP_LEVEL)
 endif()
 
 # Installed package: find_package(Formations) gives Formations::core, ::scenario, the adapters
-# ::bullet and ::bullet_double that were built, and ::render when it is built. Build-only link dependencies must not reach it: a library
-# that links formations_warnings without $<BUILD_INTERFACE:...> is patched here.
-include(FormationsInstall)
-formations_strip_build_only_links(formations_core formations_bullet formations_bullet_double formations_scenario formations_render)
+# ::bullet and ::bullet_double that were built, and ::render when it is built. Build-only link
+# dependencies must not reach it: the libraries link $<BUILD_INTERFACE:formations_warnings>.
 include(CMakePackageConfigHelpers)
 install(EXPORT FormationsTargets NAMESPACE Formations::
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/Formations)
