@@ -57,12 +57,6 @@ inline Mat4 perspective(double fovY, double aspect, double n, double f) {
   return {k / aspect, 0, 0, 0, 0, k, 0, 0, 0, 0, (f + n) / (n - f), -1, 0, 0, 2 * f * n / (n - f), 0};
 }
 
-// Pose of a vehicle: translate to (x, y, z), yaw theta, then scale (sx, sy, sz).
-inline Mat4 poseScale(double x, double y, double z, double theta, double sx, double sy, double sz) {
-  const double c = std::cos(theta), s = std::sin(theta);
-  return {c * sx, s * sx, 0, 0, -s * sy, c * sy, 0, 0, 0, 0, sz, 0, x, y, z, 1};
-}
-
 inline std::array<float, 16> toFloat(const Mat4& m) {
   std::array<float, 16> f{};
   for (int i = 0; i < 16; ++i) f[i] = static_cast<float>(m[i]);
