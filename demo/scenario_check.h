@@ -104,8 +104,6 @@ class RunObserver {
   std::int64_t limitBreachSteps() const noexcept { return breachSteps_; }
   /// Followers.
   std::size_t followers() const noexcept { return static_.size(); }
-  /// Time of the last observed state, s.
-  double endTime() const noexcept { return endTime_; }
 
  private:
   struct Breach {
