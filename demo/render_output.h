@@ -117,8 +117,6 @@ class RenderOutput {
   bool ok() const { return ok_; }
   /// Frames rendered so far.
   std::int64_t frames() const { return framesDone_; }
-  /// Frames the whole run takes.
-  std::int64_t totalFrames() const { return totalFrames_; }
 
  private:
   struct Trail {
