@@ -136,7 +136,6 @@ class RenderOutput {
   bool frames_ = false, plots_ = false, video_ = false;  // what this run makes
   double outputFps_ = 0.0;            // frame rate of the video, frames/s
   std::int64_t totalFrames_ = 0, framesDone_ = 0;
-  std::int64_t nextFrameStep_ = 0;    // step of the next frame
   std::unique_ptr<render::Renderer> renderer_;
   std::optional<render::Camera> camera_;
   std::unique_ptr<render::PngSequenceWriter> writer_;
