@@ -30,8 +30,6 @@
 
 namespace formations::demo {
 
-/// Exit code of both tools for a runtime failure (I/O during the run, an internal error).
-inline constexpr int kRunExitFailure = 1;
 /// Exit code of both tools for bad usage, a bad scenario or an unusable output folder.
 inline constexpr int kRunExitBadInput = 2;
 
