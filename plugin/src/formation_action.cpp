@@ -128,7 +128,7 @@ FormationAction::FormationAction(btDiscreteDynamicsWorld& world, std::unique_ptr
   contacts_.reserve(m < 2 ? 1 : std::min(m * (m - 1) / 2, 8 * m));
 
   before_.resize(bodies_.size());
-  writeBodies(0.0);
+  writeBodies();
   installPreTick();
   for (auto& body : bodies_) world_.addRigidBody(body.get(), options_.group, options_.mask);
   inWorld_.assign(bodies_.size(), 1);
@@ -217,7 +217,7 @@ void FormationAction::updateAction(btCollisionWorld* world, btScalar dt) {
     preStepped_ = false;
   else
     team_->step(h);
-  writeBodies(h);
+  writeBodies();
   keepPreTick();
 
   // Trails sample by leader distance, so their length on screen does not depend on dt.
@@ -248,7 +248,7 @@ double FormationAction::teamStep(btScalar dt) const noexcept {
   return d;
 }
 
-void FormationAction::writeBodies(double /*dt*/) noexcept {
+void FormationAction::writeBodies() noexcept {
   auto write = [&](btRigidBody& body, const geometry::Pose2& pose, const control::Controls& c, double cosine,
                    double sine) {
     const btTransform tr = transformOf(pose, cosine, sine, options_.bodyZ);
