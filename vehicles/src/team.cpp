@@ -1139,6 +1139,10 @@ void Team::advanceAcquiring(std::size_t i, double dBegin, double L, double uL, d
       // The target moved under the curve (the leader turned and replans failed): plan again,
       // now a short correction (the target is then on the recorded path for any p < 0).
       report(EventKind::kAcquireMissed, static_cast<int>(i), err, 0.0);
+      // The rest of the step on the controls the curve ended with (near the slot's motion, which
+      // the curve's check covered), so that the follower keeps its speed.
+      const Controls held = f.controls;
+      if (dEnd > d1 && L > 0.0) driveArc(i, held, dt * (dEnd - d1) / L, limitBounds(lim));
       return;
     }
     if (target.p != in.slot.p || target.q != in.slot.q) {
