@@ -420,14 +420,7 @@ TEST(CollisionChecking, InflatedBoxesOfCarsTurnedTowardsEachOtherDoNotMeet) {
   // Boxes turned against each other lose more than 2δ of their gap when both grow by δ, so the
   // inflation must still shrink, or every motion of either conflicts from the first sample on.
   TeamSpec s;
-  VehicleType car;
-  car.name = "car";
-  car.limits = {1.0, 16.0, 0.2};
-  car.length = 4.5;
-  car.width = 1.8;
-  car.height = 1.5;
-  car.radius = 2.5;
-  s.vehicleTypes = {car};
+  s.vehicleTypes = {VehicleType{"car", {1.0, 16.0, 0.2}, 4.5, 1.8, 1.5, 2.5, ""}};  // name, limits, L, W, H, r
   s.leaderType = "car";
   s.leaderPose = {0.0, 0.0, 0.0};
   s.controller = std::make_shared<control::ScriptController>(std::vector<control::ScriptSegment>{{1.0, 8.0, 0.0}});

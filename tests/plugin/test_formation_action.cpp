@@ -1,6 +1,7 @@
 // FormationAction in a real btDiscreteDynamicsWorld: bodies against the team and closed-form
 // arcs, contacts against an exact separating-axis test, coexistence with dynamic bodies,
 // virtual leaders, removal and debug drawing.
+#include "bullet_world.h"
 #include <formations/bullet/formation_action.h>
 
 #include <btBulletDynamicsCommon.h>
@@ -263,11 +264,8 @@ class FormationActionTest : public ::testing::Test {
     return bodies_.back().get();
   }
 
-  btDefaultCollisionConfiguration config_;
-  btCollisionDispatcher dispatcher_{&config_};
-  btDbvtBroadphase broadphase_;
-  btSequentialImpulseConstraintSolver solver_;
-  btDiscreteDynamicsWorld world_{&dispatcher_, &broadphase_, &solver_, &config_};
+  formations::testing::BulletWorld bullet_;
+  btDiscreteDynamicsWorld& world_ = bullet_.world;
   std::vector<std::unique_ptr<btCollisionShape>> shapes_;
   std::vector<std::unique_ptr<btRigidBody>> bodies_;  // removed in the destructor below
   std::vector<std::unique_ptr<FormationAction>> actions_;

@@ -2,6 +2,7 @@
 // with jittery frame times (several substeps per stepSimulation call): each body's velocity in
 // every substep against finite differences of its own poses, a crate riding on a turning truck's
 // roof, and a crate pushed from rest.
+#include "bullet_world.h"
 #include <formations/bullet/formation_action.h>
 
 #include <btBulletDynamicsCommon.h>
@@ -32,16 +33,7 @@ constexpr double kCrateHalf = 0.3;  // a 0.6 m crate
 constexpr double kCrateMass = 5.0;
 
 // A box truck: 6 m × 2.5 m × 2 m, fast enough for 8 m/s with the team's acquire headroom.
-VehicleType truckType() {
-  VehicleType t;
-  t.name = "truck";
-  t.limits = {1.0, 12.0, 0.2};
-  t.length = 6.0;
-  t.width = 2.5;
-  t.height = 2.0;
-  t.radius = 0.5 * std::hypot(t.length, t.width);
-  return t;
-}
+VehicleType truckType() { return {"truck", {1.0, 12.0, 0.2}, 6.0, 2.5, 2.0, 0.5 * std::hypot(6.0, 2.5), ""}; }
 
 // A scripted truck leader and trucks in `slots`, all starting in their slots.
 TeamSpec truckSpec(std::vector<Slot> slots, std::vector<ScriptSegment> script) {
@@ -106,11 +98,8 @@ class TrueVelocityTest : public ::testing::Test {
   // One jittery frame; returns the substeps Bullet ran.
   int frame() { return world_.stepSimulation(kFrameTimes[pick_(rng_)], kMaxSubSteps, kFixed); }
 
-  btDefaultCollisionConfiguration config_;
-  btCollisionDispatcher dispatcher_{&config_};
-  btDbvtBroadphase broadphase_;
-  btSequentialImpulseConstraintSolver solver_;
-  btDiscreteDynamicsWorld world_{&dispatcher_, &broadphase_, &solver_, &config_};
+  formations::testing::BulletWorld bullet_;
+  btDiscreteDynamicsWorld& world_ = bullet_.world;
   std::vector<std::unique_ptr<btCollisionShape>> shapes_;
   std::vector<std::unique_ptr<btRigidBody>> bodies_;
   std::unique_ptr<FormationAction> action_;
