@@ -178,8 +178,9 @@ std::optional<std::pair<int, double>> BulletPlanChecker::check(const Team& team,
   ++checks_;
   if (!enabled_) return std::nullopt;
   // g: the largest |dX/dd| of any vehicle over the window. For a curve the window also extends
-  // while any other committed curve still runs (the candidate then sits in its slot, where
-  // that curve may pass); a short constant motion is checked over its own horizon only.
+  // while any other committed curve or a switch still runs (the candidate then sits in its
+  // slot, where that curve or a switching follower may pass); a short constant motion is
+  // checked over its own horizon only.
   double g = std::max(1.0, selfRate);
   double qMax = 0.0;
   const double uL = std::max(team.leaderControls().u, 1e-9);
@@ -194,6 +195,7 @@ std::optional<std::pair<int, double>> BulletPlanChecker::check(const Team& team,
       g = std::max(g, f.controls.u / uL);
     }
   }
+  if (extendWindow) end = std::max(end, team.switchEndDistance());
   g = std::max(g, 1.0 + qMax * team.admissible().curvatureBound());
   const double step = 2.0 * inflation_ / (g * corner_);
   lastStep_ = step;

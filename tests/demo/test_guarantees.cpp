@@ -208,13 +208,18 @@ Generated randomScene(std::uint64_t seed) {
     schedule.push_back(e);
     at += over;
     // A switch moves every follower along its own (p, q) profile with no collision checking
-    // (Eqs. 10, 11): the no-contact property applies only where those profiles stay clear.
+    // (Eqs. 10, 11): the no-contact property applies only where those profiles stay clear. A
+    // body on its profile is turned from the path by atan2(q', 1 + p') (derivatives by leader
+    // distance, straight leader; at the requested Δd, which the team may only lengthen).
     for (int step = 0; step <= 200 && g.switchesClear; ++step) {
       const double tau = step / 200.0, sq = tau * tau * (3.0 - 2.0 * tau), sp = linear ? tau : sq;
+      const double dsq = 6.0 * tau * (1.0 - tau), dsp = linear ? 1.0 : dsq;
       std::vector<Body> at;
-      for (int i = 0; i < n; ++i)
-        at.push_back({slots[from][i].first + sp * (slots[to][i].first - slots[from][i].first),
-                      slots[from][i].second + sq * (slots[to][i].second - slots[from][i].second), 0.0, maxLen, maxWid});
+      for (int i = 0; i < n; ++i) {
+        const double dp = slots[to][i].first - slots[from][i].first, dq = slots[to][i].second - slots[from][i].second;
+        at.push_back({slots[from][i].first + sp * dp, slots[from][i].second + sq * dq,
+                      std::atan2(dq * dsq / over, 1.0 + dp * dsp / over), maxLen, maxWid});
+      }
       for (int a = 0; a < n && g.switchesClear; ++a)
         for (int b = a + 1; b < n; ++b) g.switchesClear = g.switchesClear && !bodiesOverlap(at[a], at[b]);
     }

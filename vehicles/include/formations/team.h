@@ -285,6 +285,10 @@ class Team {
   int currentFormation() const noexcept { return formation_; }
   /// Index of the formation a running switch goes to, or −1 when no switch runs.
   int switchTarget() const noexcept { return switchRunning_ ? switchTarget_ : -1; }
+  /// Leader distance (m) at which the running switch ends, or −∞ when none runs.
+  double switchEndDistance() const noexcept {
+    return switchRunning_ ? switchEnd_ : -std::numeric_limits<double>::infinity();
+  }
   /// The admissible leader set of the team.
   const control::AdmissibleLeaderSet& admissible() const noexcept { return admissible_; }
   /// The clearance bound of the formations (computed at construction) and its binding pair.
