@@ -208,20 +208,22 @@ Generated randomScene(std::uint64_t seed) {
     schedule.push_back(e);
     at += over;
     // A switch moves every follower along its own (p, q) profile with no collision checking
-    // (Eqs. 10, 11): the no-contact property applies only where those profiles stay clear. A
-    // body on its profile is turned from the path by atan2(q', 1 + p') (derivatives by leader
-    // distance, straight leader; at the requested Δd, which the team may only lengthen).
+    // (Eqs. 10, 11): the no-contact property applies only where those profiles stay clear, with
+    // the bodies at the path heading and turned from it by atan2(q', 1 + p') (derivatives by
+    // leader distance, straight leader, at the requested Δd, which the team may only lengthen).
     for (int step = 0; step <= 200 && g.switchesClear; ++step) {
       const double tau = step / 200.0, sq = tau * tau * (3.0 - 2.0 * tau), sp = linear ? tau : sq;
       const double dsq = 6.0 * tau * (1.0 - tau), dsp = linear ? 1.0 : dsq;
-      std::vector<Body> at;
+      std::vector<Body> at, turned;
       for (int i = 0; i < n; ++i) {
         const double dp = slots[to][i].first - slots[from][i].first, dq = slots[to][i].second - slots[from][i].second;
-        at.push_back({slots[from][i].first + sp * dp, slots[from][i].second + sq * dq,
-                      std::atan2(dq * dsq / over, 1.0 + dp * dsp / over), maxLen, maxWid});
+        at.push_back({slots[from][i].first + sp * dp, slots[from][i].second + sq * dq, 0.0, maxLen, maxWid});
+        turned.push_back(at.back());
+        turned.back().th = std::atan2(dq * dsq / over, 1.0 + dp * dsp / over);
       }
       for (int a = 0; a < n && g.switchesClear; ++a)
-        for (int b = a + 1; b < n; ++b) g.switchesClear = g.switchesClear && !bodiesOverlap(at[a], at[b]);
+        for (int b = a + 1; b < n; ++b)
+          g.switchesClear = g.switchesClear && !bodiesOverlap(at[a], at[b]) && !bodiesOverlap(turned[a], turned[b]);
     }
     from = to;
   }
