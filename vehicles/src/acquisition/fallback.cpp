@@ -1,0 +1,146 @@
+// Fallback motions: the checked constant controls a follower drives while it waits for a curve.
+#include "team/internal.h"
+
+#include <iterator>
+
+namespace formations {
+
+Controls Team::waitingControls(std::size_t i) noexcept {
+  Internal& in = internal_[i];
+  const FollowerState& f = followers_[i];
+  const control::VehicleLimits& lim = spec_.vehicleTypes[f.type].limits;
+  auto pursue = [&](const Eigen::Vector2d& target) {
+    const Eigen::Vector2d to = target - f.pose.position();
+    const double alpha = geometry::wrapAngle(std::atan2(to.y(), to.x()) - f.pose.theta);
+    return 2.0 * std::sin(alpha) / std::max(to.norm(), 1e-9);  // pure-pursuit curvature
+  };
+  Controls c;
+  if (!path_.project(f.pose.position(), -std::numeric_limits<double>::infinity(), path_.endS())) {
+    // No projection point: pure pursuit of the leader's position at the slowest speed, so
+    // that the leader comes closer and passes it (paper III.B, "moves towards the leader").
+    c = {lim.u_min, pursue(path_.endPose().position())};
+  } else {
+    // No curve yet (limits or conflicts): home on the corridor beside and behind the slot,
+    // half the distance to the nearest other slot off to the follower's side, so that it
+    // neither waits in line behind the follower in the next slot back nor ploughs through the
+    // rows; the next plan then starts short and clear. Speed: the slot's plus a catch-up term.
+    const double spacing = slotSpacing(i);
+    const geometry::Pose2 slot = slotPose(path_.endS() + in.slot.p, in.slot.q);
+    const double side = (f.pose.position() - slot.position()).dot(slot.normal()) >= 0.0 ? 1.0 : -1.0;
+    const Eigen::Vector2d corridor = slot.position() + 0.5 * spacing * (side * slot.normal() - slot.tangent());
+    const Eigen::Vector2d aim = corridor + slot.tangent() / lim.K_max;
+    const double along = (corridor - f.pose.position()).dot(slot.tangent());
+    const double N = 1.0 - in.slot.q * leaderControls_.K;
+    c = {leaderControls_.u * std::max(N, 0.0) + 0.05 * along, pursue(aim)};
+  }
+  return {std::clamp(c.u, lim.u_min, lim.u_max), std::clamp(c.K, -lim.K_max, lim.K_max)};
+}
+
+void Team::chooseFallback(std::size_t i) noexcept {
+  // While it waits, a follower drives a constant motion that the checker found free of the
+  // others' predicted motion over the next few seconds: the waiting motion itself, else the
+  // first of a few simple manoeuvres, else the one whose first conflict comes latest.
+  const TouchOnExit touched{*this, i};  // its prediction changes below
+  Internal& in = internal_[i];
+  const bool held = in.holdFallback;
+  in.holdFallback = false;
+  in.safeUntil = std::numeric_limits<double>::infinity();
+  if (!checker_ || in.staged) return;  // a staged follower holds its staging slot (others plan around it)
+  const control::VehicleLimits& lim = spec_.vehicleTypes[followers_[i].type].limits;
+  const Controls hold{std::clamp(followers_[i].controls.u, lim.u_min, lim.u_max),
+                      std::clamp(followers_[i].controls.K, -lim.K_max, lim.K_max)};
+  // Moving like the formation (Eq. 9 at its current offset) keeps its place among the
+  // followers that hold slots; steering towards the path heading aligns it for the next plan.
+  const FollowerState& f = followers_[i];
+  const auto proj = path_.project(f.pose.position(), -std::numeric_limits<double>::infinity(), path_.endS());
+  const double q = proj ? proj->q : 0.0;
+  const double N = std::max(1.0 - q * leaderControls_.K, 1e-3);
+  const double pathHeading = proj ? path_.poseAt(proj->s).theta : path_.endPose().theta;
+  const double headingError = geometry::wrapAngle(pathHeading - f.pose.theta);
+  const Controls like{std::clamp(leaderControls_.u * N, lim.u_min, lim.u_max),
+                      std::clamp(leaderControls_.K / N, -lim.K_max, lim.K_max)};
+  const Controls align{like.u, std::clamp(leaderControls_.K / N + headingError * lim.K_max, -lim.K_max, lim.K_max)};
+  const double uMid = 0.5 * (lim.u_min + lim.u_max), kHalf = 0.5 * lim.K_max;
+  // The motion it already drives comes second: usually still free, it saves most checks. A
+  // follower that has waited kTrappedSteps is likely trapped in a gap of the formation, where
+  // moving like it is free for ever: when its slot lies behind, it tries next to drift back
+  // along the path at the slowest speed (aligned), out of the gap and into reach of a curve.
+  Controls options[] = {waitingControls(i),      held ? in.fallback : align, align,
+                        like,                    hold,                   {lim.u_min, lim.K_max},
+                        {lim.u_min, -lim.K_max},
+                        {lim.u_min, 0.0},        {lim.u_max, 0.0},       {lim.u_max, lim.K_max},
+                        {lim.u_max, -lim.K_max}, {uMid, 0.0},            {uMid, lim.K_max},
+                        {uMid, -lim.K_max},      {lim.u_min, kHalf},     {lim.u_min, -kHalf},
+                        {lim.u_max, kHalf},      {lim.u_max, -kHalf},    {uMid, kHalf},
+                        {uMid, -kHalf},          {}};
+  std::size_t count = std::size(options) - 1;
+  if (in.waited >= kTrappedSteps && proj && in.neighbour > 0.0) {
+    const double dp = in.slot.p - (proj->s - path_.endS());  // m along the path, + ahead of the follower
+    double qLo = std::numeric_limits<double>::infinity(), qHi = -qLo;
+    for (const FollowerState& o : followers_) {
+      const Slot& os = spec_.formations[formation_].slots[static_cast<std::size_t>(o.slot)];
+      qLo = std::min(qLo, os.q);
+      qHi = std::max(qHi, os.q);
+    }
+    if (dp < -0.5 * in.neighbour && q > qLo && q < qHi) {
+      // Second, before the motion it already drives (the rest move down one place).
+      std::copy_backward(options + 1, options + count, options + count + 1);
+      options[1] = {lim.u_min, align.K};
+      ++count;
+    }
+  }
+  const double uL = std::max(leaderControls_.u, 1e-9);
+  const double horizon = fallbackHorizon();
+  const double now = path_.endS();
+  double latest = -1.0;
+  int other = 0;
+  for (std::size_t k = 0; k < count; ++k) {
+    const Controls& c = options[k];
+    const auto conflict = checkMotion(i, c, horizon);
+    if (!conflict) {
+      latest = std::numeric_limits<double>::infinity();
+      in.fallback = c;
+      break;
+    }
+    if (conflict->second > latest) {
+      latest = conflict->second;
+      other = conflict->first;
+      in.fallback = c;
+    }
+  }
+  in.safeUntil = std::isfinite(latest) ? latest : now + horizon;
+  if (std::isfinite(latest)) {
+    // Every motion meets someone within the horizon: choose again well before the overlap
+    // (half the time to it), and name the pair when it is too close to avoid.
+    const double steps = (latest - now) / (uL * lastDt_);
+    in.retryIn = std::clamp(static_cast<int>(0.5 * steps), 0, std::min(in.retryIn, kRetrySteps));
+    if (steps < 3.0) report(EventKind::kConflictUnresolved, static_cast<int>(i), other, latest);
+  }
+  in.holdFallback = true;
+  in.fallbackLeader = leaderControls_;
+  // predictPose extrapolates the current controls: followers choosing after this one in the
+  // same step must see the motion it has just committed to.
+  followers_[i].controls = in.fallback;
+}
+
+double Team::fallbackHorizon() const noexcept {
+  return (4.0 * kRetrySteps * lastDt_ + 2.0) * std::max(leaderControls_.u, 1e-9);  // m of leader distance
+}
+
+void Team::recheckFallback(std::size_t i) noexcept {
+  // A fallback is a motion in time, checked against the others' motion in leader distance d at
+  // the leader's controls of that moment: its speed maps time to d, its curvature places the
+  // slots ahead of the recorded path. New leader controls void that check, so check the motion
+  // again (the others' committed motions are checked against it only through this one), and
+  // choose a new one as soon as it meets someone within its horizon, while there is most room.
+  Internal& in = internal_[i];
+  if (!checker_ || !in.acquiring || in.planned || in.staged || !in.holdFallback) return;
+  if (in.fallbackLeader.u == leaderControls_.u && in.fallbackLeader.K == leaderControls_.K) return;
+  if (!checkMotion(i, in.fallback, fallbackHorizon())) {
+    in.fallbackLeader = leaderControls_;
+    return;
+  }
+  chooseFallback(i);
+}
+
+}  // namespace formations

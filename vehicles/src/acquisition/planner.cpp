@@ -1,0 +1,158 @@
+// Acquisition planning: a checked Hermite curve (Eqs. 12–14) into the slot, reshaped or
+// lengthened around conflicts, else through a staging slot.
+#include "team/internal.h"
+
+namespace formations {
+
+double Team::slotSpacing(std::size_t i) noexcept {
+  Internal& in = internal_[i];
+  if (in.neighbour < 0.0) {
+    const FollowerState& f = followers_[i];
+    in.neighbour = std::numeric_limits<double>::infinity();
+    const Formation& fm = spec_.formations[formation_];
+    for (const FollowerState& o : followers_) {
+      if (&o == &f) continue;
+      const Slot& os = fm.slots[o.slot];
+      in.neighbour = std::min(in.neighbour, std::hypot(os.p - in.slot.p, os.q - in.slot.q));
+    }
+    if (!std::isfinite(in.neighbour)) in.neighbour = 4.0 * spec_.vehicleTypes[f.type].length;
+  }
+  return in.neighbour;
+}
+
+Team::PlanResult Team::tryPlan(std::size_t i, bool replan) noexcept {
+  const TouchOnExit touched{*this, i};  // its prediction may change below
+  Internal& in = internal_[i];
+  FollowerState& f = followers_[i];
+  const double d = path_.endS();
+  if (!path_.project(f.pose.position(), -std::numeric_limits<double>::infinity(), d)) {
+    if (!in.episodeReported) report(EventKind::kNoProjection, static_cast<int>(i), f.pose.x, f.pose.y);
+    in.episodeReported = true;
+    in.planned = false;
+    return PlanResult::kNoProjection;
+  }
+  control::AcquisitionRequest r;
+  r.follower = f.pose;
+  const control::VehicleLimits& lim = spec_.vehicleTypes[f.type].limits;
+  // Speed continuity at τ = 0, kept just inside the plan's margin so that a follower at a
+  // speed limit can still plan (a jump of at most 2·kAcquisitionMargin relative).
+  const double m2 = 2.0 * control::kAcquisitionMargin;
+  const double lo = lim.u_min * (1.0 + m2), hi = lim.u_max * (1.0 - m2);
+  // A speed range narrower than the margins leaves no inner interval: take its middle.
+  r.followerSpeed = lo <= hi ? std::clamp(f.controls.u, lo, hi) : 0.5 * (lim.u_min + lim.u_max);
+  r.limits = lim;
+  r.p = in.slot.p;
+  r.q = in.slot.q;
+  r.uL = leaderControls_.u;
+  r.KL = leaderControls_.K;
+  r.minLength = 1.0;
+  // Long curves around a turning leader only loop: look no farther than 30 times the distance
+  // to the slot (plus a floor for nearby slots).
+  const Eigen::Vector2d slotNow = path_.pointAt(d + in.slot.p, in.slot.q);
+  r.maxLength = 500.0 + 30.0 * (slotNow - f.pose.position()).norm();
+  const auto base = control::planAcquisition(path_, r);
+  if (!base) {
+    if (!in.episodeReported) report(EventKind::kAcquireInfeasible, static_cast<int>(i), in.slot.p, in.slot.q);
+    in.episodeReported = true;
+    if (!replan) in.planned = false;
+    return PlanResult::kInfeasible;
+  }
+  // Collision resolution: reshape the curve (|R1|, |R4|) and lengthen Δd, in this order, and
+  // take the first variant that conflicts with nobody.
+  struct Variant { double r1, r4, stretch; };
+  static constexpr Variant kVariants[] = {{1, 1, 1},     {1, 1, 1.5},   {0.6, 1, 1},   {1.6, 1, 1},
+                                          {1, 0.6, 1},   {1, 1.6, 1},   {1, 1, 2.5},   {0.6, 0.6, 1.5},
+                                          {1.6, 1.6, 1.5}, {1, 1, 4},   {0.6, 1.6, 2.5}, {1, 1, 6}};
+  std::optional<std::pair<int, double>> firstConflict;
+  std::optional<control::AcquisitionPlan> chosen;
+  int variant = 0;
+  for (const Variant& v : kVariants) {
+    std::optional<control::AcquisitionPlan> plan = base;
+    if (variant > 0) {
+      r.r1Scale = v.r1;
+      r.r4Scale = v.r4;
+      r.minLength = base->length * v.stretch;
+      plan = control::planAcquisition(path_, r);
+    }
+    if (plan) {
+      const auto conflict = checker_ ? checkPlan(i, *plan) : std::nullopt;
+      if (!conflict) {
+        chosen = plan;
+        break;
+      }
+      if (!firstConflict) firstConflict = conflict;
+    }
+    if (!checker_) break;
+    ++variant;
+  }
+  int staging = -1;
+  if (!chosen && checker_ && !in.staged) {
+    // Two-segment approach: the direct curve is blocked (typically by followers already in the
+    // slots around its own), so first acquire a staging slot in the gaps of the formation just
+    // behind or beside its slot (half the slot spacing off, where every neighbour is at least
+    // that far), hold it in static mode, and enter the slot from there by a second, short
+    // curve. Both are ordinary plans (Eqs. 12–14, limits, checked). Staging slots stay within
+    // the formation's q range, where the admissible leader set keeps static motion in limits,
+    // and within the kept path history.
+    const Formation& fm = spec_.formations[formation_];
+    double qLo = std::numeric_limits<double>::infinity(), qHi = -qLo, pLo = 0.0;
+    for (const FollowerState& o : followers_) {
+      if (o.type != f.type) continue;
+      const Slot& os = fm.slots[static_cast<std::size_t>(o.slot)];
+      qLo = std::min(qLo, os.q);
+      qHi = std::max(qHi, os.q);
+      pLo = std::min(pLo, os.p);
+    }
+    const double h = 0.5 * std::min(slotSpacing(i), 4.0 * spec_.vehicleTypes[f.type].length);
+    const double pMin = std::max(pLo - h, minP_ - 0.5 * spec_.historyMargin);
+    const geometry::Pose2 slotPoseNow = slotPose(d + in.slot.p, in.slot.q);
+    const double side = (f.pose.position() - slotPoseNow.position()).dot(slotPoseNow.normal()) >= 0.0 ? 1.0 : -1.0;
+    Slot candidates[7];
+    int nc = 0;
+    if (replan && in.planned && (in.plan.p != in.slot.p || in.plan.q != in.slot.q)) candidates[nc++] = {in.plan.p, in.plan.q};
+    const Slot offsets[] = {{-h, 0.0}, {-h, side * h}, {-h, -side * h}, {0.0, side * h}, {0.0, -side * h}, {-2.0 * h, 0.0}};
+    for (const Slot& o : offsets) candidates[nc++] = {in.slot.p + o.p, in.slot.q + o.q};
+    for (int k = 0; k < nc && !chosen; ++k) {
+      const Slot& c = candidates[k];
+      if (c.q < qLo || c.q > qHi || c.p < pMin || c.p >= 0.0) continue;
+      r.p = c.p;
+      r.q = c.q;
+      r.r1Scale = r.r4Scale = 1.0;
+      r.minLength = 1.0;
+      const auto plan = control::planAcquisition(path_, r);
+      if (!plan) continue;
+      const auto conflict = checkPlan(i, *plan);
+      if (!conflict) {
+        chosen = plan;
+        staging = k;
+      } else if (!firstConflict) {
+        firstConflict = conflict;
+      }
+    }
+  }
+  if (!chosen) {
+    // Stagger: keep the current motion (or the curve already committed) and try again later.
+    if (!in.conflictReported) {
+      report(EventKind::kAcquireConflict, static_cast<int>(i), firstConflict ? firstConflict->first : 0,
+             firstConflict ? firstConflict->second : d);
+      report(EventKind::kConflictUnresolved, static_cast<int>(i), firstConflict ? firstConflict->first : 0,
+             firstConflict ? firstConflict->second : d);
+    }
+    in.conflictReported = true;
+    return PlanResult::kConflict;
+  }
+  if (firstConflict) report(EventKind::kAcquireConflict, static_cast<int>(i), firstConflict->first, firstConflict->second);
+  // Variant: the index of the reshaped/lengthened curve, or 100 + k for the k-th staging slot.
+  if (firstConflict)
+    report(EventKind::kConflictResolved, static_cast<int>(i), staging >= 0 ? 100 + staging : variant, chosen->length);
+  in.plan = *chosen;
+  in.planned = true;
+  in.staged = false;
+  in.episodeReported = false;
+  in.conflictReported = false;
+  report(replan ? EventKind::kAcquireReplanned : EventKind::kAcquireStarted, static_cast<int>(i), chosen->d0,
+         chosen->length);
+  return PlanResult::kPlanned;
+}
+
+}  // namespace formations

@@ -1,0 +1,112 @@
+// The acquisition scheduler: reacquire checks, the planning order and budget, retries and
+// replans when the leader's curvature moves a curve's target.
+#include "team/internal.h"
+
+namespace formations {
+
+void Team::updateAcquisitions() noexcept {
+  const double d = path_.endS();
+  const bool reacquire = spec_.reacquireDistance > 0.0 || spec_.reacquireHeading > 0.0;
+  acquiringOrder_.clear();
+  // Every follower exact and none acquiring after the last advance (and none disturbed since):
+  // the loop below would find nothing to check or plan.
+  if (allExact_) return;
+  for (std::size_t i = 0; i < followers_.size(); ++i) {
+    Internal& in = internal_[i];
+    FollowerState& f = followers_[i];
+    // A follower that has driven only exact Eq. 9 arcs from its slot is in it (to rounding).
+    if (reacquire && !in.exact && !in.acquiring && !in.sw.active) {
+      const auto [ep, et] = slotError(i);
+      if ((spec_.reacquireDistance > 0.0 && ep > spec_.reacquireDistance) ||
+          (spec_.reacquireHeading > 0.0 && std::abs(et) > spec_.reacquireHeading)) {
+        report(EventKind::kReacquire, static_cast<int>(i), ep, et);
+        in.acquiring = true;
+        in.planned = false;
+        in.staged = false;
+        in.episodeReported = false;
+        in.waited = 0;
+        in.swapMark = 0;
+        f.mode = FollowerMode::kAcquiring;
+        touch(i);
+      }
+    }
+    if (in.acquiring) acquiringOrder_.push_back(i);
+  }
+  if (acquiringOrder_.empty()) return;
+  // Staggered starts: slots nearer the front of the formation are taken first, so that later
+  // curves into rear slots need not pass through rows that are already held. A follower waits
+  // while one before it in this order has no curve yet (at most kMaxWaitSteps).
+  std::sort(acquiringOrder_.begin(), acquiringOrder_.end(), [&](std::size_t a, std::size_t b) {
+    const Slot& sa = internal_[a].slot;
+    const Slot& sb = internal_[b].slot;
+    if (sa.p != sb.p) return sa.p > sb.p;
+    if (std::abs(sa.q) != std::abs(sb.q)) return std::abs(sa.q) < std::abs(sb.q);
+    return a < b;
+  });
+  bool earlierWaiting = false;
+  int budget = kPlanBudget;
+  const double soon = 3.0 * std::max(leaderControls_.u, 1e-9) * lastDt_;  // m of leader distance
+  for (std::size_t i : acquiringOrder_) {
+    Internal& in = internal_[i];
+    if (!in.acquiring) continue;  // static again since the order was made (tradeStages)
+    if (in.retryIn > 0) {
+      --in.retryIn;
+      in.waited += 1;
+      earlierWaiting = earlierWaiting || (!in.planned && in.blocking);
+      continue;
+    }
+    if (!in.planned) {
+      // After a failure, planning is retried every kRetrySteps steps, not every step, and
+      // meanwhile the follower drives a checked constant motion.
+      PlanResult r = PlanResult::kPlanned;
+      if (earlierWaiting && in.waited < kMaxWaitSteps) {
+        r = PlanResult::kConflict;  // staggered: not its turn yet
+      } else if (budget <= 0 && (in.staged || (in.holdFallback && in.safeUntil > d + soon))) {
+        // Planning budget of this step spent (at most kPlanBudget curves are searched per
+        // step, so that a large team never makes one step slow): try next step.
+        in.waited += 1;
+        earlierWaiting = earlierWaiting || in.blocking;
+        continue;
+      } else {
+        --budget;
+        r = tryPlan(i, false);
+        // Its search found curves, all in conflict, and so has every search for kSwapSteps.
+        if (r == PlanResult::kConflict && !in.staged && in.waited - in.swapMark >= kSwapSteps) swapSlots(i);
+        // Held in a staging slot that another follower, staged in this one's slot, is to take.
+        if (r == PlanResult::kConflict && in.staged && tradeStages(i)) continue;
+      }
+      if (r != PlanResult::kPlanned) {
+        in.retryIn = kRetrySteps;
+        in.blocking = r != PlanResult::kNoProjection;
+        chooseFallback(i);
+        earlierWaiting = earlierWaiting || in.blocking;
+      } else {
+        in.holdFallback = false;
+      }
+    } else if (in.plan.KL != leaderControls_.K) {
+      // The leader's curvature changed, so its predicted path moved under the target: replan
+      // from the current pose (III.B) once the target has moved by more than a tolerance that
+      // shrinks with the predicted distance (to 1 mm once the target lies on the recorded path).
+      const double remaining = in.plan.d0 + in.plan.length - d;
+      const double ahead = remaining + in.plan.p;
+      const geometry::Pose2 target = control::predictedSlot(path_, leaderControls_.K, remaining, in.plan.p, in.plan.q);
+      const double tolerance = std::max(1e-3, 5e-4 * ahead);
+      // The end heading matters as much: an error δ there becomes δ·distance in static mode.
+      const double planHeading = std::atan2(in.plan.curve.T4.y(), in.plan.curve.T4.x());
+      const double headingTolerance = std::max(1e-9, 5e-7 * ahead);
+      if ((target.position() - in.plan.curve.P4).norm() > tolerance ||
+          std::abs(geometry::wrapAngle(target.theta - planHeading)) > headingTolerance) {
+        // No new curve: the committed one was checked against the others' motion on the old
+        // curvature. Keep it only while it is still free; else leave it for a checked motion.
+        if (tryPlan(i, true) != PlanResult::kPlanned && checker_ && checkPlan(i, in.plan)) {
+          in.planned = false;
+          in.retryIn = kRetrySteps;
+          in.blocking = true;
+          chooseFallback(i);
+        }
+      }
+    }
+  }
+}
+
+}  // namespace formations

@@ -1,0 +1,99 @@
+// Slot swaps and trades between followers that block each other's way into their slots.
+#include "team/internal.h"
+
+namespace formations {
+
+void Team::swapSlots(std::size_t i) noexcept {
+  // Follower i has searched for a conflict-free curve into its slot for kSwapSteps and found
+  // none: typically it is outside a dense formation, beside or behind a row whose slots are
+  // held, and every way in passes a neighbour. It takes instead the slot of a static neighbour
+  // of its type next to its own in its row or column (at most kSwapReach slot spacings away)
+  // that is nearer to it, and that neighbour moves one slot over into the freed slot: first
+  // holding its old slot as a staging slot (static, Eq. 9), then by an ordinary checked curve.
+  // i's target comes one slot nearer; repeated, it works outwards until a curve is free.
+  Internal& in = internal_[i];
+  in.swapMark = in.waited;
+  if (switchRunning_) return;
+  FollowerState& f = followers_[i];
+  const double spacing = slotSpacing(i);
+  const double d = path_.endS();
+  const Eigen::Vector2d mine = slotPose(d + in.slot.p, in.slot.q).position();
+  const double own = (mine - f.pose.position()).norm();
+  std::size_t best = i;
+  double bestDistance = own - 0.5 * spacing;  // a real step nearer, not a tie
+  for (std::size_t j = 0; j < followers_.size(); ++j) {
+    const Internal& o = internal_[j];
+    if (j == i || o.acquiring || o.sw.active || followers_[j].type != f.type) continue;
+    // Only along a row or a column: a diagonal move would cross the lanes of two other slots.
+    if (o.slot.p != in.slot.p && o.slot.q != in.slot.q) continue;
+    if (std::hypot(o.slot.p - in.slot.p, o.slot.q - in.slot.q) > kSwapReach * spacing) continue;
+    const Eigen::Vector2d theirs = slotPose(d + o.slot.p, o.slot.q).position();
+    const double dist = (theirs - f.pose.position()).norm();
+    // The neighbour's slot must lie between i and i's slot (i beyond it, seen from i's slot):
+    // its move into i's slot then leads away from i, not through it.
+    const Eigen::Vector2d across = theirs - mine;
+    if (!((f.pose.position() - mine).dot(across) > across.squaredNorm())) continue;
+    if (dist < bestDistance) {
+      best = j;
+      bestDistance = dist;
+    }
+  }
+  if (best == i) return;
+  Internal& o = internal_[best];
+  FollowerState& of = followers_[best];
+  std::swap(f.slot, of.slot);
+  std::swap(in.slot, o.slot);
+  in.neighbour = -1.0;
+  o.neighbour = -1.0;
+  in.conflictReported = false;
+  in.episodeReported = false;
+  // The neighbour holds where it is (its old slot) as a staging slot, then plans into i's old slot.
+  o.acquiring = true;
+  o.staged = true;
+  o.stage = in.slot;
+  o.planned = false;
+  o.holdFallback = false;
+  o.exact = false;
+  o.retryIn = 0;
+  o.waited = 0;
+  o.swapMark = 0;
+  o.episodeReported = false;
+  o.conflictReported = false;
+  o.cursor = path_.find(d + o.stage.p);
+  of.mode = FollowerMode::kAcquiring;
+  touch(best);
+  touch(i);
+  report(EventKind::kSlotsSwapped, static_cast<int>(i), static_cast<double>(best),
+         std::hypot(o.slot.p - in.slot.p, o.slot.q - in.slot.q));
+}
+
+bool Team::tradeStages(std::size_t i) noexcept {
+  // Two followers each holding, as a staging slot, the slot the other is to take (after a swap,
+  // one may stage in the slot the other then heads for): neither can enter while the other is
+  // there. They trade slots and are in them already: both static from here.
+  Internal& in = internal_[i];
+  for (std::size_t j = 0; j < followers_.size(); ++j) {
+    Internal& o = internal_[j];
+    if (j == i || !o.acquiring || !o.staged || o.planned) continue;
+    if (o.stage.p != in.slot.p || o.stage.q != in.slot.q || in.stage.p != o.slot.p || in.stage.q != o.slot.q) continue;
+    std::swap(followers_[i].slot, followers_[j].slot);
+    std::swap(in.slot, o.slot);
+    const double d = path_.endS();
+    for (std::size_t k : {i, j}) {
+      Internal& x = internal_[k];
+      x.acquiring = false;
+      x.staged = false;
+      x.holdFallback = false;
+      x.neighbour = -1.0;
+      x.cursor = path_.find(d + x.slot.p);
+      followers_[k].mode = FollowerMode::kStatic;
+      touch(k);
+    }
+    report(EventKind::kSlotsSwapped, static_cast<int>(i), static_cast<double>(j),
+           std::hypot(in.slot.p - o.slot.p, in.slot.q - o.slot.q));
+    return true;
+  }
+  return false;
+}
+
+}  // namespace formations

@@ -1,0 +1,236 @@
+// The leader governor: clamps the leader's request into what every follower can follow this
+// step (the admissible set, the lock, committed curves) and diverts it around its formation.
+#include "team/internal.h"
+
+#include <iterator>
+
+namespace formations {
+
+std::pair<double, double> Team::curvatureRange(geometry::LeaderPath::Index first, double sb, double Knew,
+                                               double dNew) const noexcept {
+  // Extreme leader curvatures from segment `first` up to arc length sb, and the segment laid this
+  // step (curvature Knew, from dNew) where sb reaches past its start.
+  double kLo = std::numeric_limits<double>::infinity(), kHi = -kLo;
+  if (sb > dNew) kLo = kHi = Knew;
+  for (auto j = first; j < path_.endIndex(); ++j) {
+    // Before the retained segments: the straight prehistory (K = 0), whatever sb.
+    const double K = j < path_.firstIndex() ? 0.0 : path_.retained(j).K;
+    if (j >= path_.firstIndex() && path_.retained(j).s0 >= sb) break;
+    kLo = std::min(kLo, K);
+    kHi = std::max(kHi, K);
+  }
+  return {kLo, kHi};
+}
+
+void Team::restrictStatic(control::SpeedInterval& iv, std::size_t i, const Slot& slot, double da,
+                          double db, double Knew, double dNew) const noexcept {
+  const auto [kLo, kHi] = curvatureRange(path_.find(da + slot.p, internal_[i].cursor), db + slot.p, Knew, dNew);
+  const double n1 = 1.0 - slot.q * kLo, n2 = 1.0 - slot.q * kHi;
+  iv.restrictBy(spec_.vehicleTypes[followers_[i].type].limits, std::min(n1, n2), std::max(n1, n2));
+}
+
+bool Team::clampStaticFast(control::SpeedInterval& iv, double d, double dMax, double K) noexcept {
+  // Every follower static (none acquiring, none switching, no switch begun this step): the
+  // interval restrictStatic() leaves for one follower depends on its vehicle type, its q and
+  // the curvatures under [d + p, dMax + p]. For followers that share p and type (a row) the
+  // curvatures are the same, and the interval depends only on the row's extreme q (u_min/N and
+  // u_max/N are monotone in q for each curvature, and N = 1 − q·K is), so the bound is found
+  // per row, bit for bit as the per-follower loop would find it. Where the curvature is the
+  // same K under the whole formation, per vehicle type.
+  const bool allStatic = nonStatic_ == 0 && acquiringOrder_.empty() && !switchRunning_;
+  if (!allStatic) {
+    offsetsValid_ = false;
+    return false;
+  }
+  if (followers_.empty()) return true;
+  if (!offsetsValid_) {
+    // Recomputed once per stretch of all-static steps: slots change only by a switch or an
+    // acquisition, and either ends the stretch.
+    for (TypeOffsets& t : typeOffsets_) t = TypeOffsets{};
+    staticPMin_ = std::numeric_limits<double>::infinity();
+    rowOffsets_.clear();
+    for (std::size_t i = 0; i < followers_.size(); ++i) {
+      const Slot& slot = internal_[i].slot;
+      TypeOffsets& t = typeOffsets_[followers_[i].type];
+      t.qMin = t.any ? std::min(t.qMin, slot.q) : slot.q;
+      t.qMax = t.any ? std::max(t.qMax, slot.q) : slot.q;
+      t.any = true;
+      staticPMin_ = std::min(staticPMin_, slot.p);
+      rowOffsets_.push_back({slot.p, followers_[i].type, slot.q, slot.q, std::numeric_limits<geometry::LeaderPath::Index>::min()});
+    }
+    std::sort(rowOffsets_.begin(), rowOffsets_.end(), [](const RowOffsets& a, const RowOffsets& b) {
+      return a.p != b.p ? a.p < b.p : a.type != b.type ? a.type < b.type : a.qMin < b.qMin;
+    });
+    std::size_t rows = 0;
+    for (const RowOffsets& r : rowOffsets_) {
+      if (rows > 0 && rowOffsets_[rows - 1].p == r.p && rowOffsets_[rows - 1].type == r.type) {
+        rowOffsets_[rows - 1].qMax = r.qMax;  // sorted by q within the row
+      } else {
+        rowOffsets_[rows++] = r;
+      }
+    }
+    rowOffsets_.resize(rows);
+    offsetsValid_ = true;
+  }
+  control::SpeedInterval out = iv;
+  // The window [d + min p, dMax + max p) lies on segments of curvature runK_ (appended since
+  // runStart_; before the retained path the prehistory is straight) and on the new segment (K).
+  const double sa = d + staticPMin_;
+  if (K == runK_ && sa >= runStart_ && (sa >= path_.beginS() || runK_ == 0.0)) {
+    for (std::size_t k = 0; k < typeOffsets_.size(); ++k) {
+      const TypeOffsets& t = typeOffsets_[k];
+      if (!t.any) continue;
+      const double n1 = 1.0 - t.qMin * K, n2 = 1.0 - t.qMax * K;
+      const double nLo = std::min(n1, n2), nHi = std::max(n1, n2);
+      if (!(nLo > 0.0)) return false;  // N <= 0 somewhere: the per-follower path decides
+      out.restrictBy(spec_.vehicleTypes[k].limits, nLo, nHi);
+    }
+    iv = out;
+    return true;
+  }
+  for (RowOffsets& r : rowOffsets_) {
+    // As restrictStatic(), once per row.
+    r.cursor = path_.find(d + r.p, r.cursor);
+    const auto [kLo, kHi] = curvatureRange(r.cursor, dMax + r.p, K, d);
+    const double a1 = 1.0 - r.qMin * kLo, a2 = 1.0 - r.qMin * kHi;
+    const double b1 = 1.0 - r.qMax * kLo, b2 = 1.0 - r.qMax * kHi;
+    const double nLo = std::min(std::min(a1, a2), std::min(b1, b2)), nHi = std::max(std::max(a1, a2), std::max(b1, b2));
+    if (!(nLo > 0.0)) return false;
+    out.restrictBy(spec_.vehicleTypes[r.type].limits, nLo, nHi);
+  }
+  iv = out;
+  return true;
+}
+
+Controls Team::clampLeader(Controls req, double dt) noexcept {
+  const control::VehicleLimits& leaderLimits = spec_.vehicleTypes[leaderType_].limits;
+  Controls c = req;
+  if (lock_.active) {
+    if (req.K != lock_.K) {
+      if (!lockHeldReported_) report(EventKind::kLockHeld, -1, req.K, lock_.K);
+      lockHeldReported_ = true;
+      ++lockHeldSteps_;
+    }
+    c.K = lock_.K;
+  } else {
+    const double Kc = admissible_.curvatureBound();
+    c.K = std::clamp(req.K, -Kc, Kc);
+  }
+
+  // Leader speeds that keep every follower inside its limits over every piece it may drive
+  // this step, whatever the step's length up to the leader's top speed.
+  const double d = path_.endS(), dMax = d + leaderLimits.u_max * dt;
+  control::SpeedInterval iv{leaderLimits.u_min, leaderLimits.u_max};
+  const bool fast = clampStaticFast(iv, d, dMax, c.K);
+  for (std::size_t i = 0; i < followers_.size() && !fast; ++i) {
+    const Internal& in = internal_[i];
+    if (in.acquiring) {
+      // A committed curve needs u_L·|H'| inside the limits; the plan sampled |H'| with a
+      // margin of kAcquisitionMargin, of which half is kept here for the unsampled extremes.
+      const control::VehicleLimits& lim = spec_.vehicleTypes[followers_[i].type].limits;
+      if (in.planned) {
+        continue;  // after the hard constraints, below
+      } else if (iv.lo <= lim.u_max * (1.0 - spec_.acquireSpeedHeadroom)) {
+        // Leave it room to catch up with its slot (it drives by time, not bound to u_L).
+        iv.hi = std::min(iv.hi, lim.u_max * (1.0 - spec_.acquireSpeedHeadroom));
+      }
+      continue;
+    }
+    if (!in.sw.active) {
+      restrictStatic(iv, i, in.slot, d, dMax, c.K, d);
+      continue;
+    }
+    // The plan sampled Q densely; its extremes may lie between samples, so keep the same
+    // relative margin inside the limits that the plan was checked with.
+    const control::VehicleLimits& lim = spec_.vehicleTypes[followers_[i].type].limits;
+    const control::VehicleLimits inner{lim.u_min * (1.0 + kPlanMargin), lim.u_max * (1.0 - kPlanMargin), lim.K_max};
+    if (d < in.sw.d1 && dMax > in.sw.d0) iv.restrictBy(inner, in.qMin, in.qMax);
+    if (d < in.sw.d0) restrictStatic(iv, i, in.sw.from, d, std::min(dMax, in.sw.d0), c.K, d);
+    if (dMax > in.sw.d1) restrictStatic(iv, i, in.sw.to, std::max(d, in.sw.d1), dMax, c.K, d);
+  }
+  // Committed curves come after the hard constraints (the leader's, static and switching
+  // followers'): a curve whose speed range no longer fits is replanned for the chosen speed
+  // (in step()) instead of being driven outside its limits.
+  const double m = 0.5 * control::kAcquisitionMargin;
+  for (std::size_t i : acquiringOrder_) {
+    Internal& in = internal_[i];
+    in.speedMismatch = false;
+    if (!in.acquiring || !in.planned) continue;
+    const control::VehicleLimits& lim = spec_.vehicleTypes[followers_[i].type].limits;
+    control::SpeedInterval narrowed = iv;
+    narrowed.restrictBy({lim.u_min * (1.0 + m), lim.u_max * (1.0 - m), lim.K_max}, in.plan.hMin, in.plan.hMax);
+    if (narrowed.empty() || iv.empty()) {
+      in.speedMismatch = true;
+    } else {
+      iv = narrowed;
+    }
+  }
+  c.u = iv.empty() ? iv.lo : std::clamp(req.u, iv.lo, iv.hi);
+
+  const bool clamped = std::abs(c.u - req.u) > 1e-12 * std::max(1.0, std::abs(req.u)) ||
+                       (!lock_.active && c.K != req.K);
+  if (clamped) {
+    ++clampedSteps_;
+    if (!clamping_) report(EventKind::kLeaderClamped, -1, req.u, req.K);
+  }
+  clamping_ = clamped;
+  return c;
+}
+
+Controls Team::divertLeader(Controls req) noexcept {
+  // The followers check their own motion against the leader's predicted one; the leader's is
+  // the user's. A leader whose path turns back over its formation (static followers hold slots
+  // on its recorded path) would run into it, and nothing else could prevent that: with a body
+  // and checking on, its motion at the curvature it asks for is checked against every follower
+  // whenever that curvature changes, and at least every half horizon. If it meets someone, the
+  // leader drives the nearest curvature that is free (straight, the bound either way, half of
+  // it); if none is, what it asked for, reported once.
+  if (!checker_ || !spec_.leaderBody || lock_.active || followers_.empty()) return req;
+  const double Kb = admissible_.curvatureBound();
+  const double K0 = std::clamp(req.K, -Kb, Kb);
+  const double d = path_.endS();
+  if (K0 == leaderCheckedK_ && d < leaderCheckedUntil_) return req;
+  const double horizon = std::max(fallbackHorizon(), Kb > 0.0 ? 3.14159265358979 / Kb : 0.0);
+  const Controls saved = leaderControls_;
+  auto conflictAt = [&](double K) {
+    // The followers' slots ahead of the recorded path lie on the leader's curvature.
+    leaderControls_ = {saved.u, K};
+    newGeneration();
+    const std::int64_t w0 = checker_->work();
+    auto conflict = checker_->firstConflictLeader(*this, leaderControls_, horizon);
+    ++stepChecks_;
+    stepWork_ += checker_->work() - w0;
+    return conflict;
+  };
+  auto first = conflictAt(K0);
+  double chosen = K0;
+  if (first) {
+    double options[] = {0.0, Kb, -Kb, 0.5 * Kb, -0.5 * Kb};
+    std::stable_sort(std::begin(options), std::end(options),
+                     [&](double a, double b) { return std::abs(a - K0) < std::abs(b - K0); });
+    bool found = false;
+    for (double K : options) {
+      if (K == K0 || conflictAt(K)) continue;
+      chosen = K;
+      found = true;
+      break;
+    }
+    if (found) {
+      report(EventKind::kLeaderDiverted, -1, req.K, chosen);
+      leaderConflictReported_ = false;
+    } else if (!leaderConflictReported_) {
+      report(EventKind::kConflictUnresolved, -1, first->first, first->second);
+      leaderConflictReported_ = true;
+    }
+  } else {
+    leaderConflictReported_ = false;
+  }
+  leaderControls_ = saved;
+  newGeneration();
+  leaderCheckedK_ = chosen;
+  leaderCheckedUntil_ = first && chosen == K0 ? d : d + 0.5 * horizon;  // unresolved: look again next step
+  if (chosen != K0) req.K = chosen;
+  return req;
+}
+
+}  // namespace formations

@@ -1,0 +1,92 @@
+// The followers' advance over the worker pool: chunks of followers, their events merged in
+// follower order so that the result is the same for every thread count.
+#include "team/motion_kernel.h"
+
+namespace formations {
+
+Team::AdvanceCounts Team::advanceRange(std::size_t begin, std::size_t end) noexcept {
+  const double dBegin = job_.dBegin, L = job_.L, uL = job_.uL, dt = job_.dt;
+  AdvanceCounts counts;
+  for (std::size_t i = begin; i < end; ++i) {
+    Internal& in = internal_[i];
+    if (rowsActive_ && !in.acquiring && !in.sw.active && rows_[rowOf_[i]].p == in.slot.p) {
+      // A static follower of an indexed row: its row's pieces (prepareRows), the same bits as
+      // advanceStaticRange() walking its own window.
+      const StaticRow& row = rows_[rowOf_[i]];
+      FollowerState& f = followers_[i];
+      const LimitBounds& lim = typeBounds_[f.type];
+      Pose2 pose = f.pose;
+      Controls controls = f.controls;
+      const double q = in.slot.q;
+      const StaticPiece* piece = rowPieces_.data() + row.first;
+      for (std::size_t k = 0; k < row.count; ++k) applyStaticPiece(i, pose, controls, q, uL, piece[k], lim);
+      f.pose = pose;
+      f.controls = controls;
+      f.reference = in.slot;
+      if (pose.theta == row.thetaEnd) {
+        f.headingOf = pose.theta;
+        f.cosTheta = row.cosEnd;
+        f.sinTheta = row.sinEnd;
+      }
+      in.cursor = row.cursor;
+      counts.watched += in.exact ? 0 : 1;
+      continue;
+    }
+    counts.rowMisses += advanceFollower(i, dBegin, L, uL, dt) ? 0 : 1;
+    counts.nonStatic += in.acquiring || in.sw.active ? 1 : 0;
+    counts.watched += in.acquiring || !in.exact ? 1 : 0;
+  }
+  return counts;
+}
+
+void Team::advanceChunk(void* team, std::size_t chunk) noexcept {
+  Team& t = *static_cast<Team*>(team);
+  ChunkEvents& ce = t.chunkEvents_[chunk];
+  ce.events.clear();
+  ce.overflow.fill(0);
+  const std::size_t n = t.followers_.size(), chunks = t.chunkEvents_.size();
+  const std::size_t begin = chunk * n / chunks, end = (chunk + 1) * n / chunks;
+  detail::setChunkEvents(&ce);
+  ce.counts = t.advanceRange(begin, end);
+  detail::setChunkEvents(nullptr);
+}
+
+void Team::advanceAll(double dBegin, double L, double uL, double dt) noexcept {
+  // Followers are independent given the leader's path: each advance reads the path, the spec
+  // and its own state and writes only its own state (and events). Chunks run on the pool; their
+  // events are merged in follower order, so the result is the same for any thread count.
+  const std::size_t n = followers_.size();
+  prepareRows(dBegin, dBegin + L);
+  job_ = {dBegin, L, uL, dt};
+  if (chunkEvents_.empty()) {
+    const AdvanceCounts c = advanceRange(0, n);
+    nonStatic_ = c.nonStatic;
+    allExact_ = c.watched == 0;
+    if (c.rowMisses > 0) rowsValid_ = false;  // a slot changed: index the rows again next step
+    return;
+  }
+  pool_.run(&Team::advanceChunk, this, chunkEvents_.size());
+  nonStatic_ = 0;
+  std::size_t watched = 0;
+  for (const ChunkEvents& ce : chunkEvents_) {
+    for (const Event& e : ce.events) {
+      ++totals_[static_cast<int>(e.kind)];
+      if (events_.size() >= kEventCapacity) {
+        ++dropped_;
+      } else {
+        events_.push_back(e);
+      }
+    }
+    // A chunk overflowed only after kEventCapacity events of its own: the store is full by now.
+    for (std::size_t k = 0; k < ce.overflow.size(); ++k) {
+      totals_[k] += ce.overflow[k];
+      dropped_ += ce.overflow[k];
+    }
+    nonStatic_ += ce.counts.nonStatic;
+    watched += ce.counts.watched;
+    if (ce.counts.rowMisses > 0) rowsValid_ = false;
+  }
+  allExact_ = watched == 0;
+}
+
+}  // namespace formations

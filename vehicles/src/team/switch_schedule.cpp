@@ -1,0 +1,149 @@
+// The switch schedule: pending switches, the curvature lock that precedes them, and the start
+// of a switch (its feasible length and every follower's profile).
+#include "team/internal.h"
+
+namespace formations {
+
+double Team::minSlotP(int formation) const noexcept {
+  double m = 0.0;
+  const Formation& f = spec_.formations[formation];
+  for (const FollowerState& fs : followers_) m = std::min(m, f.slots[fs.slot].p);
+  return m;
+}
+
+bool Team::curvatureConstant(double sa, double sb, double K) const noexcept {
+  for (auto j = path_.find(sa); j < path_.endIndex(); ++j) {
+    const geometry::PathSegment seg = path_.segment(j);
+    if (j >= path_.firstIndex() && seg.s0 >= sb) break;
+    if (seg.K != K) return false;
+  }
+  return true;
+}
+
+void Team::delayPending(std::size_t k, double newAt) noexcept {
+  report(EventKind::kSwitchDelayed, -1, pending_[k].entry.at, newAt);
+  pending_[k].entry.at = newAt;
+}
+
+void Team::updateSchedule(double dt) noexcept {
+  const double d = path_.endS();
+  const bool havePending = nextPending_ < pending_.size();
+  const double lockStart = havePending ? pending_[nextPending_].entry.at + minSlotP(formation_) : 0.0;
+
+  // The lock ends once no switching follower's projection can reach new path: d >= d1 + max p1.
+  if (lock_.active && d >= lock_.end) {
+    if (havePending && d >= lockStart && !pending_[nextPending_].locked) {
+      pending_[nextPending_].locked = true;  // the next switch inherits the held curvature
+      lock_.end = std::numeric_limits<double>::infinity();
+    } else {
+      lock_.active = false;
+      report(EventKind::kLockEnded, -1, d, lock_.K);
+    }
+  }
+  if (switchRunning_ || !havePending) return;
+
+  PendingSwitch& p = pending_[nextPending_];
+  // A switch that should have begun already starts now: its profile cannot reach into the past.
+  if (p.entry.at < d) delayPending(nextPending_, d);
+  const double start = p.entry.at + minSlotP(formation_);
+  const double uMax = spec_.vehicleTypes[leaderType_].limits.u_max;
+  // Lock at the last step start before the lock region, so that a zero lead (min p = 0) does
+  // not make the switch late.
+  if (!p.locked && d + uMax * dt >= start) {
+    if (!lock_.active && !curvatureConstant(start, d, leaderControls_.K)) {
+      // The leader turned under the projection points before the lock could begin: the
+      // lock starts now and the switch moves back by the lock's lead.
+      delayPending(nextPending_, d - minSlotP(formation_));
+    }
+    if (!lock_.active) {
+      lock_.active = true;
+      lock_.K = leaderControls_.K;
+      lockHeldReported_ = false;
+      report(EventKind::kLockStarted, -1, d, lock_.K);
+    }
+    lock_.end = std::numeric_limits<double>::infinity();
+    p.locked = true;
+  }
+  if (p.locked && p.entry.at - d <= uMax * dt) {
+    beginSwitch(p);
+    ++nextPending_;
+  }
+}
+
+void Team::beginSwitch(PendingSwitch& pending) noexcept {
+  const Formation& to = spec_.formations[pending.formation];
+  const control::VehicleLimits& leaderLimits = spec_.vehicleTypes[leaderType_].limits;
+  const double KL = lock_.K;
+  const double d0 = pending.entry.at;
+  const std::size_t n = followers_.size();
+  constexpr int kSamples = 2048;
+
+  // Feasible when every follower's curvature stays inside its limit over the whole profile and
+  // one leader speed keeps every follower's speed u_L·Q inside its limits at every τ.
+  auto feasible = [&](double length, bool store) {
+    control::SpeedInterval speeds{leaderLimits.u_min, leaderLimits.u_max};
+    for (std::size_t i = 0; i < n; ++i) {
+      if (internal_[i].acquiring) continue;  // it retargets instead
+      const control::VehicleLimits& lim = spec_.vehicleTypes[followers_[i].type].limits;
+      const control::SwitchProfile prof = profileOf(d0, d0 + length, internal_[i].slot, to.slots[followers_[i].slot], pending.entry.profile);
+      // Both static ends are part of the motion (the step that holds d0 or d1 has them too).
+      double qLo = 1.0 - prof.q0 * KL, qHi = qLo;
+      const double n1 = 1.0 - prof.q1 * KL;
+      qLo = std::min(qLo, n1);
+      qHi = std::max(qHi, n1);
+      for (int k = 0; k <= kSamples; ++k) {
+        const double dd = d0 + length * (k < kSamples ? k / double(kSamples) : 1.0 - 1e-12);
+        const auto c = control::dynamicControls(1.0, KL, prof.at(dd));
+        if (!c || !(std::abs(c->K) <= lim.K_max * (1.0 - kPlanMargin))) return false;  // NaN: infeasible
+        qLo = std::min(qLo, c->u);
+        qHi = std::max(qHi, c->u);
+      }
+      speeds.restrictBy({lim.u_min * (1.0 + kPlanMargin), lim.u_max * (1.0 - kPlanMargin), lim.K_max}, qLo, qHi);
+      if (speeds.empty()) return false;
+      if (store) {
+        internal_[i].qMin = qLo;
+        internal_[i].qMax = qHi;
+      }
+    }
+    return true;
+  };
+
+  double length = pending.entry.over;
+  bool ok = false;
+  for (int it = 0; it < 100 && !(ok = feasible(length, false)); ++it) length *= 1.25;
+  if (!ok) {
+    report(EventKind::kSwitchRejected, -1, d0, pending.entry.over);
+    lock_.end = path_.endS();  // released at the next step
+    return;
+  }
+  feasible(length, true);
+  if (length != pending.entry.over) report(EventKind::kSwitchLengthened, -1, pending.entry.over, length);
+
+  double maxP1 = -std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < n; ++i) {
+    Internal& in = internal_[i];
+    if (in.acquiring) {
+      // It plans again, for the new slot, in this step's acquisition pass; its fallback motion
+      // was checked against the static motion the others now leave, so it is chosen again too.
+      in.slot = to.slots[followers_[i].slot];
+      in.planned = false;
+      in.neighbour = -1.0;
+      in.retryIn = 0;
+      in.safeUntil = -std::numeric_limits<double>::infinity();
+      continue;
+    }
+    in.sw = {true, d0, d0 + length, in.slot, to.slots[followers_[i].slot], pending.entry.profile};
+    followers_[i].mode = FollowerMode::kSwitching;
+    maxP1 = std::max(maxP1, to.slots[followers_[i].slot].p);
+  }
+  if (n == 0) maxP1 = 0.0;
+  lock_.end = d0 + length + maxP1;
+  switchRunning_ = true;
+  switchTarget_ = pending.formation;
+  switchEnd_ = d0 + length;
+  report(EventKind::kSwitchStarted, -1, d0, length);
+  for (std::size_t k = nextPending_ + 1; k < pending_.size(); ++k)
+    if (pending_[k].entry.at < switchEnd_) delayPending(k, switchEnd_);
+}
+
+}  // namespace formations

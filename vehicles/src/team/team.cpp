@@ -1,0 +1,173 @@
+// Team's facade: step() as the pipeline of its stages, the thread setting, requests from
+// outside (switches, disturbances) and the predictions a plan checker reads.
+#include "team/internal.h"
+
+#include <thread>
+
+namespace formations {
+
+const char* toString(FollowerMode mode) noexcept {
+  switch (mode) {
+    case FollowerMode::kStatic: return "static";
+    case FollowerMode::kSwitching: return "switching";
+    case FollowerMode::kAcquiring: return "acquiring";
+  }
+  return "unknown";
+}
+
+void Team::setThreads(int threads) {
+  if (threads < 0 || threads > kMaxThreads)
+    throw ConfigError("threads", "must be an integer in [0, " + std::to_string(kMaxThreads) +
+                                     "] (0: one per hardware core), got " + std::to_string(threads));
+  spec_.threads = threads;
+  if (threads == 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  // Threads only where a step has enough followers to share out.
+  const std::size_t n = followers_.size();
+  if (threads <= 1 || n < std::max<std::size_t>(spec_.parallelMinFollowers, 2)) threads = 1;
+  if (threads != pool_.threads()) pool_ = detail::WorkerPool(threads);
+  const std::size_t chunks = std::min(n, kChunksPerThread * static_cast<std::size_t>(pool_.threads()));
+  chunkEvents_.resize(pool_.threads() > 1 ? chunks : 0);
+  for (ChunkEvents& ce : chunkEvents_) ce.events.reserve(256);  // grows (to kEventCapacity at most) only in steps with many events
+}
+
+void Team::requestSwitch(const ScheduleEntry& entry) {
+  int f = -1;
+  for (std::size_t k = 0; k < spec_.formations.size(); ++k)
+    if (spec_.formations[k].name == entry.formation) f = static_cast<int>(k);
+  if (f < 0) throw ConfigError("formation", "unknown formation '" + entry.formation + "'");
+  if (!finite(entry.at)) throw ConfigError("at", "must be a finite leader distance, m");
+  if (!finite(entry.over) || !(entry.over >= kMinSwitchLength) || entry.over > 1e9)
+    throw ConfigError("over", "must be a finite distance in [" + num(kMinSwitchLength) + ", 1e9], m; got " + num(entry.over));
+  // Only formations known at construction are covered by the admissible set, so the request
+  // names one of them; it queues behind every switch already pending.
+  pending_.push_back({entry, f, false});
+}
+
+geometry::Pose2 Team::slotPose(double s, double q) const noexcept {
+  // Behind the leader the recorded path; ahead of it the arc of the leader's current controls.
+  geometry::Pose2 base = s <= path_.endS() ? path_.poseAt(s)
+                                           : geometry::advanceArc(path_.endPose(), leaderControls_.K, s - path_.endS());
+  const Eigen::Vector2d x = base.position() + q * base.normal();
+  return {x.x(), x.y(), base.theta};
+}
+
+std::pair<double, double> Team::slotError(std::size_t i) const noexcept {
+  const FollowerState& f = followers_[i];
+  const double s = path_.endS() + f.reference.p;
+  const Eigen::Vector2d x = path_.pointAt(s, f.reference.q);
+  return {(f.pose.position() - x).norm(), geometry::wrapAngle(f.pose.theta - path_.poseAt(s).theta)};
+}
+
+const control::AcquisitionPlan* Team::acquisition(std::size_t i) const noexcept {
+  return internal_[i].acquiring && internal_[i].planned ? &internal_[i].plan : nullptr;
+}
+
+geometry::Pose2 Team::predictPose(int v, double d) const noexcept {
+  const double now = path_.endS();
+  if (v < 0) return geometry::advanceArc(path_.endPose(), leaderControls_.K, d - now);
+  const std::size_t i = static_cast<std::size_t>(v);
+  const Internal& in = internal_[i];
+  const FollowerState& f = followers_[i];
+  if (in.acquiring) {
+    if (in.planned) {
+      if (d <= in.plan.d0 + in.plan.length) return in.plan.poseAt(d);
+      return slotPose(d + in.plan.p, in.plan.q);  // its slot, or the staging slot it then holds
+    }
+    if (in.staged) return slotPose(d + in.stage.p, in.stage.q);
+    const double uL = std::max(leaderControls_.u, 1e-9);
+    return geometry::advanceArc(f.pose, f.controls.K, f.controls.u * (d - now) / uL);
+  }
+  if (in.sw.active) {
+    const control::CurvilinearJet jet = profileOf(in.sw.d0, in.sw.d1, in.sw.from, in.sw.to, in.sw.profile).at(d);
+    return slotPose(d + jet.p, jet.q);
+  }
+  return slotPose(d + in.slot.p, in.slot.q);
+}
+
+void Team::disturb(std::size_t i, double dx, double dy, double dtheta) noexcept {
+  if (i >= followers_.size() || !finite(dx) || !finite(dy) || !finite(dtheta)) return;
+  followers_[i].pose.x += dx;
+  followers_[i].pose.y += dy;
+  followers_[i].pose.theta += dtheta;
+  Internal& in = internal_[i];
+  in.exact = false;
+  allExact_ = false;
+  if (in.acquiring) {
+    // A curve or a held staging slot starts from where the follower was: plan again from here.
+    in.planned = false;
+    in.staged = false;
+    in.holdFallback = false;
+    in.retryIn = 0;
+  }
+  touch(i);
+  report(EventKind::kDisturbed, static_cast<int>(i), dx, dy);
+}
+
+void Team::step(double dt) noexcept {
+  if (!(dt > 0.0) || !finite(dt)) {
+    report(EventKind::kInvalidStep, -1, dt, 0.0);  // nothing sensible to do: nothing moves
+    return;
+  }
+  ++step_;
+  // Time as base + count·dt while dt stays fixed (as Bullet's fixed substeps are), so it does
+  // not drift by a rounding per step.
+  if (dt != lastDt_) {
+    tBase_ = t_;
+    stepBase_ = step_ - 1;
+    lastDt_ = dt;
+  }
+  const double t0 = t_;
+  t_ = tBase_ + static_cast<double>(step_ - stepBase_) * dt;
+  updateSchedule(dt);
+  stepChecks_ = 0;
+  stepWork_ = 0;
+  newGeneration();  // the switch schedule and the last advance changed predictions
+  updateAcquisitions();
+
+  control::LeaderState st;
+  st.pose = path_.endPose();
+  st.d = path_.endS();
+  st.t = t0;
+  st.last = leaderControls_;
+  st.curvatureBound = admissible_.curvatureBound();
+  st.speedMin = admissible_.straightSpeeds().lo;
+  st.speedMax = admissible_.straightSpeeds().hi;
+  Controls req = spec_.controller->command(st, dt);
+  if (!finite(req.u) || !finite(req.K)) {
+    report(EventKind::kLeaderCommandInvalid, -1, req.u, req.K);
+    req = leaderControls_;
+  }
+  req = divertLeader(req);
+  const Controls c = clampLeader(req, dt);
+  leaderControls_ = c;
+  newGeneration();  // predictions extrapolate the leader's controls
+  for (std::size_t i : acquiringOrder_) {
+    Internal& in = internal_[i];
+    if (!in.speedMismatch) continue;
+    // Replan for the leader speed just chosen; failing that, leave the curve and wait.
+    if (tryPlan(i, true) != PlanResult::kPlanned) {
+      in.planned = false;
+      in.retryIn = kRetrySteps;
+      chooseFallback(i);
+    }
+    in.speedMismatch = false;
+  }
+  for (std::size_t i : acquiringOrder_) recheckFallback(i);
+  const double dBegin = path_.endS(), L = c.u * dt;
+  path_.append(c.K, L, c.u);
+  if (c.K != runK_) {
+    runK_ = c.K;
+    runStart_ = dBegin;
+  }
+  advanceAll(dBegin, L, c.u, dt);
+
+  if (switchRunning_ && path_.endS() >= switchEnd_) {
+    switchRunning_ = false;
+    formation_ = switchTarget_;
+    report(EventKind::kSwitchEnded, -1, path_.endS(), 0.0);
+  }
+  path_.trimBefore(path_.endS() + minP_ - spec_.historyMargin);
+  newGeneration();  // everything moved
+}
+
+}  // namespace formations
