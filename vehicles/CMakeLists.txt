@@ -4,10 +4,10 @@ find_package(Threads REQUIRED)
 # Team's stages live in src/team/ and src/acquisition/, one concept a file (private headers beside them).
 add_library(formations_core
   src/arc.cpp src/leader_path.cpp src/admissible.cpp src/clearance.cpp src/leader_controller.cpp
-  src/switching.cpp src/hermite.cpp src/assignment.cpp src/worker_pool.cpp
+  src/switching.cpp src/hermite.cpp src/assignment.cpp
   src/team/team.cpp src/team/construct.cpp src/team/event_log.cpp src/team/switch_schedule.cpp
   src/team/leader_governor.cpp src/team/static_rows.cpp src/team/follower_advance.cpp
-  src/team/parallel_advance.cpp
+  src/team/parallel_advance.cpp src/team/worker_pool.cpp
   src/acquisition/planner.cpp src/acquisition/fallback.cpp src/acquisition/checked_queries.cpp
   src/acquisition/slot_trades.cpp src/acquisition/scheduler.cpp)
 add_library(Formations::core ALIAS formations_core)

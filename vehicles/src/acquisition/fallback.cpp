@@ -45,7 +45,7 @@ void Team::chooseFallback(std::size_t i) noexcept {
   const bool held = in.holdFallback;
   in.holdFallback = false;
   in.safeUntil = std::numeric_limits<double>::infinity();
-  if (!checker_ || in.staged) return;  // a staged follower holds its staging slot (others plan around it)
+  if (!acquisition_.checker || in.staged) return;  // a staged follower holds its staging slot (others plan around it)
   const control::VehicleLimits& lim = spec_.vehicleTypes[followers_[i].type].limits;
   const Controls hold{std::clamp(followers_[i].controls.u, lim.u_min, lim.u_max),
                       std::clamp(followers_[i].controls.K, -lim.K_max, lim.K_max)};
@@ -78,7 +78,7 @@ void Team::chooseFallback(std::size_t i) noexcept {
     const double dp = in.slot.p - (proj->s - path_.endS());  // m along the path, + ahead of the follower
     double qLo = std::numeric_limits<double>::infinity(), qHi = -qLo;
     for (const FollowerState& o : followers_) {
-      const Slot& os = spec_.formations[formation_].slots[static_cast<std::size_t>(o.slot)];
+      const Slot& os = spec_.formations[schedule_.formation].slots[static_cast<std::size_t>(o.slot)];
       qLo = std::min(qLo, os.q);
       qHi = std::max(qHi, os.q);
     }
@@ -112,7 +112,7 @@ void Team::chooseFallback(std::size_t i) noexcept {
   if (std::isfinite(latest)) {
     // Every motion meets someone within the horizon: choose again well before the overlap
     // (half the time to it), and name the pair when it is too close to avoid.
-    const double steps = (latest - now) / (uL * lastDt_);
+    const double steps = (latest - now) / (uL * clock_.lastDt);
     in.retryIn = std::clamp(static_cast<int>(0.5 * steps), 0, std::min(in.retryIn, kRetrySteps));
     if (steps < 3.0) report(EventKind::kConflictUnresolved, static_cast<int>(i), other, latest);
   }
@@ -124,7 +124,7 @@ void Team::chooseFallback(std::size_t i) noexcept {
 }
 
 double Team::fallbackHorizon() const noexcept {
-  return (4.0 * kRetrySteps * lastDt_ + 2.0) * std::max(leaderControls_.u, 1e-9);  // m of leader distance
+  return (4.0 * kRetrySteps * clock_.lastDt + 2.0) * std::max(leaderControls_.u, 1e-9);  // m of leader distance
 }
 
 void Team::recheckFallback(std::size_t i) noexcept {
@@ -134,7 +134,7 @@ void Team::recheckFallback(std::size_t i) noexcept {
   // again (the others' committed motions are checked against it only through this one), and
   // choose a new one as soon as it meets someone within its horizon, while there is most room.
   Internal& in = internal_[i];
-  if (!checker_ || !in.acquiring || in.planned || in.staged || !in.holdFallback) return;
+  if (!acquisition_.checker || !in.acquiring || in.planned || in.staged || !in.holdFallback) return;
   if (in.fallbackLeader.u == leaderControls_.u && in.fallbackLeader.K == leaderControls_.K) return;
   if (!checkMotion(i, in.fallback, fallbackHorizon())) {
     in.fallbackLeader = leaderControls_;

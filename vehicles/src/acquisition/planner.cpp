@@ -9,7 +9,7 @@ double Team::slotSpacing(std::size_t i) noexcept {
   if (in.neighbour < 0.0) {
     const FollowerState& f = followers_[i];
     in.neighbour = std::numeric_limits<double>::infinity();
-    const Formation& fm = spec_.formations[formation_];
+    const Formation& fm = spec_.formations[schedule_.formation];
     for (const FollowerState& o : followers_) {
       if (&o == &f) continue;
       const Slot& os = fm.slots[o.slot];
@@ -75,18 +75,18 @@ Team::PlanResult Team::tryPlan(std::size_t i, bool replan) noexcept {
       plan = control::planAcquisition(path_, r);
     }
     if (plan) {
-      const auto conflict = checker_ ? checkPlan(i, *plan) : std::nullopt;
+      const auto conflict = acquisition_.checker ? checkPlan(i, *plan) : std::nullopt;
       if (!conflict) {
         chosen = plan;
         break;
       }
       if (!firstConflict) firstConflict = conflict;
     }
-    if (!checker_) break;
+    if (!acquisition_.checker) break;
     ++variant;
   }
   int staging = -1;
-  if (!chosen && checker_ && !in.staged) {
+  if (!chosen && acquisition_.checker && !in.staged) {
     // Two-segment approach: the direct curve is blocked (typically by followers already in the
     // slots around its own), so first acquire a staging slot in the gaps of the formation just
     // behind or beside its slot (half the slot spacing off, where every neighbour is at least
@@ -94,7 +94,7 @@ Team::PlanResult Team::tryPlan(std::size_t i, bool replan) noexcept {
     // curve. Both are ordinary plans (Eqs. 12–14, limits, checked). Staging slots stay within
     // the formation's q range, where the admissible leader set keeps static motion in limits,
     // and within the kept path history.
-    const Formation& fm = spec_.formations[formation_];
+    const Formation& fm = spec_.formations[schedule_.formation];
     double qLo = std::numeric_limits<double>::infinity(), qHi = -qLo, pLo = 0.0;
     for (const FollowerState& o : followers_) {
       if (o.type != f.type) continue;
@@ -104,7 +104,7 @@ Team::PlanResult Team::tryPlan(std::size_t i, bool replan) noexcept {
       pLo = std::min(pLo, os.p);
     }
     const double h = 0.5 * std::min(slotSpacing(i), 4.0 * spec_.vehicleTypes[f.type].length);
-    const double pMin = std::max(pLo - h, minP_ - 0.5 * spec_.historyMargin);
+    const double pMin = std::max(pLo - h, bounds_.minP - 0.5 * spec_.historyMargin);
     const geometry::Pose2 slotPoseNow = slotPose(d + in.slot.p, in.slot.q);
     const double side = (f.pose.position() - slotPoseNow.position()).dot(slotPoseNow.normal()) >= 0.0 ? 1.0 : -1.0;
     Slot candidates[7];

@@ -7,10 +7,10 @@ namespace formations {
 void Team::updateAcquisitions() noexcept {
   const double d = path_.endS();
   const bool reacquire = spec_.reacquireDistance > 0.0 || spec_.reacquireHeading > 0.0;
-  acquiringOrder_.clear();
+  acquisition_.order.clear();
   // Every follower exact and none acquiring after the last advance (and none disturbed since):
   // the loop below would find nothing to check or plan.
-  if (allExact_) return;
+  if (advance_.allExact) return;
   for (std::size_t i = 0; i < followers_.size(); ++i) {
     Internal& in = internal_[i];
     FollowerState& f = followers_[i];
@@ -30,13 +30,13 @@ void Team::updateAcquisitions() noexcept {
         touch(i);
       }
     }
-    if (in.acquiring) acquiringOrder_.push_back(i);
+    if (in.acquiring) acquisition_.order.push_back(i);
   }
-  if (acquiringOrder_.empty()) return;
+  if (acquisition_.order.empty()) return;
   // Staggered starts: slots nearer the front of the formation are taken first, so that later
   // curves into rear slots need not pass through rows that are already held. A follower waits
   // while one before it in this order has no curve yet (at most kMaxWaitSteps).
-  std::sort(acquiringOrder_.begin(), acquiringOrder_.end(), [&](std::size_t a, std::size_t b) {
+  std::sort(acquisition_.order.begin(), acquisition_.order.end(), [&](std::size_t a, std::size_t b) {
     const Slot& sa = internal_[a].slot;
     const Slot& sb = internal_[b].slot;
     if (sa.p != sb.p) return sa.p > sb.p;
@@ -45,8 +45,8 @@ void Team::updateAcquisitions() noexcept {
   });
   bool earlierWaiting = false;
   int budget = kPlanBudget;
-  const double soon = 3.0 * std::max(leaderControls_.u, 1e-9) * lastDt_;  // m of leader distance
-  for (std::size_t i : acquiringOrder_) {
+  const double soon = 3.0 * std::max(leaderControls_.u, 1e-9) * clock_.lastDt;  // m of leader distance
+  for (std::size_t i : acquisition_.order) {
     Internal& in = internal_[i];
     if (!in.acquiring) continue;  // static again since the order was made (tradeStages)
     if (in.retryIn > 0) {
@@ -98,7 +98,7 @@ void Team::updateAcquisitions() noexcept {
           std::abs(geometry::wrapAngle(target.theta - planHeading)) > headingTolerance) {
         // No new curve: the committed one was checked against the others' motion on the old
         // curvature. Keep it only while it is still free; else leave it for a checked motion.
-        if (tryPlan(i, true) != PlanResult::kPlanned && checker_ && checkPlan(i, in.plan)) {
+        if (tryPlan(i, true) != PlanResult::kPlanned && acquisition_.checker && checkPlan(i, in.plan)) {
           in.planned = false;
           in.retryIn = kRetrySteps;
           in.blocking = true;

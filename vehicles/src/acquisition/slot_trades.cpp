@@ -13,7 +13,7 @@ void Team::swapSlots(std::size_t i) noexcept {
   // i's target comes one slot nearer; repeated, it works outwards until a curve is free.
   Internal& in = internal_[i];
   in.swapMark = in.waited;
-  if (switchRunning_) return;
+  if (schedule_.running) return;
   FollowerState& f = followers_[i];
   const double spacing = slotSpacing(i);
   const double d = path_.endS();

@@ -52,7 +52,7 @@ Team::Team(TeamSpec spec) : spec_(std::move(spec)) {
     }
     return it->second;
   };
-  leaderType_ = findType(spec_.leaderType, "leader.type");
+  bounds_.leaderType = findType(spec_.leaderType, "leader.type");
   const Pose2& lp = spec_.leaderPose;
   requireCoordinate(lp.x, "leader.pose[0]", "x, m");
   requireCoordinate(lp.y, "leader.pose[1]", "y, m");
@@ -109,7 +109,7 @@ Team::Team(TeamSpec spec) : spec_(std::move(spec)) {
     }
     return it->second;
   };
-  formation_ = 0;
+  schedule_.formation = 0;
   for (std::size_t k = 0; k < spec_.schedule.size(); ++k) {
     const ScheduleEntry& e = spec_.schedule[k];
     const std::string path = "schedule[" + std::to_string(k) + "]";
@@ -121,7 +121,7 @@ Team::Team(TeamSpec spec) : spec_(std::move(spec)) {
     if (k == 0) {
       if (e.at != 0.0 || e.over != 0.0)
         throw ConfigError(path, "the first entry picks the initial formation: it needs at = 0 and no 'over'");
-      formation_ = f;
+      schedule_.formation = f;
       continue;
     }
     const ScheduleEntry& prev = spec_.schedule[k - 1];
@@ -129,12 +129,12 @@ Team::Team(TeamSpec spec) : spec_(std::move(spec)) {
     if (e.at < prev.at + prev.over)
       throw ConfigError(path + ".at", "must be >= " + num(prev.at + prev.over) +
                                           " (the previous switch ends there; overlapping switches are not supported)");
-    pending_.push_back({e, f, false});
+    schedule_.pending.push_back({e, f, false});
   }
 
   // --- slots whose vehicles' footprints overlap on a straight path (boxes along the heading)
   for (const Formation& f : spec_.allowOverlappingSlots ? std::vector<Formation>{} : spec_.formations) {
-    const VehicleType& lt = spec_.vehicleTypes[leaderType_];
+    const VehicleType& lt = spec_.vehicleTypes[bounds_.leaderType];
     struct Body {
       double p, q, length, width;
       int slot;  // -1: the leader
@@ -171,21 +171,21 @@ Team::Team(TeamSpec spec) : spec_(std::move(spec)) {
   std::vector<control::AdmissibleMember> members;
   for (const Formation& f : spec_.formations)
     for (std::size_t i = 0; i < n; ++i) members.push_back({f.slots[i].q, spec_.vehicleTypes[followers_[i].type].limits});
-  const control::VehicleLimits& leaderLimits = spec_.vehicleTypes[leaderType_].limits;
-  admissible_ = control::AdmissibleLeaderSet(leaderLimits, members);
-  if (!admissible_.feasible())
+  const control::VehicleLimits& leaderLimits = spec_.vehicleTypes[bounds_.leaderType].limits;
+  bounds_.admissible = control::AdmissibleLeaderSet(leaderLimits, members);
+  if (!bounds_.admissible.feasible())
     throw ConfigError("followers", "no leader speed keeps every follower within its speed limits even on a straight line "
                                    "(the speed ranges of the leader and follower types do not overlap)");
-  if (!(admissible_.curvatureBound() > 0.0))
+  if (!(bounds_.admissible.curvatureBound() > 0.0))
     throw ConfigError("formations", "the leader could not turn at all without some follower leaving its limits "
                                     "(a slot is too far out for its vehicle type); bring |q| in");
 
   // --- clearance: curvilinear slots crowd on the inside of a turn, and the bodies turn with
   // the path; the leader may turn only as far as no two footprints of a formation meet.
-  clearance_.limitK = admissible_.curvatureBound();
+  bounds_.clearance.limitK = bounds_.admissible.curvatureBound();
   for (std::size_t fi = 0; fi < spec_.formations.size(); ++fi) {
     const Formation& f = spec_.formations[fi];
-    const VehicleType& lt = spec_.vehicleTypes[leaderType_];
+    const VehicleType& lt = spec_.vehicleTypes[bounds_.leaderType];
     // The leader (if it has a body) is member 0, follower i member i + first.
     const int first = spec_.leaderBody ? 1 : 0;
     std::vector<control::ClearanceMember> members;
@@ -195,35 +195,35 @@ Team::Team(TeamSpec spec) : spec_(std::move(spec)) {
       const VehicleType& t = spec_.vehicleTypes[followers_[i].type];
       members.push_back({f.slots[i].p, f.slots[i].q, t.length + gap, t.width + gap});
     }
-    const control::ClearanceBound b = control::clearanceBound(members, std::min(clearance_.K, clearance_.limitK), spec_.allowOverlappingSlots);
-    if (b.K < clearance_.K) {
-      clearance_.K = b.K;
-      clearance_.formation = static_cast<int>(fi);
-      clearance_.a = b.a - first;
-      clearance_.b = b.b - first;
-      if (clearance_.a > clearance_.b) std::swap(clearance_.a, clearance_.b);
-      clearance_.contactK = b.contactK;
+    const control::ClearanceBound b = control::clearanceBound(members, std::min(bounds_.clearance.K, bounds_.clearance.limitK), spec_.allowOverlappingSlots);
+    if (b.K < bounds_.clearance.K) {
+      bounds_.clearance.K = b.K;
+      bounds_.clearance.formation = static_cast<int>(fi);
+      bounds_.clearance.a = b.a - first;
+      bounds_.clearance.b = b.b - first;
+      if (bounds_.clearance.a > bounds_.clearance.b) std::swap(bounds_.clearance.a, bounds_.clearance.b);
+      bounds_.clearance.contactK = b.contactK;
     }
   }
-  if (clearance_.formation >= 0) {
-    const TeamClearance& c = clearance_;
+  if (bounds_.clearance.formation >= 0) {
+    const TeamClearance& c = bounds_.clearance;
     const std::string where = "formations." + spec_.formations[c.formation].name;
     const std::string first = c.a < 0 ? std::string("the leader (slot [0, 0])") : where + "[" + std::to_string(c.a) + "]";
     if (!(c.K > 0.0))
       throw ConfigError(where + "[" + std::to_string(c.b) + "]",
                         "the footprints of " + first + " and this slot touch: the leader could not turn at all "
                         "without them meeting; move the slots apart");
-    admissible_.narrowCurvature(c.K);
+    bounds_.admissible.narrowCurvature(c.K);
   }
 
-  minP_ = 0.0;
+  bounds_.minP = 0.0;
   for (const Formation& f : spec_.formations)
-    for (std::size_t i = 0; i < n; ++i) minP_ = std::min(minP_, f.slots[i].p);
+    for (std::size_t i = 0; i < n; ++i) bounds_.minP = std::min(bounds_.minP, f.slots[i].p);
 
   // --- initial state: the leader drove straight before t = 0, every follower sits in its slot
   const double dStart = spec_.leaderDistance;
   path_ = geometry::LeaderPath(lp, dStart);
-  const Formation& f0 = spec_.formations[formation_];
+  const Formation& f0 = spec_.formations[schedule_.formation];
   for (std::size_t i = 0; i < n; ++i) followers_[i].slot = static_cast<int>(i);
   if (spec_.assignSlots) {
     // Followers that start away from their slots trade slots within their vehicle type so that
@@ -252,7 +252,7 @@ Team::Team(TeamSpec spec) : spec_(std::move(spec)) {
     followers_[i].mode = FollowerMode::kStatic;
     internal_[i].cursor = path_.firstIndex() - 1;
   }
-  leaderControls_ = {admissible_.straightSpeeds().lo, 0.0};
+  leaderControls_ = {bounds_.admissible.straightSpeeds().lo, 0.0};
   for (std::size_t i = 0; i < n; ++i) {
     // In its slot on the straight prehistory: Eq. 9 with K = 0.
     const control::VehicleLimits& lim = spec_.vehicleTypes[followers_[i].type].limits;
@@ -264,9 +264,9 @@ Team::Team(TeamSpec spec) : spec_(std::move(spec)) {
     internal_[i].acquiring = true;
     internal_[i].exact = false;
   }
-  events_.reserve(kEventCapacity);
-  for (std::size_t i = 0; i < n; ++i) nonStatic_ += internal_[i].acquiring ? 1 : 0;
-  typeOffsets_.resize(spec_.vehicleTypes.size());
+  log_.events.reserve(kEventCapacity);
+  for (std::size_t i = 0; i < n; ++i) advance_.nonStatic += internal_[i].acquiring ? 1 : 0;
+  governor_.typeOffsets.resize(spec_.vehicleTypes.size());
 
   setThreads(spec_.threads);
 }

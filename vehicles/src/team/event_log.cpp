@@ -55,8 +55,8 @@ const char* toString(EventKind kind) noexcept {
 void Team::report(EventKind kind, int follower, double a, double b) noexcept {
   Event e;
   e.kind = kind;
-  e.step = step_;
-  e.t = t_;
+  e.step = clock_.step;
+  e.t = clock_.t;
   e.follower = follower;
   e.value[0] = a;
   e.value[1] = b;
@@ -70,11 +70,11 @@ void Team::report(EventKind kind, int follower, double a, double b) noexcept {
     }
     return;
   }
-  ++totals_[static_cast<int>(kind)];
-  if (events_.size() >= kEventCapacity) {
-    ++dropped_;
+  ++log_.totals[static_cast<int>(kind)];
+  if (log_.events.size() >= kEventCapacity) {
+    ++log_.dropped;
   } else {
-    events_.push_back(e);
+    log_.events.push_back(e);
   }
 }
 

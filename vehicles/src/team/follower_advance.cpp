@@ -57,7 +57,7 @@ bool Team::advanceFollower(std::size_t i, double dBegin, double L, double uL, do
     // (advanceRange() gives the followers of an indexed row their row's pieces.)
     advanceStaticRange(i, in.slot, dBegin, dEnd, uL);
     f.reference = in.slot;
-    return rows_[rowOf_[i]].p == in.slot.p;  // false: its slot changed since prepareRows() indexed them
+    return rows_.rows[rows_.rowOf[i]].p == in.slot.p;  // false: its slot changed since prepareRows() indexed them
   }
   const Switch& sw = in.sw;
   if (dBegin < sw.d0) advanceStaticRange(i, sw.from, dBegin, std::min(dEnd, sw.d0), uL);

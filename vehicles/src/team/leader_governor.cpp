@@ -37,48 +37,48 @@ bool Team::clampStaticFast(control::SpeedInterval& iv, double d, double dMax, do
   // u_max/N are monotone in q for each curvature, and N = 1 − q·K is), so the bound is found
   // per row, bit for bit as the per-follower loop would find it. Where the curvature is the
   // same K under the whole formation, per vehicle type.
-  const bool allStatic = nonStatic_ == 0 && acquiringOrder_.empty() && !switchRunning_;
+  const bool allStatic = advance_.nonStatic == 0 && acquisition_.order.empty() && !schedule_.running;
   if (!allStatic) {
-    offsetsValid_ = false;
+    governor_.offsetsValid = false;
     return false;
   }
   if (followers_.empty()) return true;
-  if (!offsetsValid_) {
+  if (!governor_.offsetsValid) {
     // Recomputed once per stretch of all-static steps: slots change only by a switch or an
     // acquisition, and either ends the stretch.
-    for (TypeOffsets& t : typeOffsets_) t = TypeOffsets{};
-    staticPMin_ = std::numeric_limits<double>::infinity();
-    rowOffsets_.clear();
+    for (TypeOffsets& t : governor_.typeOffsets) t = TypeOffsets{};
+    governor_.staticPMin = std::numeric_limits<double>::infinity();
+    governor_.rowOffsets.clear();
     for (std::size_t i = 0; i < followers_.size(); ++i) {
       const Slot& slot = internal_[i].slot;
-      TypeOffsets& t = typeOffsets_[followers_[i].type];
+      TypeOffsets& t = governor_.typeOffsets[followers_[i].type];
       t.qMin = t.any ? std::min(t.qMin, slot.q) : slot.q;
       t.qMax = t.any ? std::max(t.qMax, slot.q) : slot.q;
       t.any = true;
-      staticPMin_ = std::min(staticPMin_, slot.p);
-      rowOffsets_.push_back({slot.p, followers_[i].type, slot.q, slot.q, std::numeric_limits<geometry::LeaderPath::Index>::min()});
+      governor_.staticPMin = std::min(governor_.staticPMin, slot.p);
+      governor_.rowOffsets.push_back({slot.p, followers_[i].type, slot.q, slot.q, std::numeric_limits<geometry::LeaderPath::Index>::min()});
     }
-    std::sort(rowOffsets_.begin(), rowOffsets_.end(), [](const RowOffsets& a, const RowOffsets& b) {
+    std::sort(governor_.rowOffsets.begin(), governor_.rowOffsets.end(), [](const RowOffsets& a, const RowOffsets& b) {
       return a.p != b.p ? a.p < b.p : a.type != b.type ? a.type < b.type : a.qMin < b.qMin;
     });
     std::size_t rows = 0;
-    for (const RowOffsets& r : rowOffsets_) {
-      if (rows > 0 && rowOffsets_[rows - 1].p == r.p && rowOffsets_[rows - 1].type == r.type) {
-        rowOffsets_[rows - 1].qMax = r.qMax;  // sorted by q within the row
+    for (const RowOffsets& r : governor_.rowOffsets) {
+      if (rows > 0 && governor_.rowOffsets[rows - 1].p == r.p && governor_.rowOffsets[rows - 1].type == r.type) {
+        governor_.rowOffsets[rows - 1].qMax = r.qMax;  // sorted by q within the row
       } else {
-        rowOffsets_[rows++] = r;
+        governor_.rowOffsets[rows++] = r;
       }
     }
-    rowOffsets_.resize(rows);
-    offsetsValid_ = true;
+    governor_.rowOffsets.resize(rows);
+    governor_.offsetsValid = true;
   }
   control::SpeedInterval out = iv;
-  // The window [d + min p, dMax + max p) lies on segments of curvature runK_ (appended since
-  // runStart_; before the retained path the prehistory is straight) and on the new segment (K).
-  const double sa = d + staticPMin_;
-  if (K == runK_ && sa >= runStart_ && (sa >= path_.beginS() || runK_ == 0.0)) {
-    for (std::size_t k = 0; k < typeOffsets_.size(); ++k) {
-      const TypeOffsets& t = typeOffsets_[k];
+  // The window [d + min p, dMax + max p) lies on segments of curvature governor_.runK (appended since
+  // governor_.runStart; before the retained path the prehistory is straight) and on the new segment (K).
+  const double sa = d + governor_.staticPMin;
+  if (K == governor_.runK && sa >= governor_.runStart && (sa >= path_.beginS() || governor_.runK == 0.0)) {
+    for (std::size_t k = 0; k < governor_.typeOffsets.size(); ++k) {
+      const TypeOffsets& t = governor_.typeOffsets[k];
       if (!t.any) continue;
       const double n1 = 1.0 - t.qMin * K, n2 = 1.0 - t.qMax * K;
       const double nLo = std::min(n1, n2), nHi = std::max(n1, n2);
@@ -88,7 +88,7 @@ bool Team::clampStaticFast(control::SpeedInterval& iv, double d, double dMax, do
     iv = out;
     return true;
   }
-  for (RowOffsets& r : rowOffsets_) {
+  for (RowOffsets& r : governor_.rowOffsets) {
     // As restrictStatic(), once per row.
     r.cursor = path_.find(d + r.p, r.cursor);
     const auto [kLo, kHi] = curvatureRange(r.cursor, dMax + r.p, K, d);
@@ -103,17 +103,17 @@ bool Team::clampStaticFast(control::SpeedInterval& iv, double d, double dMax, do
 }
 
 Controls Team::clampLeader(Controls req, double dt) noexcept {
-  const control::VehicleLimits& leaderLimits = spec_.vehicleTypes[leaderType_].limits;
+  const control::VehicleLimits& leaderLimits = spec_.vehicleTypes[bounds_.leaderType].limits;
   Controls c = req;
-  if (lock_.active) {
-    if (req.K != lock_.K) {
-      if (!lockHeldReported_) report(EventKind::kLockHeld, -1, req.K, lock_.K);
-      lockHeldReported_ = true;
-      ++lockHeldSteps_;
+  if (schedule_.lock.active) {
+    if (req.K != schedule_.lock.K) {
+      if (!schedule_.lockHeldReported) report(EventKind::kLockHeld, -1, req.K, schedule_.lock.K);
+      schedule_.lockHeldReported = true;
+      ++schedule_.lockHeldSteps;
     }
-    c.K = lock_.K;
+    c.K = schedule_.lock.K;
   } else {
-    const double Kc = admissible_.curvatureBound();
+    const double Kc = bounds_.admissible.curvatureBound();
     c.K = std::clamp(req.K, -Kc, Kc);
   }
 
@@ -152,7 +152,7 @@ Controls Team::clampLeader(Controls req, double dt) noexcept {
   // followers'): a curve whose speed range no longer fits is replanned for the chosen speed
   // (in step()) instead of being driven outside its limits.
   const double m = 0.5 * control::kAcquisitionMargin;
-  for (std::size_t i : acquiringOrder_) {
+  for (std::size_t i : acquisition_.order) {
     Internal& in = internal_[i];
     in.speedMismatch = false;
     if (!in.acquiring || !in.planned) continue;
@@ -168,12 +168,12 @@ Controls Team::clampLeader(Controls req, double dt) noexcept {
   c.u = iv.empty() ? iv.lo : std::clamp(req.u, iv.lo, iv.hi);
 
   const bool clamped = std::abs(c.u - req.u) > 1e-12 * std::max(1.0, std::abs(req.u)) ||
-                       (!lock_.active && c.K != req.K);
+                       (!schedule_.lock.active && c.K != req.K);
   if (clamped) {
-    ++clampedSteps_;
-    if (!clamping_) report(EventKind::kLeaderClamped, -1, req.u, req.K);
+    ++governor_.clampedSteps;
+    if (!governor_.clamping) report(EventKind::kLeaderClamped, -1, req.u, req.K);
   }
-  clamping_ = clamped;
+  governor_.clamping = clamped;
   return c;
 }
 
@@ -185,21 +185,21 @@ Controls Team::divertLeader(Controls req) noexcept {
   // whenever that curvature changes, and at least every half horizon. If it meets someone, the
   // leader drives the nearest curvature that is free (straight, the bound either way, half of
   // it); if none is, what it asked for, reported once.
-  if (!checker_ || !spec_.leaderBody || lock_.active || followers_.empty()) return req;
-  const double Kb = admissible_.curvatureBound();
+  if (!acquisition_.checker || !spec_.leaderBody || schedule_.lock.active || followers_.empty()) return req;
+  const double Kb = bounds_.admissible.curvatureBound();
   const double K0 = std::clamp(req.K, -Kb, Kb);
   const double d = path_.endS();
-  if (K0 == leaderCheckedK_ && d < leaderCheckedUntil_) return req;
+  if (K0 == governor_.checkedK && d < governor_.checkedUntil) return req;
   const double horizon = std::max(fallbackHorizon(), Kb > 0.0 ? 3.14159265358979 / Kb : 0.0);
   const Controls saved = leaderControls_;
   auto conflictAt = [&](double K) {
     // The followers' slots ahead of the recorded path lie on the leader's curvature.
     leaderControls_ = {saved.u, K};
     newGeneration();
-    const std::int64_t w0 = checker_->work();
-    auto conflict = checker_->firstConflictLeader(*this, leaderControls_, horizon);
-    ++stepChecks_;
-    stepWork_ += checker_->work() - w0;
+    const std::int64_t w0 = acquisition_.checker->work();
+    auto conflict = acquisition_.checker->firstConflictLeader(*this, leaderControls_, horizon);
+    ++acquisition_.stepChecks;
+    acquisition_.stepWork += acquisition_.checker->work() - w0;
     return conflict;
   };
   auto first = conflictAt(K0);
@@ -217,18 +217,18 @@ Controls Team::divertLeader(Controls req) noexcept {
     }
     if (found) {
       report(EventKind::kLeaderDiverted, -1, req.K, chosen);
-      leaderConflictReported_ = false;
-    } else if (!leaderConflictReported_) {
+      governor_.conflictReported = false;
+    } else if (!governor_.conflictReported) {
       report(EventKind::kConflictUnresolved, -1, first->first, first->second);
-      leaderConflictReported_ = true;
+      governor_.conflictReported = true;
     }
   } else {
-    leaderConflictReported_ = false;
+    governor_.conflictReported = false;
   }
   leaderControls_ = saved;
   newGeneration();
-  leaderCheckedK_ = chosen;
-  leaderCheckedUntil_ = first && chosen == K0 ? d : d + 0.5 * horizon;  // unresolved: look again next step
+  governor_.checkedK = chosen;
+  governor_.checkedUntil = first && chosen == K0 ? d : d + 0.5 * horizon;  // unresolved: look again next step
   if (chosen != K0) req.K = chosen;
   return req;
 }

@@ -5,20 +5,20 @@
 namespace formations {
 
 Team::AdvanceCounts Team::advanceRange(std::size_t begin, std::size_t end) noexcept {
-  const double dBegin = job_.dBegin, L = job_.L, uL = job_.uL, dt = job_.dt;
+  const double dBegin = advance_.job.dBegin, L = advance_.job.L, uL = advance_.job.uL, dt = advance_.job.dt;
   AdvanceCounts counts;
   for (std::size_t i = begin; i < end; ++i) {
     Internal& in = internal_[i];
-    if (rowsActive_ && !in.acquiring && !in.sw.active && rows_[rowOf_[i]].p == in.slot.p) {
+    if (rows_.active && !in.acquiring && !in.sw.active && rows_.rows[rows_.rowOf[i]].p == in.slot.p) {
       // A static follower of an indexed row: its row's pieces (prepareRows), the same bits as
       // advanceStaticRange() walking its own window.
-      const StaticRow& row = rows_[rowOf_[i]];
+      const StaticRow& row = rows_.rows[rows_.rowOf[i]];
       FollowerState& f = followers_[i];
-      const LimitBounds& lim = typeBounds_[f.type];
+      const LimitBounds& lim = rows_.typeBounds[f.type];
       Pose2 pose = f.pose;
       Controls controls = f.controls;
       const double q = in.slot.q;
-      const StaticPiece* piece = rowPieces_.data() + row.first;
+      const StaticPiece* piece = rows_.pieces.data() + row.first;
       for (std::size_t k = 0; k < row.count; ++k) applyStaticPiece(i, pose, controls, q, uL, piece[k], lim);
       f.pose = pose;
       f.controls = controls;
@@ -41,10 +41,10 @@ Team::AdvanceCounts Team::advanceRange(std::size_t begin, std::size_t end) noexc
 
 void Team::advanceChunk(void* team, std::size_t chunk) noexcept {
   Team& t = *static_cast<Team*>(team);
-  ChunkEvents& ce = t.chunkEvents_[chunk];
+  ChunkEvents& ce = t.log_.chunks[chunk];
   ce.events.clear();
   ce.overflow.fill(0);
-  const std::size_t n = t.followers_.size(), chunks = t.chunkEvents_.size();
+  const std::size_t n = t.followers_.size(), chunks = t.log_.chunks.size();
   const std::size_t begin = chunk * n / chunks, end = (chunk + 1) * n / chunks;
   detail::setChunkEvents(&ce);
   ce.counts = t.advanceRange(begin, end);
@@ -57,36 +57,36 @@ void Team::advanceAll(double dBegin, double L, double uL, double dt) noexcept {
   // events are merged in follower order, so the result is the same for any thread count.
   const std::size_t n = followers_.size();
   prepareRows(dBegin, dBegin + L);
-  job_ = {dBegin, L, uL, dt};
-  if (chunkEvents_.empty()) {
+  advance_.job = {dBegin, L, uL, dt};
+  if (log_.chunks.empty()) {
     const AdvanceCounts c = advanceRange(0, n);
-    nonStatic_ = c.nonStatic;
-    allExact_ = c.watched == 0;
-    if (c.rowMisses > 0) rowsValid_ = false;  // a slot changed: index the rows again next step
+    advance_.nonStatic = c.nonStatic;
+    advance_.allExact = c.watched == 0;
+    if (c.rowMisses > 0) rows_.valid = false;  // a slot changed: index the rows again next step
     return;
   }
-  pool_.run(&Team::advanceChunk, this, chunkEvents_.size());
-  nonStatic_ = 0;
+  advance_.pool.run(&Team::advanceChunk, this, log_.chunks.size());
+  advance_.nonStatic = 0;
   std::size_t watched = 0;
-  for (const ChunkEvents& ce : chunkEvents_) {
+  for (const ChunkEvents& ce : log_.chunks) {
     for (const Event& e : ce.events) {
-      ++totals_[static_cast<int>(e.kind)];
-      if (events_.size() >= kEventCapacity) {
-        ++dropped_;
+      ++log_.totals[static_cast<int>(e.kind)];
+      if (log_.events.size() >= kEventCapacity) {
+        ++log_.dropped;
       } else {
-        events_.push_back(e);
+        log_.events.push_back(e);
       }
     }
     // A chunk overflowed only after kEventCapacity events of its own: the store is full by now.
     for (std::size_t k = 0; k < ce.overflow.size(); ++k) {
-      totals_[k] += ce.overflow[k];
-      dropped_ += ce.overflow[k];
+      log_.totals[k] += ce.overflow[k];
+      log_.dropped += ce.overflow[k];
     }
-    nonStatic_ += ce.counts.nonStatic;
+    advance_.nonStatic += ce.counts.nonStatic;
     watched += ce.counts.watched;
-    if (ce.counts.rowMisses > 0) rowsValid_ = false;
+    if (ce.counts.rowMisses > 0) rows_.valid = false;
   }
-  allExact_ = watched == 0;
+  advance_.allExact = watched == 0;
 }
 
 }  // namespace formations

@@ -100,39 +100,39 @@ void Team::prepareRows(double dBegin, double dEnd) noexcept {
   // follower of a row only applies them (advanceRange), with the same bits as walking its
   // own window. Only where rows are shared; a formation of distinct p's walks per follower.
   const std::size_t n = followers_.size();
-  if (!rowsValid_) {
+  if (!rows_.valid) {
     // Only when slots have changed (a switch or an acquisition ended): this allocates.
     std::vector<double> ps;
     ps.reserve(n);
     for (const Internal& in : internal_) ps.push_back(in.slot.p);
     std::sort(ps.begin(), ps.end());
     ps.erase(std::unique(ps.begin(), ps.end()), ps.end());
-    rows_.clear();
-    rows_.shrink_to_fit();
-    rows_.reserve(ps.size());
-    for (double p : ps) rows_.push_back(StaticRow{p, 0, 0, path_.find(dBegin + p)});
-    rowOf_.resize(n);
+    rows_.rows.clear();
+    rows_.rows.shrink_to_fit();
+    rows_.rows.reserve(ps.size());
+    for (double p : ps) rows_.rows.push_back(StaticRow{p, 0, 0, path_.find(dBegin + p)});
+    rows_.rowOf.resize(n);
     for (std::size_t i = 0; i < n; ++i) {
       const double p = internal_[i].slot.p;
-      const auto it = std::lower_bound(rows_.begin(), rows_.end(), p, [](const StaticRow& r, double v) { return r.p < v; });
-      rowOf_[i] = static_cast<std::uint32_t>(it - rows_.begin());
+      const auto it = std::lower_bound(rows_.rows.begin(), rows_.rows.end(), p, [](const StaticRow& r, double v) { return r.p < v; });
+      rows_.rowOf[i] = static_cast<std::uint32_t>(it - rows_.rows.begin());
     }
-    rowPieces_.reserve(4 * rows_.size());
-    rowsValid_ = true;
+    rows_.pieces.reserve(4 * rows_.rows.size());
+    rows_.valid = true;
   }
-  rowsActive_ = n >= 4 && 2 * rows_.size() <= n;
-  if (!rowsActive_) return;
-  typeBounds_.resize(spec_.vehicleTypes.size());
-  for (std::size_t k = 0; k < typeBounds_.size(); ++k) typeBounds_[k] = limitBounds(spec_.vehicleTypes[k].limits);
-  rowPieces_.clear();
-  for (StaticRow& r : rows_) {
-    r.first = rowPieces_.size();
-    r.cursor = walkStatic(dBegin + r.p, dEnd + r.p, r.cursor, [&](const StaticPiece& piece) { rowPieces_.push_back(piece); });
-    r.count = rowPieces_.size() - r.first;
+  rows_.active = n >= 4 && 2 * rows_.rows.size() <= n;
+  if (!rows_.active) return;
+  rows_.typeBounds.resize(spec_.vehicleTypes.size());
+  for (std::size_t k = 0; k < rows_.typeBounds.size(); ++k) rows_.typeBounds[k] = limitBounds(spec_.vehicleTypes[k].limits);
+  rows_.pieces.clear();
+  for (StaticRow& r : rows_.rows) {
+    r.first = rows_.pieces.size();
+    r.cursor = walkStatic(dBegin + r.p, dEnd + r.p, r.cursor, [&](const StaticPiece& piece) { rows_.pieces.push_back(piece); });
+    r.count = rows_.pieces.size() - r.first;
     // The heading an exact follower of the row ends the step with, for FollowerState::cosTheta.
     r.thetaEnd = std::numeric_limits<double>::quiet_NaN();
     if (r.count > 0) {
-      const StaticPiece& back = rowPieces_.back();
+      const StaticPiece& back = rows_.pieces.back();
       r.thetaEnd = back.theta + back.dTheta;
       r.cosEnd = std::cos(r.thetaEnd);
       r.sinEnd = std::sin(r.thetaEnd);

@@ -21,59 +21,59 @@ bool Team::curvatureConstant(double sa, double sb, double K) const noexcept {
 }
 
 void Team::delayPending(std::size_t k, double newAt) noexcept {
-  report(EventKind::kSwitchDelayed, -1, pending_[k].entry.at, newAt);
-  pending_[k].entry.at = newAt;
+  report(EventKind::kSwitchDelayed, -1, schedule_.pending[k].entry.at, newAt);
+  schedule_.pending[k].entry.at = newAt;
 }
 
 void Team::updateSchedule(double dt) noexcept {
   const double d = path_.endS();
-  const bool havePending = nextPending_ < pending_.size();
-  const double lockStart = havePending ? pending_[nextPending_].entry.at + minSlotP(formation_) : 0.0;
+  const bool havePending = schedule_.next < schedule_.pending.size();
+  const double lockStart = havePending ? schedule_.pending[schedule_.next].entry.at + minSlotP(schedule_.formation) : 0.0;
 
   // The lock ends once no switching follower's projection can reach new path: d >= d1 + max p1.
-  if (lock_.active && d >= lock_.end) {
-    if (havePending && d >= lockStart && !pending_[nextPending_].locked) {
-      pending_[nextPending_].locked = true;  // the next switch inherits the held curvature
-      lock_.end = std::numeric_limits<double>::infinity();
+  if (schedule_.lock.active && d >= schedule_.lock.end) {
+    if (havePending && d >= lockStart && !schedule_.pending[schedule_.next].locked) {
+      schedule_.pending[schedule_.next].locked = true;  // the next switch inherits the held curvature
+      schedule_.lock.end = std::numeric_limits<double>::infinity();
     } else {
-      lock_.active = false;
-      report(EventKind::kLockEnded, -1, d, lock_.K);
+      schedule_.lock.active = false;
+      report(EventKind::kLockEnded, -1, d, schedule_.lock.K);
     }
   }
-  if (switchRunning_ || !havePending) return;
+  if (schedule_.running || !havePending) return;
 
-  PendingSwitch& p = pending_[nextPending_];
+  PendingSwitch& p = schedule_.pending[schedule_.next];
   // A switch that should have begun already starts now: its profile cannot reach into the past.
-  if (p.entry.at < d) delayPending(nextPending_, d);
-  const double start = p.entry.at + minSlotP(formation_);
-  const double uMax = spec_.vehicleTypes[leaderType_].limits.u_max;
+  if (p.entry.at < d) delayPending(schedule_.next, d);
+  const double start = p.entry.at + minSlotP(schedule_.formation);
+  const double uMax = spec_.vehicleTypes[bounds_.leaderType].limits.u_max;
   // Lock at the last step start before the lock region, so that a zero lead (min p = 0) does
   // not make the switch late.
   if (!p.locked && d + uMax * dt >= start) {
-    if (!lock_.active && !curvatureConstant(start, d, leaderControls_.K)) {
+    if (!schedule_.lock.active && !curvatureConstant(start, d, leaderControls_.K)) {
       // The leader turned under the projection points before the lock could begin: the
       // lock starts now and the switch moves back by the lock's lead.
-      delayPending(nextPending_, d - minSlotP(formation_));
+      delayPending(schedule_.next, d - minSlotP(schedule_.formation));
     }
-    if (!lock_.active) {
-      lock_.active = true;
-      lock_.K = leaderControls_.K;
-      lockHeldReported_ = false;
-      report(EventKind::kLockStarted, -1, d, lock_.K);
+    if (!schedule_.lock.active) {
+      schedule_.lock.active = true;
+      schedule_.lock.K = leaderControls_.K;
+      schedule_.lockHeldReported = false;
+      report(EventKind::kLockStarted, -1, d, schedule_.lock.K);
     }
-    lock_.end = std::numeric_limits<double>::infinity();
+    schedule_.lock.end = std::numeric_limits<double>::infinity();
     p.locked = true;
   }
   if (p.locked && p.entry.at - d <= uMax * dt) {
     beginSwitch(p);
-    ++nextPending_;
+    ++schedule_.next;
   }
 }
 
 void Team::beginSwitch(PendingSwitch& pending) noexcept {
   const Formation& to = spec_.formations[pending.formation];
-  const control::VehicleLimits& leaderLimits = spec_.vehicleTypes[leaderType_].limits;
-  const double KL = lock_.K;
+  const control::VehicleLimits& leaderLimits = spec_.vehicleTypes[bounds_.leaderType].limits;
+  const double KL = schedule_.lock.K;
   const double d0 = pending.entry.at;
   const std::size_t n = followers_.size();
   constexpr int kSamples = 2048;
@@ -113,7 +113,7 @@ void Team::beginSwitch(PendingSwitch& pending) noexcept {
   for (int it = 0; it < 100 && !(ok = feasible(length, false)); ++it) length *= 1.25;
   if (!ok) {
     report(EventKind::kSwitchRejected, -1, d0, pending.entry.over);
-    lock_.end = path_.endS();  // released at the next step
+    schedule_.lock.end = path_.endS();  // released at the next step
     return;
   }
   feasible(length, true);
@@ -137,13 +137,13 @@ void Team::beginSwitch(PendingSwitch& pending) noexcept {
     maxP1 = std::max(maxP1, to.slots[followers_[i].slot].p);
   }
   if (n == 0) maxP1 = 0.0;
-  lock_.end = d0 + length + maxP1;
-  switchRunning_ = true;
-  switchTarget_ = pending.formation;
-  switchEnd_ = d0 + length;
+  schedule_.lock.end = d0 + length + maxP1;
+  schedule_.running = true;
+  schedule_.target = pending.formation;
+  schedule_.end = d0 + length;
   report(EventKind::kSwitchStarted, -1, d0, length);
-  for (std::size_t k = nextPending_ + 1; k < pending_.size(); ++k)
-    if (pending_[k].entry.at < switchEnd_) delayPending(k, switchEnd_);
+  for (std::size_t k = schedule_.next + 1; k < schedule_.pending.size(); ++k)
+    if (schedule_.pending[k].entry.at < schedule_.end) delayPending(k, schedule_.end);
 }
 
 }  // namespace formations

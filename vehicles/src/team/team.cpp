@@ -24,10 +24,10 @@ void Team::setThreads(int threads) {
   // Threads only where a step has enough followers to share out.
   const std::size_t n = followers_.size();
   if (threads <= 1 || n < std::max<std::size_t>(spec_.parallelMinFollowers, 2)) threads = 1;
-  if (threads != pool_.threads()) pool_ = detail::WorkerPool(threads);
-  const std::size_t chunks = std::min(n, kChunksPerThread * static_cast<std::size_t>(pool_.threads()));
-  chunkEvents_.resize(pool_.threads() > 1 ? chunks : 0);
-  for (ChunkEvents& ce : chunkEvents_) ce.events.reserve(256);  // grows (to kEventCapacity at most) only in steps with many events
+  if (threads != advance_.pool.threads()) advance_.pool = detail::PoolHandle(threads);
+  const std::size_t chunks = std::min(n, kChunksPerThread * static_cast<std::size_t>(advance_.pool.threads()));
+  log_.chunks.resize(advance_.pool.threads() > 1 ? chunks : 0);
+  for (ChunkEvents& ce : log_.chunks) ce.events.reserve(256);  // grows (to kEventCapacity at most) only in steps with many events
 }
 
 void Team::requestSwitch(const ScheduleEntry& entry) {
@@ -40,7 +40,7 @@ void Team::requestSwitch(const ScheduleEntry& entry) {
     throw ConfigError("over", "must be a finite distance in [" + num(kMinSwitchLength) + ", 1e9], m; got " + num(entry.over));
   // Only formations known at construction are covered by the admissible set, so the request
   // names one of them; it queues behind every switch already pending.
-  pending_.push_back({entry, f, false});
+  schedule_.pending.push_back({entry, f, false});
 }
 
 geometry::Pose2 Team::slotPose(double s, double q) const noexcept {
@@ -91,7 +91,7 @@ void Team::disturb(std::size_t i, double dx, double dy, double dtheta) noexcept 
   followers_[i].pose.theta += dtheta;
   Internal& in = internal_[i];
   in.exact = false;
-  allExact_ = false;
+  advance_.allExact = false;
   if (in.acquiring) {
     // A curve or a held staging slot starts from where the follower was: plan again from here.
     in.planned = false;
@@ -108,19 +108,19 @@ void Team::step(double dt) noexcept {
     report(EventKind::kInvalidStep, -1, dt, 0.0);  // nothing sensible to do: nothing moves
     return;
   }
-  ++step_;
+  ++clock_.step;
   // Time as base + count·dt while dt stays fixed (as Bullet's fixed substeps are), so it does
   // not drift by a rounding per step.
-  if (dt != lastDt_) {
-    tBase_ = t_;
-    stepBase_ = step_ - 1;
-    lastDt_ = dt;
+  if (dt != clock_.lastDt) {
+    clock_.tBase = clock_.t;
+    clock_.stepBase = clock_.step - 1;
+    clock_.lastDt = dt;
   }
-  const double t0 = t_;
-  t_ = tBase_ + static_cast<double>(step_ - stepBase_) * dt;
+  const double t0 = clock_.t;
+  clock_.t = clock_.tBase + static_cast<double>(clock_.step - clock_.stepBase) * dt;
   updateSchedule(dt);
-  stepChecks_ = 0;
-  stepWork_ = 0;
+  acquisition_.stepChecks = 0;
+  acquisition_.stepWork = 0;
   newGeneration();  // the switch schedule and the last advance changed predictions
   updateAcquisitions();
 
@@ -129,9 +129,9 @@ void Team::step(double dt) noexcept {
   st.d = path_.endS();
   st.t = t0;
   st.last = leaderControls_;
-  st.curvatureBound = admissible_.curvatureBound();
-  st.speedMin = admissible_.straightSpeeds().lo;
-  st.speedMax = admissible_.straightSpeeds().hi;
+  st.curvatureBound = bounds_.admissible.curvatureBound();
+  st.speedMin = bounds_.admissible.straightSpeeds().lo;
+  st.speedMax = bounds_.admissible.straightSpeeds().hi;
   Controls req = spec_.controller->command(st, dt);
   if (!finite(req.u) || !finite(req.K)) {
     report(EventKind::kLeaderCommandInvalid, -1, req.u, req.K);
@@ -141,7 +141,7 @@ void Team::step(double dt) noexcept {
   const Controls c = clampLeader(req, dt);
   leaderControls_ = c;
   newGeneration();  // predictions extrapolate the leader's controls
-  for (std::size_t i : acquiringOrder_) {
+  for (std::size_t i : acquisition_.order) {
     Internal& in = internal_[i];
     if (!in.speedMismatch) continue;
     // Replan for the leader speed just chosen; failing that, leave the curve and wait.
@@ -152,21 +152,21 @@ void Team::step(double dt) noexcept {
     }
     in.speedMismatch = false;
   }
-  for (std::size_t i : acquiringOrder_) recheckFallback(i);
+  for (std::size_t i : acquisition_.order) recheckFallback(i);
   const double dBegin = path_.endS(), L = c.u * dt;
   path_.append(c.K, L, c.u);
-  if (c.K != runK_) {
-    runK_ = c.K;
-    runStart_ = dBegin;
+  if (c.K != governor_.runK) {
+    governor_.runK = c.K;
+    governor_.runStart = dBegin;
   }
   advanceAll(dBegin, L, c.u, dt);
 
-  if (switchRunning_ && path_.endS() >= switchEnd_) {
-    switchRunning_ = false;
-    formation_ = switchTarget_;
+  if (schedule_.running && path_.endS() >= schedule_.end) {
+    schedule_.running = false;
+    schedule_.formation = schedule_.target;
     report(EventKind::kSwitchEnded, -1, path_.endS(), 0.0);
   }
-  path_.trimBefore(path_.endS() + minP_ - spec_.historyMargin);
+  path_.trimBefore(path_.endS() + bounds_.minP - spec_.historyMargin);
   newGeneration();  // everything moved
 }
 
