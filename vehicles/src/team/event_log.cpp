@@ -4,20 +4,6 @@
 
 namespace formations {
 
-namespace {
-
-// Where report() puts the events of the chunk this thread is advancing (nullptr: straight into
-// the team's store). Set only around a chunk of Team::advanceChunk.
-thread_local void* tlsChunkEvents = nullptr;
-
-}  // namespace
-
-namespace detail {
-
-void setChunkEvents(void* chunkEvents) noexcept { tlsChunkEvents = chunkEvents; }
-
-}  // namespace detail
-
 const char* toString(EventKind kind) noexcept {
   switch (kind) {
     case EventKind::kLeaderClamped: return "leader_clamped";
@@ -52,7 +38,9 @@ const char* toString(EventKind kind) noexcept {
   return "unknown";
 }
 
-void Team::report(EventKind kind, int follower, double a, double b) noexcept {
+void Team::report(EventKind kind, int follower, double a, double b) noexcept { report(nullptr, kind, follower, a, b); }
+
+void Team::report(ChunkEvents* sink, EventKind kind, int follower, double a, double b) noexcept {
   Event e;
   e.kind = kind;
   e.step = clock_.step;
@@ -60,9 +48,9 @@ void Team::report(EventKind kind, int follower, double a, double b) noexcept {
   e.follower = follower;
   e.value[0] = a;
   e.value[1] = b;
-  if (tlsChunkEvents) {
-    // Inside a chunk of the parallel advance: kept aside, merged in follower order after the join.
-    ChunkEvents& ce = *static_cast<ChunkEvents*>(tlsChunkEvents);
+  if (sink) {
+    // From a chunk of the parallel advance: kept aside, merged in follower order after the join.
+    ChunkEvents& ce = *sink;
     if (ce.events.size() >= kEventCapacity) {
       ++ce.overflow[static_cast<int>(kind)];
     } else {

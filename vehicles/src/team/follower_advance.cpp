@@ -4,13 +4,13 @@
 
 namespace formations {
 
-void Team::driveArc(std::size_t i, const Controls& c, double time, const LimitBounds& lim) noexcept {
+void Team::driveArc(ChunkEvents* sink, std::size_t i, const Controls& c, double time, const LimitBounds& lim) noexcept {
   FollowerState& f = followers_[i];
-  drive(i, f.pose, f.controls, c, time, lim, [&](Pose2& pose) { pose = geometry::advanceArc(pose, c.K, c.u * time); });
+  drive(sink, i, f.pose, f.controls, c, time, lim, [&](Pose2& pose) { pose = geometry::advanceArc(pose, c.K, c.u * time); });
 }
 
 template <class Fn>
-void Team::advancePieces(std::size_t i, double a, double b, double uL, Fn&& unitControls) noexcept {
+void Team::advancePieces(ChunkEvents* sink, std::size_t i, double a, double b, double uL, Fn&& unitControls) noexcept {
   // Where the controls vary continuously, split [a, b] (leader distance) into sub-pieces and
   // give each the constant arc whose length ∫u/u_L dd and turn ∫K·u/u_L dd match the ideal
   // follower's (3-point Gauss–Legendre), so heading and distance are right to high order.
@@ -33,16 +33,16 @@ void Team::advancePieces(std::size_t i, double a, double b, double uL, Fn&& unit
     }
     if (!ok || !(length > 0.0)) {
       // Safe command: keep the previous controls rather than stop or reverse.
-      report(EventKind::kSpeedRatioNonPositive, static_cast<int>(i), pa, 0.0);
-      driveArc(i, Controls{f.controls}, h / uL, lim);
+      report(sink, EventKind::kSpeedRatioNonPositive, static_cast<int>(i), pa, 0.0);
+      driveArc(sink, i, Controls{f.controls}, h / uL, lim);
       continue;
     }
     const Controls c{uL * length / h, turn / length};
-    drive(i, f.pose, f.controls, c, h / uL, lim, [&](Pose2& at) { at = geometry::advanceArc(at, c.K, length); });
+    drive(sink, i, f.pose, f.controls, c, h / uL, lim, [&](Pose2& at) { at = geometry::advanceArc(at, c.K, length); });
   }
 }
 
-bool Team::advanceFollower(std::size_t i, double dBegin, double L, double uL, double dt) noexcept {
+bool Team::advanceFollower(ChunkEvents* sink, std::size_t i, double dBegin, double L, double uL, double dt) noexcept {
   Internal& in = internal_[i];
   FollowerState& f = followers_[i];
   const double dEnd = dBegin + L;
@@ -50,22 +50,22 @@ bool Team::advanceFollower(std::size_t i, double dBegin, double L, double uL, do
   // reacquire check watches this follower.
   if (in.acquiring || in.sw.active) in.exact = false;
   if (in.acquiring) {
-    advanceAcquiring(i, dBegin, L, uL, dt);
+    advanceAcquiring(sink, i, dBegin, L, uL, dt);
     return true;
   }
   if (!in.sw.active) {
     // (advanceRange() gives the followers of an indexed row their row's pieces.)
-    advanceStaticRange(i, in.slot, dBegin, dEnd, uL);
+    advanceStaticRange(sink, i, in.slot, dBegin, dEnd, uL);
     f.reference = in.slot;
     return rows_.rows[rows_.rowOf[i]].p == in.slot.p;  // false: its slot changed since prepareRows() indexed them
   }
   const Switch& sw = in.sw;
-  if (dBegin < sw.d0) advanceStaticRange(i, sw.from, dBegin, std::min(dEnd, sw.d0), uL);
+  if (dBegin < sw.d0) advanceStaticRange(sink, i, sw.from, dBegin, std::min(dEnd, sw.d0), uL);
 
   const double a = std::max(dBegin, sw.d0), b = std::min(dEnd, sw.d1);
   const control::SwitchProfile prof = profileOf(sw.d0, sw.d1, sw.from, sw.to, sw.profile);
   if (b > a) {
-    advancePieces(i, a, b, uL, [&](double dd) {
+    advancePieces(sink, i, a, b, uL, [&](double dd) {
       const control::CurvilinearJet jet = prof.at(dd);
       return control::dynamicControls(1.0, path_.curvatureAt(dd + jet.p), jet);
     });
@@ -77,7 +77,7 @@ bool Team::advanceFollower(std::size_t i, double dBegin, double L, double uL, do
     in.slot = target;
     f.mode = FollowerMode::kStatic;
     in.cursor = path_.find(std::max(dBegin, sw.d1) + target.p);
-    if (dEnd > sw.d1) advanceStaticRange(i, target, std::max(dBegin, sw.d1), dEnd, uL);
+    if (dEnd > sw.d1) advanceStaticRange(sink, i, target, std::max(dBegin, sw.d1), dEnd, uL);
     f.reference = target;
     return true;
   }
@@ -86,27 +86,27 @@ bool Team::advanceFollower(std::size_t i, double dBegin, double L, double uL, do
   return true;
 }
 
-void Team::advanceAcquiring(std::size_t i, double dBegin, double L, double uL, double dt) noexcept {
+void Team::advanceAcquiring(ChunkEvents* sink, std::size_t i, double dBegin, double L, double uL, double dt) noexcept {
   Internal& in = internal_[i];
   FollowerState& f = followers_[i];
   const control::VehicleLimits& lim = spec_.vehicleTypes[f.type].limits;
   f.reference = in.slot;
   if (!in.planned && in.staged) {
     // Holding a staging slot (Eq. 9, as a static follower) until a curve into its slot is free.
-    advanceStaticRange(i, in.stage, dBegin, dBegin + L, uL);
+    advanceStaticRange(sink, i, in.stage, dBegin, dBegin + L, uL);
     return;
   }
   if (!in.planned) {
     // Approaching the leader (no projection point yet) or waiting for a feasible/conflict-free
     // curve: drive by time with controls inside the limits.
-    driveArc(i, in.holdFallback ? in.fallback : waitingControls(i), dt, limitBounds(lim));
+    driveArc(sink, i, in.holdFallback ? in.fallback : waitingControls(i), dt, limitBounds(lim));
     return;
   }
   const control::AcquisitionPlan& plan = in.plan;
   const double dEnd = dBegin + L, d1 = plan.d0 + plan.length;
   const double a = std::max(dBegin, plan.d0), b = std::min(dEnd, d1);
   if (b > a) {
-    advancePieces(i, a, b, uL, [&](double dd) {
+    advancePieces(sink, i, a, b, uL, [&](double dd) {
       return control::hermiteControls(1.0, plan.curve, plan.length, (dd - plan.d0) / plan.length);
     });
   }
@@ -118,11 +118,11 @@ void Team::advanceAcquiring(std::size_t i, double dBegin, double L, double uL, d
     if (err > kCompletionTolerance) {
       // The target moved under the curve (the leader turned and replans failed): plan again,
       // now a short correction (the target is then on the recorded path for any p < 0).
-      report(EventKind::kAcquireMissed, static_cast<int>(i), err, 0.0);
+      report(sink, EventKind::kAcquireMissed, static_cast<int>(i), err, 0.0);
       // The rest of the step on the controls the curve ended with (near the slot's motion, which
       // the curve's check covered), so that the follower keeps its speed.
       const Controls held = f.controls;
-      if (dEnd > d1 && L > 0.0) driveArc(i, held, dt * (dEnd - d1) / L, limitBounds(lim));
+      if (dEnd > d1 && L > 0.0) driveArc(sink, i, held, dt * (dEnd - d1) / L, limitBounds(lim));
       return;
     }
     if (target.p != in.slot.p || target.q != in.slot.q) {
@@ -132,14 +132,14 @@ void Team::advanceAcquiring(std::size_t i, double dBegin, double L, double uL, d
       in.holdFallback = false;
       in.retryIn = 0;
       in.cursor = path_.find(d1 + target.p);
-      if (dEnd > d1) advanceStaticRange(i, target, d1, dEnd, uL);
+      if (dEnd > d1) advanceStaticRange(sink, i, target, d1, dEnd, uL);
       return;
     }
     in.acquiring = false;
     f.mode = FollowerMode::kStatic;
     in.cursor = path_.find(d1 + in.slot.p);
-    if (dEnd > d1) advanceStaticRange(i, in.slot, d1, dEnd, uL);
-    report(EventKind::kAcquireCompleted, static_cast<int>(i), slotError(i).first, plan.length);
+    if (dEnd > d1) advanceStaticRange(sink, i, in.slot, d1, dEnd, uL);
+    report(sink, EventKind::kAcquireCompleted, static_cast<int>(i), slotError(i).first, plan.length);
   }
 }
 

@@ -14,14 +14,6 @@
 
 namespace formations {
 
-namespace detail {
-
-/// Makes report() on this thread put its events into `chunkEvents` (a Team::ChunkEvents) instead
-/// of the team's store; nullptr: the store again. Set only around a chunk of Team::advanceChunk.
-void setChunkEvents(void* chunkEvents) noexcept;
-
-}  // namespace detail
-
 namespace {
 
 using control::Controls;

@@ -6,7 +6,7 @@
 namespace formations {
 
 template <class Exact>
-inline void Team::drive(std::size_t i, Pose2& pose, Controls& controls, const Controls& c, double time,
+inline void Team::drive(ChunkEvents* sink, std::size_t i, Pose2& pose, Controls& controls, const Controls& c, double time,
                         const LimitBounds& lim, Exact&& exact) noexcept {
   // Every control law is meant to stay inside the limits (the admissible set, the checked
   // switch and acquisition plans), but a plan is checked at samples and the leader's speed is
@@ -16,15 +16,15 @@ inline void Team::drive(std::size_t i, Pose2& pose, Controls& controls, const Co
   if (c.u >= lim.uLo && c.u <= lim.uHi && c.K >= lim.kLo && c.K <= lim.kHi) {
     exact(pose);  // inside up to rounding: the producer's own motion, bit for bit
   } else {
-    report(EventKind::kFollowerClamped, static_cast<int>(i), c.u, c.K);
+    report(sink, EventKind::kFollowerClamped, static_cast<int>(i), c.u, c.K);
     internal_[i].exact = false;
     pose = geometry::advanceArc(pose, inside.K, inside.u * time);
   }
   controls = inside;
-  if (!lim.exact.admits(inside, 0.0)) report(EventKind::kLimitViolation, static_cast<int>(i), inside.u, inside.K);
+  if (!lim.exact.admits(inside, 0.0)) report(sink, EventKind::kLimitViolation, static_cast<int>(i), inside.u, inside.K);
 }
 
-inline void Team::applyStaticPiece(std::size_t i, Pose2& pose, Controls& controls, double q, double uL,
+inline void Team::applyStaticPiece(ChunkEvents* sink, std::size_t i, Pose2& pose, Controls& controls, double q, double uL,
                                    const StaticPiece& piece, const LimitBounds& lim) noexcept {
   if (piece.len != 0.0) {
     // Eq. 9 over one piece of constant leader curvature K: an exact arc of curvature K/N and
@@ -32,7 +32,7 @@ inline void Team::applyStaticPiece(std::size_t i, Pose2& pose, Controls& control
     const double N = control::speedRatio(q, piece.K);
     if (N > 0.0) {
       const Controls c{uL * N, piece.K / N};
-      drive(i, pose, controls, c, piece.len / uL, lim, [&](Pose2& at) {
+      drive(sink, i, pose, controls, c, piece.len / uL, lim, [&](Pose2& at) {
         const double chord = (piece.len * N) * piece.sincHalf;
         double dx = piece.c, dy = piece.s;
         // A follower whose heading is not the path's (it acquired its slot, or was disturbed):
@@ -50,10 +50,10 @@ inline void Team::applyStaticPiece(std::size_t i, Pose2& pose, Controls& control
       });
     } else {
       // Safe command: keep the previous controls rather than stop or reverse.
-      report(EventKind::kSpeedRatioNonPositive, static_cast<int>(i), piece.K, q);
+      report(sink, EventKind::kSpeedRatioNonPositive, static_cast<int>(i), piece.K, q);
       const Controls held = controls;
       const double time = piece.len / uL;
-      drive(i, pose, controls, held, time, lim, [&](Pose2& at) { at = geometry::advanceArc(at, held.K, held.u * time); });
+      drive(sink, i, pose, controls, held, time, lim, [&](Pose2& at) { at = geometry::advanceArc(at, held.K, held.u * time); });
       internal_[i].exact = false;
     }
   }

@@ -4,7 +4,7 @@
 
 namespace formations {
 
-Team::AdvanceCounts Team::advanceRange(std::size_t begin, std::size_t end) noexcept {
+Team::AdvanceCounts Team::advanceRange(std::size_t begin, std::size_t end, ChunkEvents* sink) noexcept {
   const double dBegin = advance_.job.dBegin, L = advance_.job.L, uL = advance_.job.uL, dt = advance_.job.dt;
   AdvanceCounts counts;
   for (std::size_t i = begin; i < end; ++i) {
@@ -19,7 +19,7 @@ Team::AdvanceCounts Team::advanceRange(std::size_t begin, std::size_t end) noexc
       Controls controls = f.controls;
       const double q = in.slot.q;
       const StaticPiece* piece = rows_.pieces.data() + row.first;
-      for (std::size_t k = 0; k < row.count; ++k) applyStaticPiece(i, pose, controls, q, uL, piece[k], lim);
+      for (std::size_t k = 0; k < row.count; ++k) applyStaticPiece(sink, i, pose, controls, q, uL, piece[k], lim);
       f.pose = pose;
       f.controls = controls;
       f.reference = in.slot;
@@ -32,7 +32,7 @@ Team::AdvanceCounts Team::advanceRange(std::size_t begin, std::size_t end) noexc
       counts.watched += in.exact ? 0 : 1;
       continue;
     }
-    counts.rowMisses += advanceFollower(i, dBegin, L, uL, dt) ? 0 : 1;
+    counts.rowMisses += advanceFollower(sink, i, dBegin, L, uL, dt) ? 0 : 1;
     counts.nonStatic += in.acquiring || in.sw.active ? 1 : 0;
     counts.watched += in.acquiring || !in.exact ? 1 : 0;
   }
@@ -46,9 +46,7 @@ void Team::advanceChunk(void* team, std::size_t chunk) noexcept {
   ce.overflow.fill(0);
   const std::size_t n = t.followers_.size(), chunks = t.log_.chunks.size();
   const std::size_t begin = chunk * n / chunks, end = (chunk + 1) * n / chunks;
-  detail::setChunkEvents(&ce);
-  ce.counts = t.advanceRange(begin, end);
-  detail::setChunkEvents(nullptr);
+  ce.counts = t.advanceRange(begin, end, &ce);
 }
 
 void Team::advanceAll(double dBegin, double L, double uL, double dt) noexcept {
@@ -59,7 +57,7 @@ void Team::advanceAll(double dBegin, double L, double uL, double dt) noexcept {
   prepareRows(dBegin, dBegin + L);
   advance_.job = {dBegin, L, uL, dt};
   if (log_.chunks.empty()) {
-    const AdvanceCounts c = advanceRange(0, n);
+    const AdvanceCounts c = advanceRange(0, n, nullptr);
     advance_.nonStatic = c.nonStatic;
     advance_.allExact = c.watched == 0;
     if (c.rowMisses > 0) rows_.valid = false;  // a slot changed: index the rows again next step

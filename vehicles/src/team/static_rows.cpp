@@ -9,12 +9,12 @@ Team::LimitBounds Team::limitBounds(const control::VehicleLimits& lim) noexcept 
           lim.K_max * (1.0 + kLimitSlack)};
 }
 
-void Team::advanceStaticRange(std::size_t i, const Slot& slot, double da, double db, double uL) noexcept {
+void Team::advanceStaticRange(ChunkEvents* sink, std::size_t i, const Slot& slot, double da, double db, double uL) noexcept {
   FollowerState& f = followers_[i];
   const LimitBounds lim = limitBounds(spec_.vehicleTypes[f.type].limits);
   Internal& in = internal_[i];
   in.cursor = walkStatic(da + slot.p, db + slot.p, in.cursor, [&](const StaticPiece& piece) {
-    applyStaticPiece(i, f.pose, f.controls, slot.q, uL, piece, lim);
+    applyStaticPiece(sink, i, f.pose, f.controls, slot.q, uL, piece, lim);
   });
 }
 
