@@ -136,24 +136,11 @@ class Team {
   std::int64_t limitViolations() const noexcept { return log_.totals[static_cast<int>(EventKind::kLimitViolation)]; }
 
  private:
-  using Switch = detail::Switch;
-  using Internal = detail::FollowerInternal;
-  using Lock = detail::Lock;
-  using PendingSwitch = detail::PendingSwitch;
-  using AdvanceCounts = detail::AdvanceCounts;
-  using ChunkEvents = detail::ChunkEvents;
-  using AdvanceJob = detail::AdvanceJob;
-  using TypeOffsets = detail::TypeOffsets;
-  using RowOffsets = detail::RowOffsets;
-  using StaticPiece = detail::StaticPiece;
-  using StaticRow = detail::StaticRow;
-  using LimitBounds = detail::LimitBounds;
-
   /// Records an event in the team's store.
   void report(EventKind kind, int follower, double a = 0.0, double b = 0.0) noexcept;
   /// Records an event of the follower advance in `sink`, the store of the chunk of followers it
   /// came from (merged in follower order after the join), or in the team's store (nullptr).
-  void report(ChunkEvents* sink, EventKind kind, int follower, double a = 0.0, double b = 0.0) noexcept;
+  void report(detail::ChunkEvents* sink, EventKind kind, int follower, double a = 0.0, double b = 0.0) noexcept;
   /// Marks follower i's prediction as changed (predictionStamp).
   void touch(std::size_t i) noexcept { internal_[i].stamp = ++stamps_.clock; }
   /// Marks follower i's prediction as changed when the scope ends, after whatever changed it.
@@ -164,33 +151,33 @@ class Team {
   };
   /// Marks every prediction as changed (predictionStamp).
   void newGeneration() noexcept { stamps_.generation = ++stamps_.clock; }
-  static LimitBounds limitBounds(const control::VehicleLimits& lim) noexcept;
+  static detail::LimitBounds limitBounds(const control::VehicleLimits& lim) noexcept;
   /// The single gate of follower motion: every piece of every mode moves follower i through it.
   /// Controls `c` inside `lim` up to rounding (kLimitSlack) move `pose` by the producer's own
   /// motion `exact(pose)` (an exact arc of c over `time` seconds, or Eq. 9's closed form);
   /// others are clamped into the limits and drive that arc instead (kFollowerClamped). Either
   /// way `controls` becomes c clamped into the limits exactly.
   template <class Exact>
-  void drive(ChunkEvents* sink, std::size_t i, geometry::Pose2& pose, control::Controls& controls, const control::Controls& c,
-             double time, const LimitBounds& lim, Exact&& exact) noexcept;
+  void drive(detail::ChunkEvents* sink, std::size_t i, geometry::Pose2& pose, control::Controls& controls, const control::Controls& c,
+             double time, const detail::LimitBounds& lim, Exact&& exact) noexcept;
   /// drive() for an exact arc of c over `time` seconds (every mode but a static piece).
-  void driveArc(ChunkEvents* sink, std::size_t i, const control::Controls& c, double time, const LimitBounds& lim) noexcept;
+  void driveArc(detail::ChunkEvents* sink, std::size_t i, const control::Controls& c, double time, const detail::LimitBounds& lim) noexcept;
   template <class Fn>
   geometry::LeaderPath::Index walkStatic(double sa, double sb, geometry::LeaderPath::Index hint,
                                          Fn&& emit) const noexcept;
-  void applyStaticPiece(ChunkEvents* sink, std::size_t i, geometry::Pose2& pose, control::Controls& controls, double q, double uL,
-                        const StaticPiece& piece, const LimitBounds& lim) noexcept;
+  void applyStaticPiece(detail::ChunkEvents* sink, std::size_t i, geometry::Pose2& pose, control::Controls& controls, double q, double uL,
+                        const detail::StaticPiece& piece, const detail::LimitBounds& lim) noexcept;
   void prepareRows(double dBegin, double dEnd) noexcept;
   /// Advances followers [begin, end) (their events go to `sink`, see report()).
-  AdvanceCounts advanceRange(std::size_t begin, std::size_t end, ChunkEvents* sink) noexcept;
+  detail::AdvanceCounts advanceRange(std::size_t begin, std::size_t end, detail::ChunkEvents* sink) noexcept;
   static void advanceChunk(void* team, std::size_t chunk) noexcept;
   void advanceAll(double dBegin, double L, double uL, double dt) noexcept;
   bool clampStaticFast(control::SpeedInterval& iv, double d, double dMax, double K) noexcept;
   control::Controls clampLeader(control::Controls request, double dt) noexcept;
-  bool advanceFollower(ChunkEvents* sink, std::size_t i, double dBegin, double L, double uL, double dt) noexcept;
+  bool advanceFollower(detail::ChunkEvents* sink, std::size_t i, double dBegin, double L, double uL, double dt) noexcept;
   void updateSchedule(double dt) noexcept;
-  void beginSwitch(PendingSwitch& pending) noexcept;
-  void advanceStaticRange(ChunkEvents* sink, std::size_t i, const Slot& slot, double da, double db, double uL) noexcept;
+  void beginSwitch(detail::PendingSwitch& pending) noexcept;
+  void advanceStaticRange(detail::ChunkEvents* sink, std::size_t i, const Slot& slot, double da, double db, double uL) noexcept;
   void restrictStatic(control::SpeedInterval& iv, std::size_t i, const Slot& slot, double da, double db,
                       double Knew, double dNew) const noexcept;
   std::pair<double, double> curvatureRange(geometry::LeaderPath::Index first, double sb, double Knew,
@@ -210,9 +197,9 @@ class Team {
   bool tradeStages(std::size_t i) noexcept;
   std::optional<std::pair<int, double>> checkPlan(std::size_t i, const control::AcquisitionPlan& plan) noexcept;
   std::optional<std::pair<int, double>> checkMotion(std::size_t i, const control::Controls& c, double horizon) noexcept;
-  void advanceAcquiring(ChunkEvents* sink, std::size_t i, double dBegin, double L, double uL, double dt) noexcept;
+  void advanceAcquiring(detail::ChunkEvents* sink, std::size_t i, double dBegin, double L, double uL, double dt) noexcept;
   template <class Fn>
-  void advancePieces(ChunkEvents* sink, std::size_t i, double a, double b, double uL, Fn&& unitControls) noexcept;
+  void advancePieces(detail::ChunkEvents* sink, std::size_t i, double a, double b, double uL, Fn&& unitControls) noexcept;
   double minSlotP(int formation) const noexcept;
   bool curvatureConstant(double sa, double sb, double K) const noexcept;
 
@@ -221,7 +208,7 @@ class Team {
   geometry::LeaderPath path_;          ///< the leader's past path
   control::Controls leaderControls_;   ///< the leader's controls over the last step
   std::vector<FollowerState> followers_;
-  std::vector<Internal> internal_;     ///< per follower, beside followers_
+  std::vector<detail::FollowerInternal> internal_;     ///< per follower, beside followers_
   detail::Clock clock_;
   detail::EventLog log_;
   detail::SwitchSchedule schedule_;

@@ -4,7 +4,7 @@
 
 namespace formations {
 
-Team::AdvanceCounts Team::advanceRange(std::size_t begin, std::size_t end, ChunkEvents* sink) noexcept {
+AdvanceCounts Team::advanceRange(std::size_t begin, std::size_t end, ChunkEvents* sink) noexcept {
   const double dBegin = advance_.job.dBegin, L = advance_.job.L, uL = advance_.job.uL, dt = advance_.job.dt;
   AdvanceCounts counts;
   for (std::size_t i = begin; i < end; ++i) {

@@ -4,7 +4,7 @@
 
 namespace formations {
 
-Team::LimitBounds Team::limitBounds(const control::VehicleLimits& lim) noexcept {
+LimitBounds Team::limitBounds(const control::VehicleLimits& lim) noexcept {
   return {lim, lim.u_min * (1.0 - kLimitSlack), lim.u_max * (1.0 + kLimitSlack), -lim.K_max * (1.0 + kLimitSlack),
           lim.K_max * (1.0 + kLimitSlack)};
 }

@@ -24,7 +24,7 @@ void Team::setThreads(int threads) {
   // Threads only where a step has enough followers to share out.
   const std::size_t n = followers_.size();
   if (threads <= 1 || n < std::max<std::size_t>(spec_.parallelMinFollowers, 2)) threads = 1;
-  if (threads != advance_.pool.threads()) advance_.pool = detail::PoolHandle(threads);
+  if (threads != advance_.pool.threads()) advance_.pool = detail::WorkerPool(threads);
   const std::size_t chunks = std::min(n, kChunksPerThread * static_cast<std::size_t>(advance_.pool.threads()));
   log_.chunks.resize(advance_.pool.threads() > 1 ? chunks : 0);
   for (ChunkEvents& ce : log_.chunks) ce.events.reserve(256);  // grows (to kEventCapacity at most) only in steps with many events

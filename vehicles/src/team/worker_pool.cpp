@@ -1,5 +1,5 @@
-// The worker pool of Team's parallel advance, and the handle Team holds it by.
-#include "team/worker_pool.h"
+// The worker pool of Team's parallel advance: its threads and their job hand-over.
+#include <formations/detail/team_state.h>
 
 #include <atomic>
 #include <chrono>
@@ -156,39 +156,6 @@ void WorkerPool::run(Job job, void* context, std::size_t chunks) noexcept {
   s.wake.notify_all();
   s.work();
   s.await([&] { return s.done.load(std::memory_order_acquire) >= chunks && s.busy.load(std::memory_order_acquire) == 0; });
-}
-
-PoolHandle::PoolHandle(int threads) : pool_(std::make_unique<WorkerPool>(threads)), threads_(pool_->threads()) {}
-
-PoolHandle::PoolHandle(const PoolHandle& other)
-    : pool_(std::make_unique<WorkerPool>(other.threads_)), threads_(pool_->threads()) {}
-
-PoolHandle& PoolHandle::operator=(const PoolHandle& other) {
-  if (this != &other) *this = PoolHandle(other);
-  return *this;
-}
-
-PoolHandle::PoolHandle(PoolHandle&& other) noexcept : pool_(std::move(other.pool_)), threads_(other.threads_) {
-  other.threads_ = 1;
-}
-
-PoolHandle& PoolHandle::operator=(PoolHandle&& other) noexcept {
-  if (this != &other) {
-    pool_ = std::move(other.pool_);
-    threads_ = other.threads_;
-    other.threads_ = 1;
-  }
-  return *this;
-}
-
-PoolHandle::~PoolHandle() = default;
-
-void PoolHandle::run(Job job, void* context, std::size_t chunks) noexcept {
-  if (pool_) {
-    pool_->run(job, context, chunks);
-  } else {
-    for (std::size_t c = 0; c < chunks; ++c) job(context, c);  // moved from: the caller alone
-  }
 }
 
 }  // namespace formations::detail

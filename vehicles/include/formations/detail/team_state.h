@@ -22,28 +22,36 @@ class PlanChecker;
 
 namespace detail {
 
-class WorkerPool;
-
-/// Owns Team's worker threads (a WorkerPool, private to the core). A copy has as many threads
-/// of its own; the destructor joins them.
-class PoolHandle {
+/// A small persistent pool of worker threads that runs the chunks of one job at a time (Team's
+/// parallel follower updates), opaque: its threads live in the core's sources. Copying makes a
+/// new pool with as many threads; the destructor joins them.
+class WorkerPool {
  public:
   /// A job: called once for every chunk index in [0, chunks), on any of the threads.
   using Job = void (*)(void* context, std::size_t chunk) noexcept;
-  /// A pool of `threads` threads in all, the caller of run() included.
-  explicit PoolHandle(int threads = 1);
-  PoolHandle(const PoolHandle& other);
-  PoolHandle& operator=(const PoolHandle& other);
-  PoolHandle(PoolHandle&& other) noexcept;
-  PoolHandle& operator=(PoolHandle&& other) noexcept;
-  ~PoolHandle();
-  /// Threads that run() spreads chunks over, the caller included (>= 1).
+  /// A pool of `threads` threads in all, the caller of run() included (threads - 1 workers).
+  explicit WorkerPool(int threads = 1);
+  /// A new pool with as many threads as `other`.
+  WorkerPool(const WorkerPool& other);
+  /// Replaces this pool by one with as many threads as `other`.
+  WorkerPool& operator=(const WorkerPool& other);
+  /// Takes over the threads of `other` (which is left with none besides the caller).
+  WorkerPool(WorkerPool&& other) noexcept;
+  /// Takes over the threads of `other`.
+  WorkerPool& operator=(WorkerPool&& other) noexcept;
+  /// Stops and joins the workers.
+  ~WorkerPool();
+  /// Threads that run(), the caller included, spreads chunks over (>= 1).
   int threads() const noexcept { return threads_; }
-  /// Runs job(context, c) for every chunk c in [0, chunks) and returns when all have finished.
+  /// Runs job(context, c) for every chunk c in [0, chunks) and returns when all have finished;
+  /// the caller takes chunks too. Allocates nothing.
   void run(Job job, void* context, std::size_t chunks) noexcept;
 
  private:
-  std::unique_ptr<WorkerPool> pool_;
+  struct State;
+  void start(int threads);
+  void stop() noexcept;
+  std::unique_ptr<State> state_;
   int threads_ = 1;
 };
 
@@ -217,7 +225,7 @@ struct Acquisitions {
 
 /// The followers' advance and what it leaves for the next step.
 struct FollowerAdvance {
-  PoolHandle pool;             ///< threads of the parallel follower advance
+  WorkerPool pool;             ///< threads of the parallel follower advance
   AdvanceJob job;              ///< arguments of the running parallel advance
   std::size_t nonStatic = 0;   ///< followers acquiring or switching after the last advance
   bool allExact = false;       ///< after the last advance every follower was exact, none acquiring
