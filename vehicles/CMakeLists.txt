@@ -5,7 +5,7 @@ find_package(Threads REQUIRED)
 add_library(formations_core
   src/arc.cpp src/leader_path.cpp src/admissible.cpp src/clearance.cpp src/leader_controller.cpp
   src/switching.cpp src/hermite.cpp src/assignment.cpp
-  src/team/team.cpp src/team/construct.cpp src/team/event_log.cpp src/team/switch_schedule.cpp
+  src/team/team.cpp src/team/spec_check.cpp src/team/construct.cpp src/team/event_log.cpp src/team/switch_schedule.cpp
   src/team/leader_governor.cpp src/team/static_rows.cpp src/team/follower_advance.cpp
   src/team/parallel_advance.cpp src/team/worker_pool.cpp
   src/acquisition/planner.cpp src/acquisition/fallback.cpp src/acquisition/checked_queries.cpp

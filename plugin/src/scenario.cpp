@@ -3,10 +3,12 @@
 // Every check names the file, the JSON path of the offending value (`formations.vee[3][1]`,
 // `leader.controller.segments[2][0]`, `schedule[1].at`) and what would be valid. Checks that
 // need the whole team (admissible set, schedule order, references between sections) are left
-// to Team's constructor, whose ConfigError paths use the same JSON form; they are rethrown as
-// ScenarioError so that callers see one exception type. The text is parsed in
-// json_document.cpp, values are read by json_fields.cpp and sections by scenario_sections.cpp.
+// to checkSpec (the checks of Team's constructor, without building a team), whose ConfigError
+// paths use the same JSON form; they are rethrown as ScenarioError so that callers see one
+// exception type. The text is parsed in json_document.cpp, values are read by json_fields.cpp
+// and sections by scenario_sections.cpp.
 #include <formations/scenario/scenario.h>
+#include <formations/spec_check.h>
 
 #include "json_document.h"
 #include "json_fields.h"
@@ -214,10 +216,9 @@ Scenario parseScenario(const std::string& text, const std::string& fileName) {
   Reader reader(fileName);
   Scenario sc = reader.read(root);
   try {
-    // Semantic checks that need the whole team; built once with a controller of its own so
+    // Semantic checks that need the whole team, on a spec with a controller of its own so
     // that the returned spec stays untouched.
-    const Team check(sc.freshTeamSpec());
-    (void)check;
+    checkSpec(sc.freshTeamSpec());
   } catch (const ConfigError& e) {
     std::string message = e.what();
     const std::string prefix = e.path() + ": ";

@@ -1,6 +1,6 @@
 // Team's facade: step() as the pipeline of its stages, the thread setting, requests from
 // outside (switches, disturbances) and the predictions a plan checker reads.
-#include "team/internal.h"
+#include "team/spec_check.h"
 
 #include <thread>
 
@@ -16,9 +16,7 @@ const char* toString(FollowerMode mode) noexcept {
 }
 
 void Team::setThreads(int threads) {
-  if (threads < 0 || threads > kMaxThreads)
-    throw ConfigError("threads", "must be an integer in [0, " + std::to_string(kMaxThreads) +
-                                     "] (0: one per hardware core), got " + std::to_string(threads));
+  detail::checkThreads(threads);
   spec_.threads = threads;
   if (threads == 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   // Threads only where a step has enough followers to share out.
