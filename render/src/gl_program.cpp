@@ -3,23 +3,33 @@
 #include <formations/render/error.h>
 
 #include <algorithm>
+#include <optional>
 #include <string>
 
 namespace formations::render::detail {
 
 namespace {
 
+// The info log of a shader or program whose `status` query (GL_COMPILE_STATUS, GL_LINK_STATUS)
+// says it failed; nothing when it succeeded. `getiv` and `getLog` are the object's pair of GL
+// queries (glGetShaderiv and glGetShaderInfoLog, or the program ones).
+template <class Getiv, class GetLog>
+std::optional<std::string> failureLog(GLuint object, GLenum status, Getiv getiv, GetLog getLog) {
+  GLint ok = 0;
+  getiv(object, status, &ok);
+  if (ok) return std::nullopt;
+  char log[2048] = {};
+  getLog(object, sizeof log, nullptr, log);
+  return std::string(log);
+}
+
 GLuint compile(const GlApi& gl, GLenum type, const char* source, const char* name) {
   const GLuint shader = gl.CreateShader(type);
   gl.ShaderSource(shader, 1, &source, nullptr);
   gl.CompileShader(shader);
-  GLint ok = 0;
-  gl.GetShaderiv(shader, GL_COMPILE_STATUS, &ok);
-  if (!ok) {
-    char log[2048] = {};
-    gl.GetShaderInfoLog(shader, sizeof log, nullptr, log);
+  if (const std::optional<std::string> log = failureLog(shader, GL_COMPILE_STATUS, gl.GetShaderiv, gl.GetShaderInfoLog)) {
     gl.DeleteShader(shader);
-    throw RenderError(std::string("GLSL compile error in the ") + name + " shader: " + log);
+    throw RenderError(std::string("GLSL compile error in the ") + name + " shader: " + *log);
   }
   return shader;
 }
@@ -34,13 +44,8 @@ GLuint linkProgram(const GlApi& gl, const char* vertex, const char* fragment, co
   gl.LinkProgram(program);
   gl.DeleteShader(vs);
   gl.DeleteShader(fs);
-  GLint ok = 0;
-  gl.GetProgramiv(program, GL_LINK_STATUS, &ok);
-  if (!ok) {
-    char log[2048] = {};
-    gl.GetProgramInfoLog(program, sizeof log, nullptr, log);
-    throw RenderError(std::string("GLSL link error in the ") + name + " program: " + log);
-  }
+  if (const std::optional<std::string> log = failureLog(program, GL_LINK_STATUS, gl.GetProgramiv, gl.GetProgramInfoLog))
+    throw RenderError(std::string("GLSL link error in the ") + name + " program: " + *log);
   return program;
 }
 
