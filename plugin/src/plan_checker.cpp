@@ -29,18 +29,25 @@ struct AnyPenetration : btCollisionWorld::ContactResultCallback {
 // and narrowphase), in pose evaluations: a rough calibration of work() on this machine.
 constexpr std::int64_t kContactWork = 4;
 
-// The largest gap between two rectangles (half extents hx, hy about their centres, x axes
-// along ta and tb, centre of b at `between` from a's) along their four edge normals: a lower
-// bound on their distance, as every projection onto an axis is 1-Lipschitz; <= 0 if they meet.
+// The gap between two rectangles (half extents hx, hy about their centres, x axes along ta and
+// tb, centre of b at `between` from a's) along a unit axis: how far apart their projections are,
+// <= 0 if the projections overlap.
+double gapAlong(const Eigen::Vector2d& between, const Eigen::Vector2d& ta, const Footprint& a,
+                const Eigen::Vector2d& tb, const Footprint& b, const Eigen::Vector2d& axis) {
+  const Eigen::Vector2d na(-ta.y(), ta.x()), nb(-tb.y(), tb.x());
+  const double ea = a.hx * std::abs(ta.dot(axis)) + a.hy * std::abs(na.dot(axis));
+  const double eb = b.hx * std::abs(tb.dot(axis)) + b.hy * std::abs(nb.dot(axis));
+  return std::abs(between.dot(axis)) - ea - eb;
+}
+
+// The largest gap between the two rectangles along their four edge normals: a lower bound on
+// their distance, as every projection onto an axis is 1-Lipschitz; <= 0 if they meet.
 double separatingGap(const Eigen::Vector2d& between, const Eigen::Vector2d& ta, const Footprint& a,
                      const Eigen::Vector2d& tb, const Footprint& b) {
   const Eigen::Vector2d na(-ta.y(), ta.x()), nb(-tb.y(), tb.x());
-  auto gapAlong = [&](const Eigen::Vector2d& axis) {
-    const double ea = a.hx * std::abs(ta.dot(axis)) + a.hy * std::abs(na.dot(axis));
-    const double eb = b.hx * std::abs(tb.dot(axis)) + b.hy * std::abs(nb.dot(axis));
-    return std::abs(between.dot(axis)) - ea - eb;
-  };
-  return std::max(std::max(gapAlong(ta), gapAlong(na)), std::max(gapAlong(tb), gapAlong(nb)));
+  double best = -std::numeric_limits<double>::infinity();
+  for (const Eigen::Vector2d& axis : {ta, na, tb, nb}) best = std::max(best, gapAlong(between, ta, a, tb, b, axis));
+  return best;
 }
 
 // The largest δ for which the two footprints, each grown by δ in both half extents, stay
@@ -54,9 +61,7 @@ double largestInflation(const Eigen::Vector2d& between, const Eigen::Vector2d& t
   double best = -std::numeric_limits<double>::infinity();
   for (const Eigen::Vector2d& axis : {ta, na, tb, nb}) {
     const double wa = std::abs(ta.dot(axis)) + std::abs(na.dot(axis)), wb = std::abs(tb.dot(axis)) + std::abs(nb.dot(axis));
-    const double gap = std::abs(between.dot(axis)) - a.hx * std::abs(ta.dot(axis)) - a.hy * std::abs(na.dot(axis)) -
-                       b.hx * std::abs(tb.dot(axis)) - b.hy * std::abs(nb.dot(axis));
-    best = std::max(best, (gap - keep) / (wa + wb));
+    best = std::max(best, (gapAlong(between, ta, a, tb, b, axis) - keep) / (wa + wb));
   }
   return best;
 }
