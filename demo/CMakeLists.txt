@@ -28,3 +28,14 @@ target_compile_definitions(formations_check PRIVATE FORMATIONS_ASSETS_DIR="${PRO
 install(TARGETS formations_check EXPORT FormationsTargets RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 # formations_add_scenario_test() for the project's own scenes (tests/demo/scenarios.cmake).
 include(FormationsScenarioTest)
+
+# formation_sweep: the acquisition sweep as a user command (scene families by seed, checked and
+# unchecked runs, one CSV row per scene, --shard K/N and `merge`).
+add_executable(formations_sweep formation_sweep.cpp sweep_family.cpp sweep_run.cpp scenario_run.cpp render_output.cpp output_budget.cpp
+               run_folder.cpp telemetry_output.cpp)
+set_target_properties(formations_sweep PROPERTIES
+  OUTPUT_NAME formation_sweep
+  RUNTIME_OUTPUT_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
+target_link_libraries(formations_sweep PRIVATE Formations::scenario ${FORMATIONS_ADAPTER} Formations::render formations_warnings)
+target_compile_definitions(formations_sweep PRIVATE FORMATIONS_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
+install(TARGETS formations_sweep RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

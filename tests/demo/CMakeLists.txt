@@ -50,6 +50,13 @@ target_include_directories(formations_check_tests PRIVATE ${PROJECT_SOURCE_DIR}/
 target_compile_definitions(formations_check_tests PRIVATE FORMATIONS_DEMO_EXE="$<TARGET_FILE:formations_demo>"
   FORMATIONS_CHECK_EXE="$<TARGET_FILE:formations_check>" FORMATIONS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(formations_check_tests formations_demo formations_check)
+# formation_sweep (demo/formation_sweep.cpp) through the real binary: shards and merge, a row
+# against its scene run alone by formation_check, bad arguments.
+formations_add_test(formations_sweep_tests SOURCES test_sweep.cpp LIBS nlohmann_json::nlohmann_json)
+target_compile_definitions(formations_sweep_tests PRIVATE FORMATIONS_SWEEP_EXE="$<TARGET_FILE:formations_sweep>"
+  FORMATIONS_DEMO_EXE="$<TARGET_FILE:formations_demo>" FORMATIONS_CHECK_EXE="$<TARGET_FILE:formations_check>"
+  FORMATIONS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(formations_sweep_tests formations_sweep formations_check)
 # The output folder through the real binary: the lock, staging, and what an interrupt leaves.
 formations_add_test(formations_demo_folder_tests SOURCES test_run_folder.cpp LIBS nlohmann_json::nlohmann_json)
 target_compile_definitions(formations_demo_folder_tests PRIVATE FORMATIONS_DEMO_EXE="$<TARGET_FILE:formations_demo>")
