@@ -295,6 +295,9 @@ std::optional<std::pair<int, double>> BulletPlanChecker::check(const Team& team,
     if (v != self) park(v);
   std::vector<int>& near = near_;
   near.clear();
+  std::vector<int>& due = nearDue_;         // per near vehicle: the next sample that must measure it
+  std::vector<int>& posedAt = nearPosedAt_;  // per near vehicle: the sample nearPoses_ holds it at
+  due.clear();
   btCollisionObject* selfObj = objects_[selfSlot].get();
   const double chunkLength = kChunk * kCoarse;
   const int n = static_cast<int>(std::ceil((end - d0) / step));
@@ -306,6 +309,7 @@ std::optional<std::pair<int, double>> BulletPlanChecker::check(const Team& team,
       chunk = c;
       for (int v : near) park(v);
       near.clear();
+      due.clear();
       Eigen::Vector2d selfLo, selfHi;
       chunkBox(self, c, selfLo, selfHi);
       for (int v = -1; v + 1 < nv; ++v) {
@@ -326,34 +330,58 @@ std::optional<std::pair<int, double>> BulletPlanChecker::check(const Team& team,
       }
     }
     if (near.empty()) continue;
+    if (due.empty()) {
+      due.assign(near.size(), k);  // a chunk starts: every near vehicle is measured at its first sample
+      posedAt.assign(near.size(), -1);
+    }
     ++samples_;
-    work_ += static_cast<std::int64_t>(near.size()) + 1;
-    // Conservative advancement: two bodies cannot overlap for the next `clear` metres of d,
-    // the larger of two bounds: the bounding spheres of the inflated boxes apart by G, whose
-    // centres move at most g per metre of d (G/2g); and the footprints apart by at least F
-    // along one of their edge normals (a separating axis), whose points move at most g·c_i
-    // (c_i = 1 + ρ_i·K_max,i for a point ρ_i from the centre), F/(g·(c_a + c_b)). Those samples
-    // need no query; never past this chunk (new vehicles may be near in the next).
+    ++work_;
+    // Conservative advancement, pair by pair: two bodies cannot overlap for the next `clear`
+    // metres of d, the larger of two bounds: the bounding spheres of the inflated boxes apart
+    // by G, whose centres move at most g per metre of d (G/2g); and the footprints apart by at
+    // least F along one of their edge normals (a separating axis), whose points move at most
+    // g·c_i (c_i = 1 + ρ_i·K_max,i for a point ρ_i from the centre), F/(g·(c_a + c_b)). Each
+    // near vehicle is measured again only at the first sample past its own bound (never past
+    // this chunk: new vehicles may be near in the next), and Bullet is asked only at a sample
+    // where some pair's bound is not positive, so the samples Bullet sees, and its answers, are
+    // those of measuring every pair at every sample.
     const geometry::Pose2 selfPose = candidate(d);
     const Footprint& selfFp = footprint_[selfSlot];
     const Eigen::Vector2d selfT(std::cos(selfPose.theta), std::sin(selfPose.theta));
-    double clear = std::numeric_limits<double>::infinity();
+    const double chunkEnd = d0 + (chunk + 1) * chunkLength;
+    const int lastInChunk = static_cast<int>(std::ceil((chunkEnd - d0) / step)) - 1;
+    // Bounds reach no further than the chunk's end (nor than the next sample where the window's
+    // last samples lie past the last chunk's end: the chunk index is capped).
+    const int limit = std::max(lastInChunk, k) + 1;
+    int next = limit;
+    bool close = false;
     for (std::size_t m = 0; m < near.size(); ++m) {
+      if (due[m] > k) {
+        next = std::min(next, due[m]);
+        continue;
+      }
       nearPoses_[m] = team.predictPose(near[m], d);
+      posedAt[m] = k;
+      ++work_;
       const std::size_t o = static_cast<std::size_t>(near[m] + 1);
       const Eigen::Vector2d between = nearPoses_[m].position() - selfPose.position();
-      const double bySpheres = (between.norm() - (radius_[selfSlot] + radius_[o])) / (2.0 * g);
-      if (bySpheres >= clear) continue;  // this pair cannot lower `clear`
-      const Footprint& fp = footprint_[o];
-      const Eigen::Vector2d t(std::cos(nearPoses_[m].theta), std::sin(nearPoses_[m].theta));
-      const double byAxes = separatingGap(between, selfT, selfFp, t, fp) / (g * (selfFp.rate + fp.rate));
-      clear = std::min(clear, std::max(bySpheres, byAxes));
+      double clear = (between.norm() - (radius_[selfSlot] + radius_[o])) / (2.0 * g);
+      if (clear < (limit - 1 - k) * step) {  // the spheres alone do not clear the pair up to `limit`
+        const Footprint& fp = footprint_[o];
+        const Eigen::Vector2d t(std::cos(nearPoses_[m].theta), std::sin(nearPoses_[m].theta));
+        clear = std::max(clear, separatingGap(between, selfT, selfFp, t, fp) / (g * (selfFp.rate + fp.rate)));
+      }
+      if (clear > 0.0) {
+        const double skip = std::floor(clear / step);
+        due[m] = skip >= limit - 1 - k ? limit : k + static_cast<int>(skip) + 1;
+      } else {
+        due[m] = k + 1;
+        close = true;
+      }
+      next = std::min(next, due[m]);
     }
-    if (clear > 0.0) {
-      const int skip = static_cast<int>(std::floor(clear / step));
-      const double chunkEnd = d0 + (chunk + 1) * chunkLength;
-      const int lastInChunk = static_cast<int>(std::ceil((chunkEnd - d0) / step)) - 1;
-      k = std::max(k, std::min(k + skip, lastInChunk));
+    if (!close) {
+      k = next - 1;  // the loop's ++k goes on at `next`
       continue;
     }
     // Bullet decides in a frame centred on the candidate, not in world coordinates: 100 km from
@@ -363,6 +391,10 @@ std::optional<std::pair<int, double>> BulletPlanChecker::check(const Team& team,
     selfObj->setWorldTransform(transformOf(selfPose, frame));
     world_->updateSingleAabb(selfObj);
     for (std::size_t m = 0; m < near.size(); ++m) {
+      if (posedAt[m] != k) {  // cleared by an earlier bound, but placed with the others
+        nearPoses_[m] = team.predictPose(near[m], d);
+        ++work_;
+      }
       btCollisionObject* obj = objects_[static_cast<std::size_t>(near[m] + 1)].get();
       obj->setWorldTransform(transformOf(nearPoses_[m], frame));
       world_->updateSingleAabb(obj);
@@ -372,6 +404,7 @@ std::optional<std::pair<int, double>> BulletPlanChecker::check(const Team& team,
     cb.self = selfObj;
     world_->contactTest(selfObj, cb);
     if (cb.other != -2) return std::make_pair(cb.other, d);
+    k = next - 1;
   }
   return std::nullopt;
 }

@@ -87,7 +87,7 @@ class BulletPlanChecker final : public PlanChecker {
   std::int64_t checks() const noexcept { return checks_; }
   /// Pose evaluations plus kContactWork per contact query, so far (deterministic).
   std::int64_t work() const noexcept override { return work_; }
-  /// Pose samples (each a broadphase update plus a contact query) so far.
+  /// Samples of the candidate's motion at which some near vehicle was measured, so far.
   std::int64_t samples() const noexcept { return samples_; }
   /// Vehicles left out of per-sample queries by the swept-box cull, summed over checks.
   std::int64_t culled() const noexcept { return culled_; }
@@ -128,6 +128,8 @@ class BulletPlanChecker final : public PlanChecker {
   std::vector<Eigen::Vector2d> selfGrid_; // scratch: the candidate's points on the cull grid
   Eigen::Vector2d endPoint_;              // scratch: a vehicle's position at the window's end
   std::vector<geometry::Pose2> nearPoses_;  // scratch: poses of the near vehicles at a sample
+  std::vector<int> nearDue_;                // scratch: per near vehicle, the next sample that measures it
+  std::vector<int> nearPosedAt_;            // scratch: per near vehicle, the sample nearPoses_ holds it at
   std::vector<double> radius_;           // bounding-sphere radius of every inflated box, m
   std::vector<Footprint> footprint_;     // every inflated box seen from above
   std::int64_t culled_ = 0;
