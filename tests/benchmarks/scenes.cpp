@@ -167,6 +167,9 @@ TeamSpec staticSpec(int n, Layout layout, const geometry::Pose2& leader) {
   s.leaderPose = leader;
   s.controller = weavingLeader();
   s.formations = {grid("grid", n, layout)};
+  // Tiled layouts repeat kTileSlots slots, so beyond that many followers stack on the same
+  // slots (the static kernel does not care; the slot check does).
+  s.allowOverlappingSlots = layout != Layout::kGrid && n > kTileSlots;
   s.followers.assign(static_cast<std::size_t>(n), FollowerSpec{"car", std::nullopt});
   s.schedule = {{0.0, "grid", 0.0, PProfile::kCubic}};
   s.threads = 1;  // benchmarks that use more say so (Team::setThreads)

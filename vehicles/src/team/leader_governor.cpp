@@ -190,7 +190,7 @@ Controls Team::divertLeader(Controls req) noexcept {
   const double K0 = std::clamp(req.K, -Kb, Kb);
   const double d = path_.endS();
   if (K0 == governor_.checkedK && d < governor_.checkedUntil) return req;
-  const double horizon = std::max(fallbackHorizon(), Kb > 0.0 ? 3.14159265358979 / Kb : 0.0);
+  const double horizon = std::max(fallbackHorizon(), Kb > 0.0 ? geometry::kPi / Kb : 0.0);
   const Controls saved = leaderControls_;
   auto conflictAt = [&](double K) {
     // The followers' slots ahead of the recorded path lie on the leader's curvature.

@@ -20,9 +20,11 @@ struct Pose2 {
   Eigen::Vector2d normal() const { return {-std::sin(theta), std::cos(theta)}; }
 };
 
+/// π, to double precision.
+inline constexpr double kPi = 3.14159265358979323846;
+
 /// Wraps an angle (rad) into (−π, π].
 inline double wrapAngle(double a) noexcept {
-  constexpr double kPi = 3.14159265358979323846;
   a = std::remainder(a, 2.0 * kPi);  // in [−π, π]
   return a <= -kPi ? a + 2.0 * kPi : a;
 }
