@@ -27,7 +27,7 @@ foreach(build IN LISTS _formations_bench_builds)
   string(REPLACE "=" ";" build "${build}")
   list(GET build 0 name)
   list(GET build 1 adapter)
-  add_executable(${name} bench_main.cpp scenes.cpp bench_team.cpp bench_world.cpp bench_io.cpp bench_plan.cpp)
+  add_executable(${name} bench_main.cpp scenes.cpp bench_team.cpp bench_world.cpp bench_world_large.cpp bench_io.cpp bench_plan.cpp)
   target_link_libraries(${name} PRIVATE ${adapter} Formations::scenario benchmark::benchmark formations_warnings)
   # tests/sweep_scene.h: the collision sweep's scenes, shared with the planning benchmark.
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)

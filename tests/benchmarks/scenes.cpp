@@ -233,15 +233,41 @@ std::unique_ptr<World> bareWorld(int n, const BareOptions& options) {
   return w;
 }
 
-std::unique_ptr<World> formationWorld(int n, Broadphase broadphase, int threads) {
+std::unique_ptr<World> formationWorld(int n, Broadphase broadphase, int threads, const bullet::ActionOptions& options) {
   std::unique_ptr<World> w = emptyWorld(broadphase, n);
   auto team = std::make_unique<Team>(warmStaticTeam(n - 1, Layout::kGrid));
   team->setThreads(threads);
-  auto action = std::make_unique<bullet::FormationAction>(*w->world, std::move(team));
+  auto action = std::make_unique<bullet::FormationAction>(*w->world, std::move(team), options);
   w->world->addAction(action.get());
   w->actions.push_back(std::move(action));
   w->vehicles = static_cast<std::size_t>(n);
   return w;
+}
+
+void addCrates(World& w, int n, int every) {
+  const Team& team = warmStaticTeam(n - 1, Layout::kGrid);
+  std::vector<geometry::Pose2> poses;
+  appendTeamPoses(poses, team);
+  std::vector<double> speeds{team.leaderControls().u};
+  for (const FollowerState& f : team.followers()) speeds.push_back(f.controls.u);
+  const double h = 0.5 * kCrateSize;
+  w.crateShape = std::make_unique<btBoxShape>(btVector3(h, h, h));
+  const double mass = 5.0;
+  btVector3 inertia(0.0, 0.0, 0.0);
+  w.crateShape->calculateLocalInertia(mass, inertia);
+  const double roof = 0.5 * car().height;  // the vehicles' centres are at z = 0
+  for (std::size_t i = 0; i < poses.size(); i += static_cast<std::size_t>(every)) {
+    const geometry::Pose2& p = poses[i];
+    btTransform tr(btQuaternion(btVector3(0.0, 0.0, 1.0), p.theta), btVector3(p.x, p.y, roof + h));
+    btRigidBody::btRigidBodyConstructionInfo info(mass, nullptr, w.crateShape.get(), inertia);
+    info.m_startWorldTransform = tr;
+    info.m_friction = 1.0;
+    auto body = std::make_unique<btRigidBody>(info);
+    // Moving with its vehicle from the start, so that it does not slide off while catching up.
+    body->setLinearVelocity(btVector3(speeds[i] * std::cos(p.theta), speeds[i] * std::sin(p.theta), 0.0));
+    w.world->addRigidBody(body.get());
+    w.bodies.push_back(std::move(body));
+  }
 }
 
 const std::vector<Team>& warmTeams(int n) {

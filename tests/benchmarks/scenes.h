@@ -75,7 +75,8 @@ struct World {
   std::unique_ptr<btDiscreteDynamicsWorld> world;
   std::vector<std::unique_ptr<btActionInterface>> actions;  // removed and destroyed first
   std::unique_ptr<btCollisionShape> shape;                   // bare worlds: one box for all
-  std::vector<std::unique_ptr<btRigidBody>> bodies;          // bare worlds
+  std::vector<std::unique_ptr<btRigidBody>> bodies;          // bare worlds, and crates
+  std::unique_ptr<btCollisionShape> crateShape;              // addCrates: one box for all
   std::size_t vehicles = 0;
 
   World() = default;
@@ -117,7 +118,15 @@ struct BareOptions {
 std::unique_ptr<World> bareWorld(int n, const BareOptions& options = {});
 /// One FormationAction driving a warmed-up team of n − 1 followers (n bodies with the leader),
 /// whose steps use `threads` threads (Team::setThreads).
-std::unique_ptr<World> formationWorld(int n, Broadphase broadphase = Broadphase::kDbvt, int threads = 1);
+/// `options` are the action's (ActionOptions::residency among them).
+std::unique_ptr<World> formationWorld(int n, Broadphase broadphase = Broadphase::kDbvt, int threads = 1,
+                                      const bullet::ActionOptions& options = {});
+/// Edge of the crates addCrates drops, m (5 kg boxes, friction 1).
+inline constexpr double kCrateSize = 0.6;
+/// Puts a crate on the roof of every `every`-th vehicle of warmStaticTeam(n − 1) (where the
+/// vehicles of bareWorld(n) and formationWorld(n) start), resting there: dynamic bodies the
+/// vehicles carry, so that vehicle–body contacts are found every step.
+void addCrates(World& w, int n, int every);
 /// n / 50 FormationActions, each a warmed-up team of 49 followers, teams side by side.
 std::unique_ptr<World> formationTeamsWorld(int n);
 
