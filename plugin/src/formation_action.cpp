@@ -1,5 +1,8 @@
 #include <formations/bullet/formation_action.h>
 
+#include "spatial_state.h"
+
+#include <BulletCollision/BroadphaseCollision/btDbvtBroadphase.h>
 #include <BulletCollision/BroadphaseCollision/btDispatcher.h>
 #include <BulletCollision/CollisionDispatch/btCollisionWorld.h>
 #include <BulletCollision/CollisionShapes/btBoxShape.h>
@@ -96,10 +99,23 @@ FormationAction::FormationAction(btDiscreteDynamicsWorld& world, std::unique_ptr
   if (!(std::isfinite(options_.fixedTimeStep) && options_.fixedTimeStep >= 0.0))
     throw ConfigError("options.fixedTimeStep", "must be a finite substep >= 0 s (0: none given)");
 
+  if (options_.residency != Residency::kAll && options_.residency != Residency::kNear)
+    throw ConfigError("options.residency", "must be Residency::kAll or Residency::kNear");
+
+  spatial_ = std::make_unique<detail::SpatialState>();
+  detail::SpatialState& sp = *spatial_;
   const std::vector<VehicleType>& types = team_->vehicleTypes();
   shapes_.reserve(types.size());
-  for (const VehicleType& t : types)
-    shapes_.push_back(std::make_unique<btBoxShape>(btVector3(0.5 * t.length, 0.5 * t.width, 0.5 * t.height)));
+  for (const VehicleType& t : types) {
+    const btVector3 half(0.5 * t.length, 0.5 * t.width, 0.5 * t.height);
+    shapes_.push_back(std::make_unique<btBoxShape>(half));
+    sp.half.push_back({0.5 * t.length, 0.5 * t.width, 0.5 * t.height});
+    // A corner moves at most at u·(1 + |K|·r), r the half-diagonal in the plane.
+    const double r = 0.5 * std::hypot(t.length, t.width);
+    sp.maxSpeed = std::max(sp.maxSpeed, t.limits.u_max * (1.0 + t.limits.K_max * r));
+    sp.maxExtent = std::max(sp.maxExtent, 2.0 * r);
+  }
+  sp.dbvt = dynamic_cast<btDbvtBroadphase*>(world_.getBroadphase()) != nullptr;
 
   const std::size_t n = team_->followers().size();
   const std::size_t offset = options_.virtualLeader ? 0 : 1;
@@ -112,6 +128,7 @@ FormationAction::FormationAction(btDiscreteDynamicsWorld& world, std::unique_ptr
     body->setActivationState(DISABLE_DEACTIVATION);
     body->setUserIndex(id + kUserIndexOffset);
     bodies_.push_back(std::move(body));
+    sp.type.push_back(static_cast<std::uint16_t>(type));
   };
   if (!options_.virtualLeader) makeBody(team_->leaderType(), -1);
   for (std::size_t i = 0; i < n; ++i) makeBody(team_->followers()[i].type, static_cast<VehicleId>(i));
@@ -128,10 +145,22 @@ FormationAction::FormationAction(btDiscreteDynamicsWorld& world, std::unique_ptr
   contacts_.reserve(m < 2 ? 1 : std::min(m * (m - 1) / 2, 8 * m));
 
   before_.resize(bodies_.size());
-  writeBodies();
+  const std::size_t bodies = bodies_.size();
+  sp.leafMin.assign(bodies, btVector3(0.0, 0.0, 0.0));
+  sp.leafMax.assign(bodies, btVector3(-1.0, -1.0, -1.0));  // empty: no leaf box given yet
+  sp.slot.assign(bodies, 0);
+  inWorld_.assign(bodies, 0);
+  if (options_.residency == Residency::kAll) {
+    sp.resident.assign(bodies, 1);
+    writeBodies();
+    for (auto& body : bodies_) world_.addRigidBody(body.get(), options_.group, options_.mask);
+    inWorld_.assign(bodies, 1);
+  } else {
+    sp.resident.assign(bodies, 0);
+    const double h = options_.fixedTimeStep > 0.0 ? options_.fixedTimeStep : 1.0 / 60.0;
+    updateResidency(h, false);
+  }
   installPreTick();
-  for (auto& body : bodies_) world_.addRigidBody(body.get(), options_.group, options_.mask);
-  inWorld_.assign(bodies_.size(), 1);
 }
 
 FormationAction::~FormationAction() {
@@ -154,8 +183,20 @@ FormationAction::~FormationAction() {
   bodies_.clear();
 }
 
+template <class F>
+void FormationAction::forEachBody(F&& f) const {
+  if (options_.residency == Residency::kAll) {
+    for (std::size_t k = 0; k < bodies_.size(); ++k) f(k);
+  } else {
+    for (const std::uint32_t k : spatial_->residents) f(static_cast<std::size_t>(k));
+  }
+}
+
 bool FormationAction::worldGone() const noexcept {
-  return std::any_of(bodies_.begin(), bodies_.end(), [](const auto& b) { return leftByADestroyedWorld(*b); });
+  // Bodies the action keeps out of the world (Residency::kNear) were never detached by it.
+  bool gone = false;
+  forEachBody([&](std::size_t k) { gone = gone || leftByADestroyedWorld(*bodies_[k]); });
+  return gone;
 }
 
 std::size_t FormationAction::bodiesInWorld() const noexcept {
@@ -171,11 +212,11 @@ void FormationAction::report(Misuse kind, VehicleId vehicle) {
 
 void FormationAction::checkBodies() {
   const VehicleId first = options_.virtualLeader ? 0 : -1;
-  for (std::size_t k = 0; k < bodies_.size(); ++k) {
+  forEachBody([&](std::size_t k) {
     const bool now = inAWorld(*bodies_[k]);
     if (inWorld_[k] && !now) report(Misuse::kBodyRemoved, first + static_cast<VehicleId>(k));
     inWorld_[k] = now ? 1 : 0;
-  }
+  });
 }
 
 btRigidBody* FormationAction::leaderBody() const noexcept {
@@ -211,13 +252,19 @@ void FormationAction::updateAction(btCollisionWorld* world, btScalar dt) {
   }
   checkBodies();
   const double h = teamStep(dt);
+  if (h > 0.0) spatial_->dt = h;
   // Stepped already in this substep's pre-tick, unless that did not run (updateAction called by
   // hand, or the user replaced the pre-tick callback since the last substep).
-  if (preStepped_)
+  if (preStepped_) {
     preStepped_ = false;
-  else
+  } else {
     team_->step(h);
+    ++spatial_->teamSteps;
+  }
   writeBodies();
+  // The poses just written, and the non-static bodies where the solver left them, are what the
+  // next collision detection sees: decide residency on them.
+  if (options_.residency == Residency::kNear) updateResidency(h, false);
   keepPreTick();
 
   // Trails sample by leader distance, so their length on screen does not depend on dt.
@@ -248,31 +295,48 @@ double FormationAction::teamStep(btScalar dt) const noexcept {
   return d;
 }
 
-void FormationAction::writeBodies() noexcept {
-  auto write = [&](btRigidBody& body, const geometry::Pose2& pose, const control::Controls& c, double cosine,
-                   double sine) {
-    const btTransform tr = transformOf(pose, cosine, sine, options_.bodyZ);
-    body.setWorldTransform(tr);
-    // Equal transforms: nothing for Bullet to interpolate or sweep between substeps.
-    body.setInterpolationWorldTransform(tr);
-    const btVector3 v(c.u * cosine, c.u * sine, 0.0);
-    const btVector3 w(0.0, 0.0, c.u * c.K);  // yaw rate of the simple car (Eq. 1)
-    body.setLinearVelocity(v);
-    body.setAngularVelocity(w);
-    body.setInterpolationLinearVelocity(v);
-    body.setInterpolationAngularVelocity(w);
-  };
-  std::size_t k = 0;
+const geometry::Pose2& FormationAction::poseOf(std::size_t k) const noexcept {
   if (!options_.virtualLeader) {
-    const geometry::Pose2& leader = team_->leaderPose();
-    write(*bodies_[k++], leader, team_->leaderControls(), std::cos(leader.theta), std::sin(leader.theta));
+    if (k == 0) return team_->leaderPose();
+    --k;
   }
-  for (const FollowerState& f : team_->followers()) {
+  return team_->followers()[k].pose;
+}
+
+void FormationAction::writeBody(std::size_t k) noexcept {
+  btRigidBody& body = *bodies_[k];
+  const geometry::Pose2* pose = nullptr;
+  const control::Controls* c = nullptr;
+  double cosine = 0.0, sine = 0.0;
+  if (!options_.virtualLeader && k == 0) {
+    pose = &team_->leaderPose();
+    c = &team_->leaderControls();
+    cosine = std::cos(pose->theta);
+    sine = std::sin(pose->theta);
+  } else {
+    const FollowerState& f = team_->followers()[k - (options_.virtualLeader ? 0 : 1)];
+    pose = &f.pose;
+    c = &f.controls;
     // The step's own cos/sin of the heading where it has them (the same bits as computing them).
     const bool cached = f.headingOf == f.pose.theta;
-    write(*bodies_[k++], f.pose, f.controls, cached ? f.cosTheta : std::cos(f.pose.theta),
-          cached ? f.sinTheta : std::sin(f.pose.theta));
+    cosine = cached ? f.cosTheta : std::cos(f.pose.theta);
+    sine = cached ? f.sinTheta : std::sin(f.pose.theta);
   }
+  const btTransform tr = transformOf(*pose, cosine, sine, options_.bodyZ);
+  body.setWorldTransform(tr);
+  // Equal transforms: nothing for Bullet to interpolate or sweep between substeps.
+  body.setInterpolationWorldTransform(tr);
+  const btVector3 v(c->u * cosine, c->u * sine, 0.0);
+  const btVector3 w(0.0, 0.0, c->u * c->K);  // yaw rate of the simple car (Eq. 1)
+  body.setLinearVelocity(v);
+  body.setAngularVelocity(w);
+  body.setInterpolationLinearVelocity(v);
+  body.setInterpolationAngularVelocity(w);
+  if (spatial_->dbvt) fattenLeaf(k, cosine, sine, c->u, c->K);
+}
+
+void FormationAction::writeBodies() noexcept {
+  forEachBody([this](std::size_t k) { writeBody(k); });
 }
 
 void FormationAction::installPreTick() {
@@ -327,10 +391,12 @@ void FormationAction::preTickCallback(btDynamicsWorld* world, btScalar timeStep)
 void FormationAction::preTick(const btDynamicsWorld* world, btScalar dt) noexcept {
   if (world != &world_ || preStepped_) return;
   const double h = teamStep(dt);
-  std::size_t k = 0;
-  if (!options_.virtualLeader) before_[k++] = team_->leaderPose();
-  for (const FollowerState& f : team_->followers()) before_[k++] = f.pose;
+  // Bodies the user added or moved since the last substep make the vehicles near them resident
+  // before this substep's collision detection.
+  if (options_.residency == Residency::kNear) updateResidency(h, true);
+  forEachBody([this](std::size_t k) { before_[k] = poseOf(k); });
   team_->step(h);
+  ++spatial_->teamSteps;
   preStepped_ = true;
   if (!(h > 0.0)) return;
   // The bodies stay where they are until updateAction; the solver of this substep sees them there,
@@ -347,15 +413,7 @@ void FormationAction::preTick(const btDynamicsWorld* world, btScalar dt) noexcep
     body.setLinearVelocity(btVector3((to.x - from.x) * inv, (to.y - from.y) * inv, 0.0));
     body.setAngularVelocity(btVector3(0.0, 0.0, turn * inv));
   };
-  k = 0;
-  if (!options_.virtualLeader) {
-    set(*bodies_[k], before_[k], team_->leaderPose());
-    ++k;
-  }
-  for (const FollowerState& f : team_->followers()) {
-    set(*bodies_[k], before_[k], f.pose);
-    ++k;
-  }
+  forEachBody([&](std::size_t k) { set(*bodies_[k], before_[k], poseOf(k)); });
 }
 
 void FormationAction::collectContacts() noexcept {
@@ -400,6 +458,10 @@ void FormationAction::detectContactsNow() {
     return;
   }
   checkBodies();
+  if (options_.residency == Residency::kNear) {
+    const double h = options_.fixedTimeStep > 0.0 ? options_.fixedTimeStep : 1.0 / 60.0;
+    updateResidency(h, false);
+  }
   world_.performDiscreteCollisionDetection();
   collectContacts();
 }

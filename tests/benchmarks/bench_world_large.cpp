@@ -10,6 +10,8 @@
 //   formations_benchmarks --benchmark_filter='BM_WorldStepLarge' --benchmark_repetitions=3
 #include "scenes.h"
 
+#include <BulletCollision/BroadphaseCollision/btDbvtBroadphase.h>
+
 #include <benchmark/benchmark.h>
 
 #include <cstdlib>
@@ -30,7 +32,12 @@ std::unique_ptr<World> makeLargeWorld(LargeMode mode, int n) {
   switch (mode) {
     case LargeMode::kBare: w = bareWorld(n); break;
     case LargeMode::kAll: w = formationWorld(n); break;
-    case LargeMode::kNear: break;
+    case LargeMode::kNear: {
+      bullet::ActionOptions o;
+      o.residency = bullet::Residency::kNear;
+      w = formationWorld(n, Broadphase::kDbvt, 1, o);
+      break;
+    }
   }
   addCrates(*w, n, kCrateEvery);
   return w;
@@ -66,11 +73,15 @@ void BM_WorldStepLarge(benchmark::State& state, LargeMode mode) {
   state.counters["in_world"] = static_cast<double>(resident);
   state.counters["touching_manifolds"] = touching;
   state.counters["contact_pairs_total"] = static_cast<double>(vehiclePairs);
+  // The share of broadphase box updates that refit a leaf of the tree (Bullet's own estimate).
+  state.counters["refit_ratio"] = static_cast<double>(static_cast<btDbvtBroadphase*>(w.broadphase.get())->m_updates_ratio);
+  state.counters["pairs"] = static_cast<double>(w.broadphase->getOverlappingPairCache()->getNumOverlappingPairs());
 }
 
 void registerLarge() {
   const bool million = std::getenv("FORMATIONS_BENCH_1M") != nullptr;
-  const std::pair<const char*, LargeMode> modes[] = {{"bare", LargeMode::kBare}, {"all", LargeMode::kAll}};
+  const std::pair<const char*, LargeMode> modes[] = {{"bare", LargeMode::kBare}, {"all", LargeMode::kAll},
+                                                      {"near", LargeMode::kNear}};
   for (const auto& [name, mode] : modes) {
     auto* b = benchmark::RegisterBenchmark((std::string("BM_WorldStepLarge/") + name).c_str(),
                                            [mode = mode](benchmark::State& s) { BM_WorldStepLarge(s, mode); });

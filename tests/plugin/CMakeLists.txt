@@ -1,6 +1,7 @@
 # Bullet adapter tests (FormationAction in a real btDiscreteDynamicsWorld), once per adapter
 # (formations_add_adapter_test: formations_bullet_tests and formations_bullet_tests_float).
-formations_add_adapter_test(formations_bullet_tests SOURCES test_formation_action.cpp test_true_velocities.cpp)
+formations_add_adapter_test(formations_bullet_tests SOURCES test_formation_action.cpp test_true_velocities.cpp
+                            test_residency.cpp)
 
 # The adapter's documented Release behaviour (misuse reported, not asserted): its own source
 # compiled once more with NDEBUG for this test, since every CI build keeps the asserts.
@@ -16,6 +17,7 @@ foreach(bullet IN ITEMS Double Single)
   endif()
   formations_add_test(${name}
     SOURCES test_formation_action_release.cpp ${PROJECT_SOURCE_DIR}/plugin/src/formation_action.cpp
+            ${PROJECT_SOURCE_DIR}/plugin/src/residency.cpp ${PROJECT_SOURCE_DIR}/plugin/src/vehicle_grid.cpp
     LIBS Formations::core Formations::Bullet${bullet} ${prefix})
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/plugin/include)
   target_compile_definitions(${name} PRIVATE NDEBUG)

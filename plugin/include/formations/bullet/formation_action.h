@@ -23,6 +23,9 @@ class btRigidBody;
 
 namespace formations::bullet {
 inline namespace FORMATIONS_BULLET_PRECISION_NAMESPACE {
+namespace detail {
+struct SpatialState;
+}  // namespace detail
 
 /// Collision group of formation vehicles. Kinematic bodies added with Bullet's defaults are
 /// put in StaticFilter with a mask that drops kinematic–kinematic pairs; vehicles use this
@@ -58,6 +61,13 @@ struct VehicleContact {
   double depth = 0.0;
 };
 
+/// A vehicle that FormationAction::rayTest hit.
+struct VehicleRayHit {
+  VehicleId vehicle = 0;
+  /// Where the segment enters the vehicle's box, as a fraction of from → to in [0, 1].
+  double fraction = 0.0;
+};
+
 /// A misuse of a FormationAction that it detected (see FormationAction, "Misuse").
 enum class Misuse : std::uint8_t {
   kBodyRemoved,  ///< a vehicle's body was removed from the world by someone else
@@ -70,6 +80,12 @@ const char* toString(Misuse kind) noexcept;
 /// Receives each detected misuse: its kind and the vehicle concerned (kBodyRemoved) or −1.
 using MisuseHandler = std::function<void(Misuse kind, VehicleId vehicle)>;
 
+/// Which of a team's vehicles are bodies in the Bullet world (see FormationAction, "Residency").
+enum class Residency : std::uint8_t {
+  kAll,   ///< every vehicle is a body in the world
+  kNear,  ///< only vehicles near another vehicle or near a non-static body are
+};
+
 /// How the action builds its bodies.
 struct ActionOptions {
   bool virtualLeader = false;  ///< the leader has no body (a virtual reference agent)
@@ -80,6 +96,8 @@ struct ActionOptions {
   /// hands updateAction its substep rounded to float; when that dt is this value rounded to
   /// btScalar, the team is stepped by this value itself (see FormationAction, "Precision").
   double fixedTimeStep = 0.0;
+  /// Which vehicles are bodies in the world (kNear: for big teams, see FormationAction, "Residency").
+  Residency residency = Residency::kAll;
   /// Called once for each misuse detected (the library prints nothing; misuseCount() counts them too).
   MisuseHandler onMisuse;
 };
@@ -152,6 +170,38 @@ struct ActionOptions {
 ///   next substep's velocities are computed from the team, not from the bodies.
 /// If the pre-tick did not run for a substep (updateAction called by hand), updateAction steps
 /// the team itself.
+///
+/// Broadphase boxes: with Bullet's btDbvtBroadphase, each vehicle's leaf in the tree is a box
+/// that covers its next few substeps of motion (up to half its length ahead along its heading,
+/// from its own speed), rewritten only when the vehicle's tight box leaves it. Bullet's own
+/// updateAabbs then finds the tight box inside the leaf and leaves the tree alone, instead of
+/// refitting every vehicle's leaf every substep. Leaves stretch only ahead, so neighbours more
+/// than half a length apart gain no broadphase pair. No global setting (such as gDbvtMargin)
+/// is changed, and other broadphases are left to Bullet.
+///
+/// Residency (ActionOptions::residency): with Residency::kAll every vehicle is a body in the
+/// world. With Residency::kNear only resident vehicles are: those whose box is within a margin of
+/// another vehicle's box or of a non-static body's broadphase box (a body of another action, a
+/// dynamic or a kinematic body whose collision filter meets the vehicles'). The margin covers one
+/// substep of motion of both, at the vehicles' speed limits and the body's speed, plus 0.25 m; a
+/// resident vehicle leaves only when it is 1 m farther than that (hysteresis). The action decides
+/// after writing the poses of each substep, on the poses the next collision detection sees, and
+/// again in the pre-tick for the non-static bodies (so that a body the user adds or moves between
+/// calls is covered). The other vehicles are kept in the action's own uniform grid, and their
+/// bodies are not in the world (followerBody() still returns them). Vehicle–vehicle contacts and
+/// contacts with non-static bodies are then found as in kAll (tested against kAll step by step);
+/// what a user gives up:
+/// - Bullet's queries (rayTest, convexSweepTest, contactTest, aabbTest) and the world's object
+///   list see resident vehicles only. Use vehiclesInAabb() and rayTest() of the action, which
+///   cover every vehicle, and Bullet's queries for the rest of the world;
+/// - static bodies do not make vehicles resident: contacts with the static world (which
+///   kVehicleMask leaves out) are found only for resident vehicles;
+/// - two actions in kNear see each other's resident vehicles only, so contacts between two
+///   teams' non-resident vehicles are not found: drive teams that meet with one action in kNear
+///   or use kAll;
+/// - a body moved between calls by more than the margin after the pre-tick, and bodies'
+///   contacts with vehicles that Bullet would report farther apart than the margin, are missed.
+/// bodiesInWorld() counts the resident vehicles; isResident() tells one.
 class FormationAction : public btActionInterface {
  public:
   /// Builds one kinematic box body per vehicle (the vehicle type's length × width × height)
@@ -187,8 +237,20 @@ class FormationAction : public btActionInterface {
   const std::vector<VehicleContact>& contacts() const noexcept { return contacts_; }
   /// Re-runs the world's collision detection now and refreshes contacts() for the current poses.
   void detectContactsNow();
-  /// Bodies of this action that are in the world now (leader and followers; removed ones not).
+  /// Bodies of this action that are in the world now (leader and followers; removed ones and,
+  /// with Residency::kNear, non-resident ones not).
   std::size_t bodiesInWorld() const noexcept;
+  /// Whether a vehicle's body is one the action keeps in the world (always, with Residency::kAll).
+  bool isResident(VehicleId vehicle) const noexcept;
+  /// Every vehicle, resident or not, whose box's axis-aligned bounding box overlaps
+  /// [aabbMin, aabbMax] (world frame, m), by increasing id, into `out` (cleared first). Cost:
+  /// the vehicles near the box, plus rebuilding the action's grid (about 30 ns per vehicle)
+  /// when the team has moved since it was last built (each substep with Residency::kNear).
+  void vehiclesInAabb(const btVector3& aabbMin, const btVector3& aabbMax, std::vector<VehicleId>& out) const;
+  /// The first vehicle box, resident or not, that the segment from → to (world frame, m) enters,
+  /// or std::nullopt. A segment that starts inside a box hits it at fraction 0. Cost as for
+  /// vehiclesInAabb over the segment's bounding box.
+  std::optional<VehicleRayHit> rayTest(const btVector3& from, const btVector3& to) const;
   /// How often each misuse kind was detected since construction.
   std::int64_t misuseCount(Misuse kind) const noexcept { return misuses_[static_cast<std::size_t>(kind)]; }
 
@@ -199,6 +261,15 @@ class FormationAction : public btActionInterface {
 
  private:
   void writeBodies() noexcept;
+  void writeBody(std::size_t k) noexcept;
+  const geometry::Pose2& poseOf(std::size_t k) const noexcept;
+  void buildGrid(double margin) const noexcept;
+  void freshGrid() const noexcept;
+  void fattenLeaf(std::size_t k, double c, double s, double u, double K) noexcept;
+  void updateResidency(double h, bool bodiesOnly) noexcept;
+  void setResident(std::size_t k, bool in) noexcept;
+  template <class F>
+  void forEachBody(F&& f) const;
   double teamStep(btScalar dt) const noexcept;
   void collectContacts() noexcept;
   bool worldGone() const noexcept;
@@ -225,6 +296,7 @@ class FormationAction : public btActionInterface {
   std::vector<char> inWorld_;  // per body: in the world at the last check
   std::vector<geometry::Pose2> before_;  // per body: its pose when the pre-tick stepped the team
   bool preStepped_ = false;    // the pre-tick stepped the team for the current substep
+  std::unique_ptr<detail::SpatialState> spatial_;  // residency, the grid and broadphase leaves
   std::array<std::int64_t, static_cast<std::size_t>(Misuse::kCount)> misuses_{};
 };
 
