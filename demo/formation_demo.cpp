@@ -47,6 +47,7 @@ struct Options {
   fd::RenderSettings render;  ///< frames, plots, video (demo/render_output.h)
   fd::TelemetrySettings telemetry;  ///< --telemetry-every, --telemetry-vehicles (demo/telemetry_output.h)
   std::optional<int> threads;        ///< --threads: overrides the scenario's "threads"
+  formations::bullet::Residency residency = formations::bullet::Residency::kAll;  ///< --residency
   std::uint64_t maxOutputBytes = fd::kDefaultMaxOutputBytes;  ///< --max-output-bytes
   std::string error;                 ///< the first bad value, reported after parsing
   bool help = false;
@@ -69,6 +70,9 @@ const std::vector<Flag>& flags() {
       {"--threads", "N", "threads that advance the followers, 0 to 256 (0: one per core; default: the scenario's "
                          "\"threads\", else 0); telemetry and summary are identical for every N",
        [](Options& o, const std::string& v) { fail(o, fd::parseThreads(v, o.threads)); }},
+      {"--residency", "all|near", "which vehicles are bodies in the Bullet world: all (default) or near (only those "
+                                  "near another vehicle or a dynamic body; for big teams); the output does not change",
+       [](Options& o, const std::string& v) { fail(o, fd::parseResidency(v, o.residency)); }},
       {"--max-output-bytes", "BYTES", "refuse a run estimated to write more than BYTES (suffix k, M, G, T: powers of "
                                       "1000; default 10G); the free space is checked as well",
        [](Options& o, const std::string& v) { fail(o, fd::parseMaxOutputBytes(v, o.maxOutputBytes)); }},
@@ -242,7 +246,7 @@ int run(const Options& options, std::optional<std::int64_t> forcedViolationStep)
 
   const std::int64_t steps = sc.steps();
   formations::scenario::SummaryBuilder summary;
-  fd::RunWorld world(sc, kProgram);
+  fd::RunWorld world(sc, kProgram, options.residency);
   formations::bullet::FormationAction& action = world.action();
   const formations::Team& team = world.team();
   const formations::control::SpeedInterval speeds = team.admissible().straightSpeeds();

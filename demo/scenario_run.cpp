@@ -56,6 +56,18 @@ std::optional<std::string> parseThreads(const std::string& value, std::optional<
   return std::nullopt;
 }
 
+std::optional<std::string> parseResidency(const std::string& value, bullet::Residency& residency) {
+  if (value == "all") {
+    residency = bullet::Residency::kAll;
+  } else if (value == "near") {
+    residency = bullet::Residency::kNear;
+  } else {
+    return "--residency: must be all (every vehicle a body in the world) or near (only vehicles near another "
+           "vehicle or a non-static body), got '" + value + "'";
+  }
+  return std::nullopt;
+}
+
 std::optional<std::string> parseMaxOutputBytes(const std::string& value, std::uint64_t& bytes) {
   const auto n = parseByteCount(value);
   if (!n) return "--max-output-bytes: must be a whole number of bytes, optionally with k, M, G or T, got '" + value + "'";
@@ -124,8 +136,9 @@ std::optional<scenario::Scenario> loadScenarioForRun(const char* program, const 
 // ----------------------------------------------------------------------------- the world
 
 namespace {
-bullet::ActionOptions actionOptions(const scenario::Scenario& sc, const char* program) {
+bullet::ActionOptions actionOptions(const scenario::Scenario& sc, const char* program, bullet::Residency residency) {
   bullet::ActionOptions o;
+  o.residency = residency;
   o.virtualLeader = sc.virtualLeader;
   o.fixedTimeStep = sc.dt;  // the team steps by sc.dt itself with single-precision Bullet too
   o.onMisuse = [program](bullet::Misuse kind, bullet::VehicleId vehicle) {
@@ -135,11 +148,11 @@ bullet::ActionOptions actionOptions(const scenario::Scenario& sc, const char* pr
 }
 }  // namespace
 
-RunWorld::RunWorld(const scenario::Scenario& sc, const char* program)
+RunWorld::RunWorld(const scenario::Scenario& sc, const char* program, bullet::Residency residency)
     : sc_(sc),
       dispatcher_(&collisionConfig_),
       world_(&dispatcher_, &broadphase_, &solver_, &collisionConfig_),
-      action_(world_, std::make_unique<Team>(sc.team), actionOptions(sc, program)) {
+      action_(world_, std::make_unique<Team>(sc.team), actionOptions(sc, program, residency)) {
   // Acquisition curves are checked against the other vehicles with Bullet before a follower
   // commits to one (scenario "collision_checking", default on).
   if (sc.collisionChecking) {

@@ -113,6 +113,10 @@ int usageError(const char* program, const std::string& message);
 /// Parses --threads: a whole number from 0 to 256 into `threads`, or the message naming the flag.
 std::optional<std::string> parseThreads(const std::string& value, std::optional<int>& threads);
 
+/// Parses --residency: `all` or `near` into `residency` (bullet::ActionOptions::residency), or
+/// the message naming the flag.
+std::optional<std::string> parseResidency(const std::string& value, bullet::Residency& residency);
+
 /// Parses --max-output-bytes into `bytes` (output_budget.h), or the message naming the flag.
 std::optional<std::string> parseMaxOutputBytes(const std::string& value, std::uint64_t& bytes);
 
@@ -146,9 +150,9 @@ std::optional<scenario::Scenario> loadScenarioForRun(const char* program, const 
 /// scenario's team, and the Bullet plan checker when the scenario asks for collision checking.
 class RunWorld {
  public:
-  /// Builds the world for `sc` (kept by reference for its disturbances) and adds the action;
-  /// misuse reports go to stderr as "PROGRAM: misuse: ...".
-  RunWorld(const scenario::Scenario& sc, const char* program);
+  /// Builds the world for `sc` (kept by reference for its disturbances) and adds the action with
+  /// `residency`; misuse reports go to stderr as "PROGRAM: misuse: ...".
+  RunWorld(const scenario::Scenario& sc, const char* program, bullet::Residency residency = bullet::Residency::kAll);
   ~RunWorld();
   RunWorld(const RunWorld&) = delete;
   RunWorld& operator=(const RunWorld&) = delete;

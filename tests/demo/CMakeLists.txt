@@ -37,6 +37,10 @@ target_compile_definitions(formations_soak PRIVATE FORMATIONS_ASSETS_DIR="${PROJ
 formations_add_test(formations_demo_threads_tests SOURCES test_threads.cpp LIBS nlohmann_json::nlohmann_json)
 target_compile_definitions(formations_demo_threads_tests PRIVATE FORMATIONS_DEMO_EXE="$<TARGET_FILE:formations_demo>")
 add_dependencies(formations_demo_threads_tests formations_demo)
+# --residency through the real binary: the same output with all and near.
+formations_add_test(formations_demo_residency_tests SOURCES test_residency_flag.cpp LIBS nlohmann_json::nlohmann_json)
+target_compile_definitions(formations_demo_residency_tests PRIVATE FORMATIONS_DEMO_EXE="$<TARGET_FILE:formations_demo>")
+add_dependencies(formations_demo_residency_tests formations_demo)
 # The shipped scenes through formations_add_scenario_test (formation_check from the build tree).
 include("${CMAKE_CURRENT_SOURCE_DIR}/scenarios.cmake")
 # Scenes that once broke a guarantee (limits, contacts), kept as formation_check cases.
