@@ -117,17 +117,14 @@ void FormationAction::updateResidency(double h, bool bodiesOnly) noexcept {
   sp.keep.assign(n, 0);
   const std::vector<detail::Box2>& boxes = sp.boxes;
   if (!bodiesOnly) {
-    for (std::size_t i = 0; i < n; ++i) {
-      const detail::Box2& a = boxes[i];
-      sp.grid.forEachCandidate(a.minX - out, a.minY - out, a.maxX + out, a.maxY + out, [&](std::uint32_t j) {
-        if (j <= i) return;
-        const double g = detail::gapOf(a, boxes[j]);
-        if (g < out) {
-          sp.keep[i] = sp.keep[j] = 1;
-          if (g < in) sp.enter[i] = sp.enter[j] = 1;
-        }
-      });
-    }
+    // Cells are the largest box plus `out` wide: every pair closer than `out` is in neighbouring cells.
+    sp.grid.forEachNeighbourPair([&](std::uint32_t i, std::uint32_t j) {
+      const double g = detail::gapOf(boxes[i], boxes[j]);
+      if (g < out) {
+        sp.keep[i] = sp.keep[j] = 1;
+        if (g < in) sp.enter[i] = sp.enter[j] = 1;
+      }
+    });
   }
   // Non-static bodies that can touch vehicles (the collision filters of both agree), at their
   // broadphase boxes; the vehicles' heights bound the test along z.

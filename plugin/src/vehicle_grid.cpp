@@ -34,10 +34,14 @@ void VehicleGrid::build(const std::vector<Box2>& boxes, double cell) {
   starts_.assign(buckets + 1, 0);
   bucket_.resize(boxes.size());
   order_.resize(boxes.size());
+  cellX_.resize(boxes.size());
+  cellY_.resize(boxes.size());
   // Counting sort by bucket.
   for (std::size_t i = 0; i < boxes.size(); ++i) {
     const Box2& b = boxes[i];
-    const std::size_t k = bucketOf(cellOf(0.5 * (b.minX + b.maxX)), cellOf(0.5 * (b.minY + b.maxY)));
+    cellX_[i] = cellOf(0.5 * (b.minX + b.maxX));
+    cellY_[i] = cellOf(0.5 * (b.minY + b.maxY));
+    const std::size_t k = bucketOf(cellX_[i], cellY_[i]);
     bucket_[i] = static_cast<std::uint32_t>(k);
     ++starts_[k + 1];
   }

@@ -52,6 +52,30 @@ class VehicleGrid {
         for (std::uint32_t k = starts_[b]; k < starts_[b + 1]; ++k) f(order_[k]);
       }
   }
+  /// Calls f(i, j) for pairs of boxes whose centres are in the same or in neighbouring cells
+  /// (each such pair once, and no others): with boxes no larger than a cell less `margin`, every
+  /// pair whose gap is below `margin` among them.
+  template <class F>
+  void forEachNeighbourPair(F&& f) const {
+    // The cell itself and half of its eight neighbours: each neighbouring pair seen from one side.
+    constexpr std::int64_t kForward[4][2] = {{1, -1}, {1, 0}, {1, 1}, {0, 1}};
+    for (std::size_t i = 0; i < order_.size(); ++i) {
+      const std::int64_t cx = cellX_[i], cy = cellY_[i];
+      const std::size_t own = bucket_[i];
+      for (std::uint32_t k = starts_[own]; k < starts_[own + 1]; ++k) {
+        const std::uint32_t j = order_[k];
+        if (j > i && cellX_[j] == cx && cellY_[j] == cy) f(static_cast<std::uint32_t>(i), j);
+      }
+      for (const auto& d : kForward) {
+        const std::int64_t nx = cx + d[0], ny = cy + d[1];
+        const std::size_t b = bucketOf(nx, ny);
+        for (std::uint32_t k = starts_[b]; k < starts_[b + 1]; ++k) {
+          const std::uint32_t j = order_[k];
+          if (cellX_[j] == nx && cellY_[j] == ny) f(static_cast<std::uint32_t>(i), j);
+        }
+      }
+    }
+  }
   /// Cell edge of the last build, m.
   double cell() const noexcept { return cell_; }
   /// Number of boxes of the last build.
@@ -68,6 +92,7 @@ class VehicleGrid {
   std::vector<std::uint32_t> order_;   // box indices sorted by bucket
   std::vector<std::uint32_t> bucket_;  // per box: its bucket
   std::vector<std::uint32_t> cursor_;  // build's fill position per bucket
+  std::vector<std::int64_t> cellX_, cellY_;  // per box: the cell of its centre
 };
 
 }  // namespace detail
