@@ -9,6 +9,13 @@
 #   python3 tests/benchmarks/summarize.py bench.json      # medians, per-vehicle ns, ratios
 #
 # --benchmark_filter=REGEX picks some (e.g. 'BM_WorldStep/' or 'BM_Follower').
+#
+# The large worlds (bench_world_large.cpp: 10 000 and 100 000 vehicles, bare / all / near) are
+# their own command, with both precisions side by side (1 000 000 too with FORMATIONS_BENCH_1M=1):
+#   for b in formations_benchmarks formations_benchmarks_float; do
+#     build-release/tests/benchmarks/$b --benchmark_filter=BM_WorldStepLarge --benchmark_repetitions=3 \
+#         --benchmark_report_aggregates_only=true --benchmark_out=$b.json --benchmark_out_format=json; done
+#   python3 tests/benchmarks/summarize.py formations_benchmarks.json formations_benchmarks_float.json
 find_package(benchmark QUIET)
 if(NOT benchmark_FOUND)
   message(STATUS "Google Benchmark not found (apt-get install libbenchmark-dev): no benchmarks target")

@@ -1,9 +1,10 @@
 #!/usr/bin/env python3
 """Tables (Markdown) from the JSON of formations_benchmarks.
 
-    python3 tests/benchmarks/summarize.py bench.json
+    python3 tests/benchmarks/summarize.py bench.json [bench_float.json]
 
-Takes each benchmark's median when the run had repetitions (else its only run) and prints CPU
+The optional second file is a run of formations_benchmarks_float (single-precision Bullet): its
+BM_WorldStepLarge rows join the large-world table beside the first file's. Takes each benchmark's median when the run had repetitions (else its only run) and prints CPU
 time per item, the world-step ratios formation/bare (and teams/bare_teams) at each N, and the
 machine the numbers came from. CPU time is this thread's, so it depends less on the machine's
 load than wall time does (both are in the JSON).
@@ -38,10 +39,43 @@ def per_item(b, key):
     return b.get(key) if b else None
 
 
+def ms(b):
+    return b["cpu_time"] * {"ns": 1e-6, "us": 1e-3, "ms": 1.0, "s": 1e3}[b["time_unit"]]
+
+
+def large_table(tables):
+    """BM_WorldStepLarge/<mode>/N: CPU ms and Hz of a whole world step per mode, bare beside."""
+    rows = []
+    for precision, runs in tables:
+        sizes = sorted({int(m.group(1)) for n in runs for m in [re.match(r"BM_WorldStepLarge/\w+/(\d+)$", n)] if m})
+        for n in sizes:
+            cells = [f"{n:,}".replace(",", " "), precision]
+            b = runs.get(f"BM_WorldStepLarge/bare/{n}")
+            for mode in ("bare", "all", "near"):
+                r = runs.get(f"BM_WorldStepLarge/{mode}/{n}")
+                cells += [f"{ms(r):.3g}", f"{r['Hz']:.1f}"] if r else ["–", "–"]
+            a, near = runs.get(f"BM_WorldStepLarge/all/{n}"), runs.get(f"BM_WorldStepLarge/near/{n}")
+            cells.append(f"{ms(b) / ms(a):.2f}" if a and b else "–")
+            cells.append(f"{ms(b) / ms(near):.1f}" if near and b else "–")
+            cells.append(f"{near['in_world']:.0f}" if near else "–")
+            rows.append(cells)
+    if not rows:
+        return
+    print("| N vehicles | Bullet | bare ms | bare Hz | all ms | all Hz | near ms | near Hz | bare / all | bare / near "
+          "| near: vehicles in the world |")
+    print("| ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
+    for cells in rows:
+        print("| " + " | ".join(cells) + " |")
+    print()
+
+
 def main():
-    if len(sys.argv) != 2:
+    if len(sys.argv) not in (2, 3):
         sys.exit(__doc__)
     context, runs = load(sys.argv[1])
+    tables = [("double" if len(sys.argv) == 3 else "default", runs)]
+    if len(sys.argv) == 3:
+        tables.append(("float", load(sys.argv[2])[1]))
     print(f"Machine: {context.get('num_cpus')} CPUs at {context.get('mhz_per_cpu')} MHz, "
           f"load average {', '.join(f'{x:.1f}' for x in context.get('load_avg', []))} when the run started; "
           f"{context.get('date')}; Google Benchmark library built as {context.get('library_build_type')}.")
@@ -63,6 +97,8 @@ def main():
             t = per_item(b, "per_follower") or 1.0 / b["items_per_second"]
             print(f"| kernel {m.group(1)} | {m.group(2) or ''} | {ns(t)} | {1e-6 / t:.2f} | |")
     print()
+
+    large_table(tables)
 
     print("| world step, N vehicles | bare ns/vehicle | formation ns/vehicle | ratio | formation Hz "
           "| bare_teams | teams | ratio | teams Hz | interleaved ratio |")

@@ -392,3 +392,22 @@ TEST(Residency, QueriesCoverEveryVehicleAsBulletSeesThemInTheAllInWorldMode) {
 
 }  // namespace
 }  // namespace formations::bullet
+
+namespace formations::bullet {
+namespace {
+
+TEST(Residency, AValueThatIsNoResidencyIsAConfigErrorNamingTheField) {
+  formations::testing::BulletWorld bullet;
+  ActionOptions o;
+  o.residency = static_cast<Residency>(7);
+  try {
+    FormationAction action(bullet.world, std::make_unique<Team>(carSpec(2, 10.0, {})), o);
+    ADD_FAILURE() << "no error";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.path(), "options.residency");
+  }
+  EXPECT_EQ(bullet.world.getNumCollisionObjects(), 0);
+}
+
+}  // namespace
+}  // namespace formations::bullet

@@ -125,7 +125,8 @@ struct ActionOptions {
 ///   asserts it reports Misuse::kWorldGone and leaves the world alone. Stepping after the world
 ///   is gone (updateAction or detectContactsNow called by hand) asserts or reports the same and
 ///   does nothing. It is detected through the bodies Bullet detached while destroying the world,
-///   so it cannot be detected when the user had removed every body (or the team has none).
+///   so it cannot be detected when the user had removed every body (or the team has none, or
+///   with Residency::kNear no vehicle was resident).
 /// - updateAction called with another world: asserted in debug builds, otherwise reported as
 ///   Misuse::kWrongWorld and ignored.
 ///
@@ -205,8 +206,9 @@ struct ActionOptions {
 class FormationAction : public btActionInterface {
  public:
   /// Builds one kinematic box body per vehicle (the vehicle type's length × width × height)
-  /// and adds them to `world`. Throws ConfigError (path `options.bodyZ` or `options.fixedTimeStep`)
-  /// for a non-finite bodyZ or a fixedTimeStep that is not a finite value >= 0.
+  /// and adds them (with Residency::kNear, the resident ones) to `world`. Throws ConfigError
+  /// (path `options.bodyZ`, `options.fixedTimeStep` or `options.residency`) for a non-finite
+  /// bodyZ, a fixedTimeStep that is not a finite value >= 0 or a residency that is no Residency.
   FormationAction(btDiscreteDynamicsWorld& world, std::unique_ptr<Team> team, ActionOptions options = {});
   ~FormationAction() override;
   FormationAction(const FormationAction&) = delete;
