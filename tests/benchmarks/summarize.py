@@ -4,8 +4,10 @@
     python3 tests/benchmarks/summarize.py bench.json [bench_float.json]
 
 The optional second file is a run of formations_benchmarks_float (single-precision Bullet): its
-BM_WorldStepLarge rows join the large-world table beside the first file's. Takes each benchmark's median when the run had repetitions (else its only run) and prints CPU
-time per item, the world-step ratios formation/bare (and teams/bare_teams) at each N, and the
+BM_WorldStepLarge rows join the large-world table beside the first file's.
+
+Takes each benchmark's median when the run had repetitions (else its only run) and prints CPU
+time per item, the large-world table (BM_WorldStepLarge: ms and Hz per mode), the world-step ratios formation/bare (and teams/bare_teams) at each N, and the
 machine the numbers came from. CPU time is this thread's, so it depends less on the machine's
 load than wall time does (both are in the JSON).
 """
