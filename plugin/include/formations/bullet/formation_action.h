@@ -63,7 +63,7 @@ struct VehicleContact {
 
 /// A vehicle that FormationAction::rayTest hit.
 struct VehicleRayHit {
-  VehicleId vehicle = 0;
+  VehicleId vehicle = 0;  ///< the vehicle hit: −1 the leader, 0.. the followers
   /// Where the segment enters the vehicle's box, as a fraction of from → to in [0, 1].
   double fraction = 0.0;
 };
