@@ -203,6 +203,14 @@ TeamSpec carSpec(int followers, double columnSpacing, const std::vector<geometry
   return s;
 }
 
+// 30 poses drawn with `rng` over 80 m × 60 m behind the leader, with random headings.
+std::vector<geometry::Pose2> scatteredStarts(std::mt19937& rng) {
+  std::uniform_real_distribution<double> x(-90.0, -10.0), y(-30.0, 30.0), th(-3.14, 3.14);
+  std::vector<geometry::Pose2> starts;
+  for (int k = 0; k < 30; ++k) starts.push_back({x(rng), y(rng), th(rng)});
+  return starts;
+}
+
 template <class Script>
 void run(Scene& all, Scene& near, double seconds, Script&& script) {
   std::mt19937 rng(7);
@@ -224,9 +232,7 @@ TEST(Residency, AnAcquiringTeamWithoutCollisionChecksCollidesAsInTheAllInWorldMo
   // 30 cars scattered over 80 m × 60 m with random headings acquire a 6 × 5 grid 10 m apart:
   // nothing checks their curves, so they run into each other, while the far ones are alone.
   std::mt19937 rng(3);
-  std::uniform_real_distribution<double> x(-90.0, -10.0), y(-30.0, 30.0), th(-3.14, 3.14);
-  std::vector<geometry::Pose2> starts;
-  for (int k = 0; k < 30; ++k) starts.push_back({x(rng), y(rng), th(rng)});
+  const std::vector<geometry::Pose2> starts = scatteredStarts(rng);
   Scene all(carSpec(30, 10.0, starts), Residency::kAll, 0.75);
   Scene near(carSpec(30, 10.0, starts), Residency::kNear, 0.75);
   run(all, near, 30.0, [](Scene&, int) {});
@@ -305,9 +311,7 @@ TEST(Residency, CratesDroppedAmongMovingVehiclesTouchTheSameVehicles) {
 
 TEST(Residency, QueriesCoverEveryVehicleAsBulletSeesThemInTheAllInWorldMode) {
   std::mt19937 rng(5);
-  std::uniform_real_distribution<double> x(-90.0, -10.0), y(-30.0, 30.0), th(-3.14, 3.14);
-  std::vector<geometry::Pose2> starts;
-  for (int k = 0; k < 30; ++k) starts.push_back({x(rng), y(rng), th(rng)});
+  const std::vector<geometry::Pose2> starts = scatteredStarts(rng);
   Scene all(carSpec(30, 10.0, starts), Residency::kAll, 0.75);
   Scene near(carSpec(30, 10.0, starts), Residency::kNear, 0.75);
   // Rays start above the cars (Bullet reports no hit for a ray that starts inside a box).
