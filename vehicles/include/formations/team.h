@@ -149,6 +149,15 @@ class Team {
     std::size_t i;
     ~TouchOnExit() { team.touch(i); }
   };
+  /// The one place a follower's phase changes: sets follower i's phase, its FollowerState::mode
+  /// to match and, with `stamp`, marks its prediction as changed (touch()). The follower advance
+  /// passes false: it runs on the worker pool, and the step's closing newGeneration() changes
+  /// every prediction anyway.
+  void setPhase(std::size_t i, detail::Phase phase, bool stamp = true) noexcept;
+  /// Drops follower i's committed curve, if it is on one (kOnCurve -> kWaiting).
+  void dropCurve(std::size_t i) noexcept {
+    if (internal_[i].phase == detail::Phase::kOnCurve) setPhase(i, detail::Phase::kWaiting);
+  }
   /// Marks every prediction as changed (predictionStamp).
   void newGeneration() noexcept { stamps_.generation = ++stamps_.clock; }
   static detail::LimitBounds limitBounds(const control::VehicleLimits& lim) noexcept;
@@ -185,7 +194,21 @@ class Team {
   void delayPending(std::size_t k, double newAt) noexcept;
   void updateAcquisitions() noexcept;
   enum class PlanResult : std::uint8_t { kPlanned, kNoProjection, kInfeasible, kConflict };
-  PlanResult tryPlan(std::size_t i, bool replan) noexcept;
+  /// What a search for follower i's curve found: the curve (kPlanned), the first conflict met
+  /// on the way, and which variant or staging slot was free.
+  struct PlanOutcome {
+    PlanResult result = PlanResult::kConflict;
+    std::optional<control::AcquisitionPlan> plan;         ///< the free curve, when kPlanned
+    std::optional<std::pair<int, double>> firstConflict;  ///< (vehicle, leader distance m), of the first candidate in conflict
+    int variant = 0;   ///< index of the reshaped/lengthened curve that was free (or tried last)
+    int staging = -1;  ///< index of the staging slot the curve leads to (−1: into its slot)
+  };
+  /// Searches a curve for follower i (a replan for one on a curve): changes no follower's state.
+  PlanOutcome planCurve(std::size_t i, bool replan) noexcept;
+  /// Applies what planCurve() found to follower i: reports, and commits the curve if there is one.
+  PlanResult applyPlan(std::size_t i, const PlanOutcome& outcome, bool replan) noexcept;
+  /// Searches a curve for follower i and applies the outcome.
+  PlanResult tryPlan(std::size_t i, bool replan) noexcept { return applyPlan(i, planCurve(i, replan), replan); }
   control::Controls waitingControls(std::size_t i) noexcept;
   /// Distance from follower i's slot to the nearest other follower's slot (m), cached in `neighbour`.
   double slotSpacing(std::size_t i) noexcept;

@@ -42,10 +42,13 @@ void Team::chooseFallback(std::size_t i) noexcept {
   // first of a few simple manoeuvres, else the one whose first conflict comes latest.
   const TouchOnExit touched{*this, i};  // its prediction changes below
   Internal& in = internal_[i];
-  const bool held = in.holdFallback;
-  in.holdFallback = false;
+  const bool held = in.phase == Phase::kFallback;
   in.safeUntil = std::numeric_limits<double>::infinity();
-  if (!acquisition_.checker || in.staged) return;  // a staged follower holds its staging slot (others plan around it)
+  if (!acquisition_.checker || in.phase == Phase::kStaged) {
+    // A staged follower holds its staging slot (others plan around it); without a checker, it waits.
+    if (held) setPhase(i, Phase::kWaiting);
+    return;
+  }
   const control::VehicleLimits& lim = spec_.vehicleTypes[followers_[i].type].limits;
   const Controls hold{std::clamp(followers_[i].controls.u, lim.u_min, lim.u_max),
                       std::clamp(followers_[i].controls.K, -lim.K_max, lim.K_max)};
@@ -116,7 +119,7 @@ void Team::chooseFallback(std::size_t i) noexcept {
     in.retryIn = std::clamp(static_cast<int>(0.5 * steps), 0, std::min(in.retryIn, kRetrySteps));
     if (steps < 3.0) report(EventKind::kConflictUnresolved, static_cast<int>(i), other, latest);
   }
-  in.holdFallback = true;
+  setPhase(i, Phase::kFallback);
   in.fallbackLeader = leaderControls_;
   // predictPose extrapolates the current controls: followers choosing after this one in the
   // same step must see the motion it has just committed to.
@@ -134,7 +137,7 @@ void Team::recheckFallback(std::size_t i) noexcept {
   // again (the others' committed motions are checked against it only through this one), and
   // choose a new one as soon as it meets someone within its horizon, while there is most room.
   Internal& in = internal_[i];
-  if (!acquisition_.checker || !in.acquiring || in.planned || in.staged || !in.holdFallback) return;
+  if (!acquisition_.checker || in.phase != Phase::kFallback) return;
   if (in.fallbackLeader.u == leaderControls_.u && in.fallbackLeader.K == leaderControls_.K) return;
   if (!checkMotion(i, in.fallback, fallbackHorizon())) {
     in.fallbackLeader = leaderControls_;

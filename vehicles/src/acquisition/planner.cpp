@@ -1,6 +1,9 @@
 // Acquisition planning: a checked Hermite curve (Eqs. 12–14) into the slot, reshaped or
-// lengthened around conflicts, else through a staging slot.
+// lengthened around conflicts, else through a staging slot. The search changes no follower's
+// state; it returns what it found, and the scheduler applies it (scheduler.cpp).
 #include "team/internal.h"
+
+#include <cassert>
 
 namespace formations {
 
@@ -20,16 +23,15 @@ double Team::slotSpacing(std::size_t i) noexcept {
   return in.neighbour;
 }
 
-Team::PlanResult Team::tryPlan(std::size_t i, bool replan) noexcept {
-  const TouchOnExit touched{*this, i};  // its prediction may change below
-  Internal& in = internal_[i];
-  FollowerState& f = followers_[i];
+Team::PlanOutcome Team::planCurve(std::size_t i, bool replan) noexcept {
+  const Internal& in = internal_[i];
+  assert(replan == (in.phase == Phase::kOnCurve));  // a first plan is for a follower without a curve
+  const FollowerState& f = followers_[i];
   const double d = path_.endS();
+  PlanOutcome out;
   if (!path_.project(f.pose.position(), -std::numeric_limits<double>::infinity(), d)) {
-    if (!in.episodeReported) report(EventKind::kNoProjection, static_cast<int>(i), f.pose.x, f.pose.y);
-    in.episodeReported = true;
-    in.planned = false;
-    return PlanResult::kNoProjection;
+    out.result = PlanResult::kNoProjection;
+    return out;
   }
   control::AcquisitionRequest r;
   r.follower = f.pose;
@@ -52,10 +54,8 @@ Team::PlanResult Team::tryPlan(std::size_t i, bool replan) noexcept {
   r.maxLength = 500.0 + 30.0 * (slotNow - f.pose.position()).norm();
   const auto base = control::planAcquisition(path_, r);
   if (!base) {
-    if (!in.episodeReported) report(EventKind::kAcquireInfeasible, static_cast<int>(i), in.slot.p, in.slot.q);
-    in.episodeReported = true;
-    if (!replan) in.planned = false;
-    return PlanResult::kInfeasible;
+    out.result = PlanResult::kInfeasible;
+    return out;
   }
   // Collision resolution: reshape the curve (|R1|, |R4|) and lengthen Δd, in this order, and
   // take the first variant that conflicts with nobody.
@@ -63,9 +63,9 @@ Team::PlanResult Team::tryPlan(std::size_t i, bool replan) noexcept {
   static constexpr Variant kVariants[] = {{1, 1, 1},     {1, 1, 1.5},   {0.6, 1, 1},   {1.6, 1, 1},
                                           {1, 0.6, 1},   {1, 1.6, 1},   {1, 1, 2.5},   {0.6, 0.6, 1.5},
                                           {1.6, 1.6, 1.5}, {1, 1, 4},   {0.6, 1.6, 2.5}, {1, 1, 6}};
-  std::optional<std::pair<int, double>> firstConflict;
-  std::optional<control::AcquisitionPlan> chosen;
-  int variant = 0;
+  std::optional<std::pair<int, double>>& firstConflict = out.firstConflict;
+  std::optional<control::AcquisitionPlan>& chosen = out.plan;
+  int& variant = out.variant;
   for (const Variant& v : kVariants) {
     std::optional<control::AcquisitionPlan> plan = base;
     if (variant > 0) {
@@ -85,8 +85,7 @@ Team::PlanResult Team::tryPlan(std::size_t i, bool replan) noexcept {
     if (!acquisition_.checker) break;
     ++variant;
   }
-  int staging = -1;
-  if (!chosen && acquisition_.checker && !in.staged) {
+  if (!chosen && acquisition_.checker && in.phase != Phase::kStaged) {
     // Two-segment approach: the direct curve is blocked (typically by followers already in the
     // slots around its own), so first acquire a staging slot in the gaps of the formation just
     // behind or beside its slot (half the slot spacing off, where every neighbour is at least
@@ -109,7 +108,7 @@ Team::PlanResult Team::tryPlan(std::size_t i, bool replan) noexcept {
     const double side = (f.pose.position() - slotPoseNow.position()).dot(slotPoseNow.normal()) >= 0.0 ? 1.0 : -1.0;
     Slot candidates[7];
     int nc = 0;
-    if (replan && in.planned && (in.plan.p != in.slot.p || in.plan.q != in.slot.q)) candidates[nc++] = {in.plan.p, in.plan.q};
+    if (replan && in.phase == Phase::kOnCurve && (in.plan.p != in.slot.p || in.plan.q != in.slot.q)) candidates[nc++] = {in.plan.p, in.plan.q};
     const Slot offsets[] = {{-h, 0.0}, {-h, side * h}, {-h, -side * h}, {0.0, side * h}, {0.0, -side * h}, {-2.0 * h, 0.0}};
     for (const Slot& o : offsets) candidates[nc++] = {in.slot.p + o.p, in.slot.q + o.q};
     for (int k = 0; k < nc && !chosen; ++k) {
@@ -124,35 +123,14 @@ Team::PlanResult Team::tryPlan(std::size_t i, bool replan) noexcept {
       const auto conflict = checkPlan(i, *plan);
       if (!conflict) {
         chosen = plan;
-        staging = k;
+        out.staging = k;
       } else if (!firstConflict) {
         firstConflict = conflict;
       }
     }
   }
-  if (!chosen) {
-    // Stagger: keep the current motion (or the curve already committed) and try again later.
-    if (!in.conflictReported) {
-      report(EventKind::kAcquireConflict, static_cast<int>(i), firstConflict ? firstConflict->first : 0,
-             firstConflict ? firstConflict->second : d);
-      report(EventKind::kConflictUnresolved, static_cast<int>(i), firstConflict ? firstConflict->first : 0,
-             firstConflict ? firstConflict->second : d);
-    }
-    in.conflictReported = true;
-    return PlanResult::kConflict;
-  }
-  if (firstConflict) report(EventKind::kAcquireConflict, static_cast<int>(i), firstConflict->first, firstConflict->second);
-  // Variant: the index of the reshaped/lengthened curve, or 100 + k for the k-th staging slot.
-  if (firstConflict)
-    report(EventKind::kConflictResolved, static_cast<int>(i), staging >= 0 ? 100 + staging : variant, chosen->length);
-  in.plan = *chosen;
-  in.planned = true;
-  in.staged = false;
-  in.episodeReported = false;
-  in.conflictReported = false;
-  report(replan ? EventKind::kAcquireReplanned : EventKind::kAcquireStarted, static_cast<int>(i), chosen->d0,
-         chosen->length);
-  return PlanResult::kPlanned;
+  out.result = chosen ? PlanResult::kPlanned : PlanResult::kConflict;
+  return out;
 }
 
 }  // namespace formations

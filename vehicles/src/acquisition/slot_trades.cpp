@@ -23,7 +23,7 @@ void Team::swapSlots(std::size_t i) noexcept {
   double bestDistance = own - 0.5 * spacing;  // a real step nearer, not a tie
   for (std::size_t j = 0; j < followers_.size(); ++j) {
     const Internal& o = internal_[j];
-    if (j == i || o.acquiring || o.sw.active || followers_[j].type != f.type) continue;
+    if (j == i || o.phase != Phase::kStatic || followers_[j].type != f.type) continue;
     // Only along a row or a column: a diagonal move would cross the lanes of two other slots.
     if (o.slot.p != in.slot.p && o.slot.q != in.slot.q) continue;
     if (std::hypot(o.slot.p - in.slot.p, o.slot.q - in.slot.q) > kSwapReach * spacing) continue;
@@ -40,19 +40,14 @@ void Team::swapSlots(std::size_t i) noexcept {
   }
   if (best == i) return;
   Internal& o = internal_[best];
-  FollowerState& of = followers_[best];
-  std::swap(f.slot, of.slot);
+  std::swap(f.slot, followers_[best].slot);
   std::swap(in.slot, o.slot);
   in.neighbour = -1.0;
   o.neighbour = -1.0;
   in.conflictReported = false;
   in.episodeReported = false;
   // The neighbour holds where it is (its old slot) as a staging slot, then plans into i's old slot.
-  o.acquiring = true;
-  o.staged = true;
   o.stage = in.slot;
-  o.planned = false;
-  o.holdFallback = false;
   o.exact = false;
   o.retryIn = 0;
   o.waited = 0;
@@ -60,8 +55,7 @@ void Team::swapSlots(std::size_t i) noexcept {
   o.episodeReported = false;
   o.conflictReported = false;
   o.cursor = path_.find(d + o.stage.p);
-  of.mode = FollowerMode::kAcquiring;
-  touch(best);
+  setPhase(best, Phase::kStaged);
   touch(i);
   report(EventKind::kSlotsSwapped, static_cast<int>(i), static_cast<double>(best),
          std::hypot(o.slot.p - in.slot.p, o.slot.q - in.slot.q));
@@ -74,20 +68,16 @@ bool Team::tradeStages(std::size_t i) noexcept {
   Internal& in = internal_[i];
   for (std::size_t j = 0; j < followers_.size(); ++j) {
     Internal& o = internal_[j];
-    if (j == i || !o.acquiring || !o.staged || o.planned) continue;
+    if (j == i || o.phase != Phase::kStaged) continue;
     if (o.stage.p != in.slot.p || o.stage.q != in.slot.q || in.stage.p != o.slot.p || in.stage.q != o.slot.q) continue;
     std::swap(followers_[i].slot, followers_[j].slot);
     std::swap(in.slot, o.slot);
     const double d = path_.endS();
     for (std::size_t k : {i, j}) {
       Internal& x = internal_[k];
-      x.acquiring = false;
-      x.staged = false;
-      x.holdFallback = false;
       x.neighbour = -1.0;
       x.cursor = path_.find(d + x.slot.p);
-      followers_[k].mode = FollowerMode::kStatic;
-      touch(k);
+      setPhase(k, Phase::kStatic);
     }
     report(EventKind::kSlotsSwapped, static_cast<int>(i), static_cast<double>(j),
            std::hypot(in.slot.p - o.slot.p, in.slot.q - o.slot.q));

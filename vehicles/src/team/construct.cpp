@@ -49,7 +49,7 @@ Team::Team(TeamSpec spec) : spec_(std::move(spec)) {
     const Eigen::Vector2d x = path_.pointAt(dStart + s.p, s.q);
     followers_[i].pose = {x.x(), x.y(), path_.poseAt(dStart + s.p).theta};
     followers_[i].reference = s;
-    followers_[i].mode = FollowerMode::kStatic;
+    setPhase(i, Phase::kStatic, false);  // a new team: every prediction is of the first generation
     internal_[i].cursor = path_.firstIndex() - 1;
   }
   leaderControls_ = {bounds_.admissible.straightSpeeds().lo, 0.0};
@@ -60,12 +60,11 @@ Team::Team(TeamSpec spec) : spec_(std::move(spec)) {
     if (!spec_.followers[i].pose) continue;
     // Starts elsewhere: acquires its slot (Hermite curve) from its first step on.
     followers_[i].pose = *spec_.followers[i].pose;
-    followers_[i].mode = FollowerMode::kAcquiring;
-    internal_[i].acquiring = true;
+    setPhase(i, Phase::kWaiting, false);
     internal_[i].exact = false;
   }
   log_.events.reserve(kEventCapacity);
-  for (std::size_t i = 0; i < n; ++i) advance_.nonStatic += internal_[i].acquiring ? 1 : 0;
+  for (std::size_t i = 0; i < n; ++i) advance_.nonStatic += internal_[i].acquiring() ? 1 : 0;
   governor_.typeOffsets.resize(spec_.vehicleTypes.size());
 
   setThreads(spec_.threads);

@@ -48,12 +48,12 @@ bool Team::advanceFollower(ChunkEvents* sink, std::size_t i, double dBegin, doub
   const double dEnd = dBegin + L;
   // Curves and switches are followed to second order, not exactly: from then on the
   // reacquire check watches this follower.
-  if (in.acquiring || in.sw.active) in.exact = false;
-  if (in.acquiring) {
+  if (in.phase != Phase::kStatic) in.exact = false;
+  if (in.acquiring()) {
     advanceAcquiring(sink, i, dBegin, L, uL, dt);
     return true;
   }
-  if (!in.sw.active) {
+  if (in.phase == Phase::kStatic) {
     // (advanceRange() gives the followers of an indexed row their row's pieces.)
     advanceStaticRange(sink, i, in.slot, dBegin, dEnd, uL);
     f.reference = in.slot;
@@ -73,9 +73,8 @@ bool Team::advanceFollower(ChunkEvents* sink, std::size_t i, double dBegin, doub
 
   if (dEnd >= sw.d1) {
     const Slot target = sw.to;
-    in.sw.active = false;
     in.slot = target;
-    f.mode = FollowerMode::kStatic;
+    setPhase(i, Phase::kStatic, false);
     in.cursor = path_.find(std::max(dBegin, sw.d1) + target.p);
     if (dEnd > sw.d1) advanceStaticRange(sink, i, target, std::max(dBegin, sw.d1), dEnd, uL);
     f.reference = target;
@@ -91,15 +90,15 @@ void Team::advanceAcquiring(ChunkEvents* sink, std::size_t i, double dBegin, dou
   FollowerState& f = followers_[i];
   const control::VehicleLimits& lim = spec_.vehicleTypes[f.type].limits;
   f.reference = in.slot;
-  if (!in.planned && in.staged) {
+  if (in.phase == Phase::kStaged) {
     // Holding a staging slot (Eq. 9, as a static follower) until a curve into its slot is free.
     advanceStaticRange(sink, i, in.stage, dBegin, dBegin + L, uL);
     return;
   }
-  if (!in.planned) {
+  if (in.phase != Phase::kOnCurve) {
     // Approaching the leader (no projection point yet) or waiting for a feasible/conflict-free
     // curve: drive by time with controls inside the limits.
-    driveArc(sink, i, in.holdFallback ? in.fallback : waitingControls(i), dt, limitBounds(lim));
+    driveArc(sink, i, in.phase == Phase::kFallback ? in.fallback : waitingControls(i), dt, limitBounds(lim));
     return;
   }
   const control::AcquisitionPlan& plan = in.plan;
@@ -111,7 +110,6 @@ void Team::advanceAcquiring(ChunkEvents* sink, std::size_t i, double dBegin, dou
     });
   }
   if (dEnd >= d1) {
-    in.planned = false;
     // Error where the curve ends, at leader distance d1 (within this step).
     const Slot target{plan.p, plan.q};
     const double err = (f.pose.position() - path_.pointAt(d1 + target.p, target.q)).norm();
@@ -119,6 +117,7 @@ void Team::advanceAcquiring(ChunkEvents* sink, std::size_t i, double dBegin, dou
       // The target moved under the curve (the leader turned and replans failed): plan again,
       // now a short correction (the target is then on the recorded path for any p < 0).
       report(sink, EventKind::kAcquireMissed, static_cast<int>(i), err, 0.0);
+      setPhase(i, Phase::kWaiting, false);
       // The rest of the step on the controls the curve ended with (near the slot's motion, which
       // the curve's check covered), so that the follower keeps its speed.
       const Controls held = f.controls;
@@ -127,16 +126,14 @@ void Team::advanceAcquiring(ChunkEvents* sink, std::size_t i, double dBegin, dou
     }
     if (target.p != in.slot.p || target.q != in.slot.q) {
       // First segment of a two-segment approach done: hold the staging slot, plan the second.
-      in.staged = true;
+      setPhase(i, Phase::kStaged, false);
       in.stage = target;
-      in.holdFallback = false;
       in.retryIn = 0;
       in.cursor = path_.find(d1 + target.p);
       if (dEnd > d1) advanceStaticRange(sink, i, target, d1, dEnd, uL);
       return;
     }
-    in.acquiring = false;
-    f.mode = FollowerMode::kStatic;
+    setPhase(i, Phase::kStatic, false);
     in.cursor = path_.find(d1 + in.slot.p);
     if (dEnd > d1) advanceStaticRange(sink, i, in.slot, d1, dEnd, uL);
     report(sink, EventKind::kAcquireCompleted, static_cast<int>(i), slotError(i).first, plan.length);

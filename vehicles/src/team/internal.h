@@ -20,7 +20,7 @@ using control::Controls;
 using geometry::Pose2;
 // Team's components and their parts, by the names the stage files use.
 using detail::AdvanceCounts, detail::ChunkEvents, detail::LimitBounds, detail::PendingSwitch, detail::RowOffsets,
-    detail::StaticPiece, detail::StaticRow, detail::Switch, detail::TypeOffsets;
+    detail::Phase, detail::StaticPiece, detail::StaticRow, detail::Switch, detail::TypeOffsets;
 using Internal = detail::FollowerInternal;
 
 constexpr std::size_t kEventCapacity = 4096;

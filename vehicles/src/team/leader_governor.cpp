@@ -124,11 +124,11 @@ Controls Team::clampLeader(Controls req, double dt) noexcept {
   const bool fast = clampStaticFast(iv, d, dMax, c.K);
   for (std::size_t i = 0; i < followers_.size() && !fast; ++i) {
     const Internal& in = internal_[i];
-    if (in.acquiring) {
+    if (in.acquiring()) {
       // A committed curve needs u_L·|H'| inside the limits; the plan sampled |H'| with a
       // margin of kAcquisitionMargin, of which half is kept here for the unsampled extremes.
       const control::VehicleLimits& lim = spec_.vehicleTypes[followers_[i].type].limits;
-      if (in.planned) {
+      if (in.phase == Phase::kOnCurve) {
         continue;  // after the hard constraints, below
       } else if (iv.lo <= lim.u_max * (1.0 - spec_.acquireSpeedHeadroom)) {
         // Leave it room to catch up with its slot (it drives by time, not bound to u_L).
@@ -136,7 +136,7 @@ Controls Team::clampLeader(Controls req, double dt) noexcept {
       }
       continue;
     }
-    if (!in.sw.active) {
+    if (in.phase == Phase::kStatic) {
       restrictStatic(iv, i, in.slot, d, dMax, c.K, d);
       continue;
     }
@@ -155,7 +155,7 @@ Controls Team::clampLeader(Controls req, double dt) noexcept {
   for (std::size_t i : acquisition_.order) {
     Internal& in = internal_[i];
     in.speedMismatch = false;
-    if (!in.acquiring || !in.planned) continue;
+    if (in.phase != Phase::kOnCurve) continue;
     const control::VehicleLimits& lim = spec_.vehicleTypes[followers_[i].type].limits;
     control::SpeedInterval narrowed = iv;
     narrowed.restrictBy({lim.u_min * (1.0 + m), lim.u_max * (1.0 - m), lim.K_max}, in.plan.hMin, in.plan.hMax);

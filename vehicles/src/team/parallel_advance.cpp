@@ -9,7 +9,7 @@ AdvanceCounts Team::advanceRange(std::size_t begin, std::size_t end, ChunkEvents
   AdvanceCounts counts;
   for (std::size_t i = begin; i < end; ++i) {
     Internal& in = internal_[i];
-    if (rows_.active && !in.acquiring && !in.sw.active && rows_.rows[rows_.rowOf[i]].p == in.slot.p) {
+    if (rows_.active && in.phase == Phase::kStatic && rows_.rows[rows_.rowOf[i]].p == in.slot.p) {
       // A static follower of an indexed row: its row's pieces (prepareRows), the same bits as
       // advanceStaticRange() walking its own window.
       const StaticRow& row = rows_.rows[rows_.rowOf[i]];
@@ -33,8 +33,8 @@ AdvanceCounts Team::advanceRange(std::size_t begin, std::size_t end, ChunkEvents
       continue;
     }
     counts.rowMisses += advanceFollower(sink, i, dBegin, L, uL, dt) ? 0 : 1;
-    counts.nonStatic += in.acquiring || in.sw.active ? 1 : 0;
-    counts.watched += in.acquiring || !in.exact ? 1 : 0;
+    counts.nonStatic += in.phase != Phase::kStatic ? 1 : 0;
+    counts.watched += in.acquiring() || !in.exact ? 1 : 0;
   }
   return counts;
 }

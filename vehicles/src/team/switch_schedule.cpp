@@ -83,7 +83,7 @@ void Team::beginSwitch(PendingSwitch& pending) noexcept {
   auto feasible = [&](double length, bool store) {
     control::SpeedInterval speeds{leaderLimits.u_min, leaderLimits.u_max};
     for (std::size_t i = 0; i < n; ++i) {
-      if (internal_[i].acquiring) continue;  // it retargets instead
+      if (internal_[i].acquiring()) continue;  // it retargets instead
       const control::VehicleLimits& lim = spec_.vehicleTypes[followers_[i].type].limits;
       const control::SwitchProfile prof = profileOf(d0, d0 + length, internal_[i].slot, to.slots[followers_[i].slot], pending.entry.profile);
       // Both static ends are part of the motion (the step that holds d0 or d1 has them too).
@@ -122,18 +122,18 @@ void Team::beginSwitch(PendingSwitch& pending) noexcept {
   double maxP1 = -std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < n; ++i) {
     Internal& in = internal_[i];
-    if (in.acquiring) {
+    if (in.acquiring()) {
       // It plans again, for the new slot, in this step's acquisition pass; its fallback motion
       // was checked against the static motion the others now leave, so it is chosen again too.
       in.slot = to.slots[followers_[i].slot];
-      in.planned = false;
+      dropCurve(i);
       in.neighbour = -1.0;
       in.retryIn = 0;
       in.safeUntil = -std::numeric_limits<double>::infinity();
       continue;
     }
-    in.sw = {true, d0, d0 + length, in.slot, to.slots[followers_[i].slot], pending.entry.profile};
-    followers_[i].mode = FollowerMode::kSwitching;
+    in.sw = {d0, d0 + length, in.slot, to.slots[followers_[i].slot], pending.entry.profile};
+    setPhase(i, Phase::kSwitching);
     maxP1 = std::max(maxP1, to.slots[followers_[i].slot].p);
   }
   if (n == 0) maxP1 = 0.0;

@@ -56,8 +56,16 @@ std::pair<double, double> Team::slotError(std::size_t i) const noexcept {
   return {(f.pose.position() - x).norm(), geometry::wrapAngle(f.pose.theta - path_.poseAt(s).theta)};
 }
 
+void Team::setPhase(std::size_t i, Phase phase, bool stamp) noexcept {
+  internal_[i].phase = phase;
+  followers_[i].mode = phase == Phase::kStatic      ? FollowerMode::kStatic
+                       : phase == Phase::kSwitching ? FollowerMode::kSwitching
+                                                    : FollowerMode::kAcquiring;
+  if (stamp) touch(i);
+}
+
 const control::AcquisitionPlan* Team::acquisition(std::size_t i) const noexcept {
-  return internal_[i].acquiring && internal_[i].planned ? &internal_[i].plan : nullptr;
+  return internal_[i].phase == Phase::kOnCurve ? &internal_[i].plan : nullptr;
 }
 
 geometry::Pose2 Team::predictPose(int v, double d) const noexcept {
@@ -66,16 +74,16 @@ geometry::Pose2 Team::predictPose(int v, double d) const noexcept {
   const std::size_t i = static_cast<std::size_t>(v);
   const Internal& in = internal_[i];
   const FollowerState& f = followers_[i];
-  if (in.acquiring) {
-    if (in.planned) {
+  if (in.acquiring()) {
+    if (in.phase == Phase::kOnCurve) {
       if (d <= in.plan.d0 + in.plan.length) return in.plan.poseAt(d);
       return slotPose(d + in.plan.p, in.plan.q);  // its slot, or the staging slot it then holds
     }
-    if (in.staged) return slotPose(d + in.stage.p, in.stage.q);
+    if (in.phase == Phase::kStaged) return slotPose(d + in.stage.p, in.stage.q);
     const double uL = std::max(leaderControls_.u, 1e-9);
     return geometry::advanceArc(f.pose, f.controls.K, f.controls.u * (d - now) / uL);
   }
-  if (in.sw.active) {
+  if (in.phase == Phase::kSwitching) {
     const control::CurvilinearJet jet = profileOf(in.sw.d0, in.sw.d1, in.sw.from, in.sw.to, in.sw.profile).at(d);
     return slotPose(d + jet.p, jet.q);
   }
@@ -90,11 +98,9 @@ void Team::disturb(std::size_t i, double dx, double dy, double dtheta) noexcept 
   Internal& in = internal_[i];
   in.exact = false;
   advance_.allExact = false;
-  if (in.acquiring) {
+  if (in.acquiring()) {
     // A curve or a held staging slot starts from where the follower was: plan again from here.
-    in.planned = false;
-    in.staged = false;
-    in.holdFallback = false;
+    setPhase(i, Phase::kWaiting);
     in.retryIn = 0;
   }
   touch(i);
@@ -144,7 +150,7 @@ void Team::step(double dt) noexcept {
     if (!in.speedMismatch) continue;
     // Replan for the leader speed just chosen; failing that, leave the curve and wait.
     if (tryPlan(i, true) != PlanResult::kPlanned) {
-      in.planned = false;
+      setPhase(i, Phase::kWaiting);
       in.retryIn = kRetrySteps;
       chooseFallback(i);
     }

@@ -5,6 +5,7 @@
 #include <formations/control/admissible.h>
 #include <formations/control/hermite.h>
 #include <formations/control/limits.h>
+#include <formations/detail/follower_internal.h>
 #include <formations/events.h>
 #include <formations/geometry/leader_path.h>
 #include <formations/team_spec.h>
@@ -55,40 +56,6 @@ class WorkerPool {
   int threads_ = 1;
 };
 
-/// A follower's switch plan (Eqs. 5–11).
-struct Switch {
-  bool active = false;
-  double d0 = 0.0, d1 = 0.0;
-  Slot from, to;
-  PProfile profile = PProfile::kCubic;
-};
-/// What a follower's step and its acquisition keep besides FollowerState.
-struct FollowerInternal {
-  // What a static step reads comes first (40 bytes): cursor, slot, acquiring, exact, sw.active.
-  geometry::LeaderPath::Index cursor = 0;
-  Slot slot;       // static slot (the start slot while switching; the target while acquiring)
-  bool acquiring = false;         // on a Hermite curve, approaching, or waiting for one
-  bool exact = true;              // static in its slot since the start, never disturbed: it cannot be off its slot
-  Switch sw;       // switch plan, when switching
-  double qMin = 1.0, qMax = 1.0;  // range of Q (Eq. 6) over the switch
-  bool planned = false;           // `plan` is committed
-  bool episodeReported = false;   // no-projection / infeasible already reported
-  bool conflictReported = false;  // an unresolved conflict already reported
-  int retryIn = 0;                // steps until the next planning attempt after a failure
-  bool holdFallback = false;      // drive `fallback` (a checked constant motion) until the retry
-  bool blocking = false;          // waiting with a projection: later followers wait for it
-  int waited = 0;                 // steps spent waiting for a curve
-  bool speedMismatch = false;     // its curve does not admit this step's leader speed
-  double neighbour = -1.0;        // distance from its slot to the nearest other slot (m; < 0: not yet known)
-  bool staged = false;            // holding `stage` (a staging slot) in static mode until a curve to its slot is free
-  Slot stage;                     // the staging slot of a two-segment approach
-  double safeUntil = 0.0;         // leader distance (m) up to which its checked fallback motion is free
-  control::Controls fallback;
-  control::Controls fallbackLeader;  // the leader's controls `fallback` was checked with (they map its time to d)
-  control::AcquisitionPlan plan;
-  std::uint64_t stamp = 0;        // predictionStamp: set by touch() when its own prediction changes
-  int swapMark = 0;               // `waited` at its last slot swap (swapSlots)
-};
 /// The leader's curvature lock around a switch.
 struct Lock {
   bool active = false;
