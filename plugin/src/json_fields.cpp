@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <limits>
 #include <utility>
 
 namespace formations::scenario::detail {
@@ -130,6 +132,13 @@ double FieldReader::nonNegative(const Json& j, const std::string& path, const st
   const double v = number(j, path, what);
   if (!(v >= 0.0)) fail(path, "must be >= 0 (" + what + "), got " + num(v));
   return v;
+}
+
+int FieldReader::integer(const Json& j, const std::string& path, const std::string& range) const {
+  if (!j.is_number_integer() || j.get<std::int64_t>() < std::numeric_limits<int>::min() ||
+      j.get<std::int64_t>() > std::numeric_limits<int>::max())
+    fail(path, "must be an integer in " + range + ", got " + describeInteger(j));
+  return static_cast<int>(j.get<std::int64_t>());
 }
 
 std::string FieldReader::string(const Json& j, const std::string& path, const std::string& what) const {

@@ -60,6 +60,9 @@ class FieldReader {
   double positive(const Json& j, const std::string& path, const std::string& what) const;
   /// A finite number >= 0.
   double nonNegative(const Json& j, const std::string& path, const std::string& what) const;
+  /// An integer that fits in an int; `range` says which would be valid (e.g. "[0, 256] (threads)"),
+  /// checked by checkSpec with the rest of the team.
+  int integer(const Json& j, const std::string& path, const std::string& range) const;
   /// A non-empty string.
   std::string string(const Json& j, const std::string& path, const std::string& what) const;
   /// true or false.

@@ -1,11 +1,12 @@
 // Scenario files: JSON text -> validated Scenario (a TeamSpec plus run settings).
 //
 // Every check names the file, the JSON path of the offending value (`formations.vee[3][1]`,
-// `leader.controller.segments[2][0]`, `schedule[1].at`) and what would be valid. Checks that
-// need the whole team (admissible set, schedule order, references between sections) are left
-// to checkSpec (the checks of Team's constructor, without building a team), whose ConfigError
-// paths use the same JSON form; they are rethrown as ScenarioError so that callers see one
-// exception type. The text is parsed in json_document.cpp, values are read by json_fields.cpp
+// `leader.controller.segments[2][0]`, `schedule[1].at`) and what would be valid. The loader
+// checks the JSON shape (keys, types, numbers that must be positive to mean anything); every
+// check that Team's constructor makes (ranges such as threads and pieces_per_step, u_max > u_min,
+// p <= 0, slot counts, the admissible set, schedule order, references between sections) is
+// left to checkSpec (those checks without building a team), whose ConfigError paths use the
+// same JSON form; they are rethrown as ScenarioError so that callers see one exception type. The text is parsed in json_document.cpp, values are read by json_fields.cpp
 // and sections by scenario_sections.cpp.
 #include <formations/scenario/scenario.h>
 #include <formations/spec_check.h>
@@ -86,18 +87,11 @@ Scenario Reader::read(const Json& root) {
     sc.seed = s.get<std::uint64_t>();
   }
   TeamSpec& team = sc.team;
-  if (root.contains("pieces_per_step")) {
-    const Json& s = root["pieces_per_step"];
-    if (!s.is_number_integer() || s.get<std::int64_t>() < 1 || s.get<std::int64_t>() > 1024)
-      fail("pieces_per_step", "must be an integer in [1, 1024] (sub-pieces per step while switching), got " + describeInteger(s));
-    team.piecesPerStep = static_cast<int>(s.get<std::int64_t>());
-  }
-  if (root.contains("threads")) {
-    const Json& s = root["threads"];
-    if (!s.is_number_integer() || s.get<std::int64_t>() < 0 || s.get<std::int64_t>() > 256)
-      fail("threads", "must be an integer in [0, 256] (threads that advance the followers; 0: one per hardware core), got " + describeInteger(s));
-    team.threads = static_cast<int>(s.get<std::int64_t>());
-  }
+  // pieces_per_step and threads: an int here, its range in checkSpec.
+  if (root.contains("pieces_per_step"))
+    team.piecesPerStep = integer(root["pieces_per_step"], "pieces_per_step", "[1, 1024] (sub-pieces per step while switching)");
+  if (root.contains("threads"))
+    team.threads = integer(root["threads"], "threads", "[0, 256] (threads that advance the followers; 0: one per hardware core)");
   if (root.contains("parallel_min_followers")) {
     const Json& s = root["parallel_min_followers"];
     if (!s.is_number_unsigned() || s.get<std::uint64_t>() < 1 || s.get<std::uint64_t>() > 1000000000)
@@ -148,12 +142,6 @@ Scenario Reader::read(const Json& root) {
       f.pose = geometry::Pose2{v[0], v[1], v[2]};
     }
     team.followers.push_back(f);
-  }
-  for (std::size_t k = 0; k < team.formations.size(); ++k) {
-    const Formation& f = team.formations[k];
-    if (f.slots.size() < team.followers.size())
-      fail(join("formations", f.name), "has " + std::to_string(f.slots.size()) + " slots but there are " +
-                                           std::to_string(team.followers.size()) + " followers (slot i belongs to follower i)");
   }
 
   // schedule

@@ -11,8 +11,6 @@ VehicleType SectionReader::vehicleType(const std::string& name, const Json& j, c
   t.name = name;
   t.limits.u_min = positive(j["u_min"], join(path, "u_min"), "minimum speed, m/s");
   t.limits.u_max = positive(j["u_max"], join(path, "u_max"), "maximum speed, m/s");
-  if (!(t.limits.u_max > t.limits.u_min))
-    fail(join(path, "u_max"), "must be > u_min = " + num(t.limits.u_min) + " (maximum speed, m/s), got " + num(t.limits.u_max));
   t.limits.K_max = positive(j["K_max"], join(path, "K_max"), "maximum curvature, 1/m");
   t.length = positive(j["length"], join(path, "length"), "body length, m");
   t.width = positive(j["width"], join(path, "width"), "body width, m");
@@ -89,7 +87,6 @@ Formation SectionReader::formation(const std::string& name, const Json& j, const
   for (std::size_t i = 0; i < slots.size(); ++i) {
     const std::string sp = index(path, i);
     const auto v = tuple(slots[i], sp, 2, "[p, q]", {"p, m along the leader's path", "q, m along its left normal"});
-    if (v[0] > 0.0) fail(index(sp, 0), "p must be <= 0 (behind the leader, m), got " + num(v[0]));
     f.slots.push_back({v[0], v[1]});
   }
   return f;

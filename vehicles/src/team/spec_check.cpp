@@ -32,7 +32,8 @@ namespace detail {
 void checkThreads(int threads) {
   if (threads < 0 || threads > kMaxThreads)
     throw ConfigError("threads", "must be an integer in [0, " + std::to_string(kMaxThreads) +
-                                     "] (0: one per hardware core), got " + std::to_string(threads));
+                                     "] (threads that advance the followers; 0: one per hardware core), got " +
+                                     std::to_string(threads));
 }
 
 SpecFacts checkSpecFacts(const TeamSpec& spec) {
@@ -48,7 +49,7 @@ SpecFacts checkSpecFacts(const TeamSpec& spec) {
     requirePositive(t.limits.u_min, path + ".u_min", "minimum speed, m/s", 1e5, 1e-6);
     requirePositive(t.limits.u_max, path + ".u_max", "maximum speed, m/s", 1e5, 1e-6);
     if (!(t.limits.u_max > t.limits.u_min))
-      throw ConfigError(path + ".u_max", "must be > u_min = " + num(t.limits.u_min) + ", got " + num(t.limits.u_max));
+      throw ConfigError(path + ".u_max", "must be > u_min = " + num(t.limits.u_min) + " (maximum speed, m/s), got " + num(t.limits.u_max));
     requirePositive(t.limits.K_max, path + ".K_max", "maximum curvature, 1/m", 1e3);
     requirePositive(t.length, path + ".length", "m", 1e5, 1e-6);
     requirePositive(t.width, path + ".width", "m", 1e5, 1e-6);
@@ -73,7 +74,8 @@ SpecFacts checkSpecFacts(const TeamSpec& spec) {
   if (!spec.controller) throw ConfigError("leader.controller", "a leader controller is required");
   requirePositive(spec.historyMargin, "history_margin", "m", 1e7);
   if (spec.piecesPerStep < 1 || spec.piecesPerStep > 1024)
-    throw ConfigError("pieces_per_step", "must be an integer in [1, 1024], got " + std::to_string(spec.piecesPerStep));
+    throw ConfigError("pieces_per_step", "must be an integer in [1, 1024] (sub-pieces per step while switching), got " +
+                                             std::to_string(spec.piecesPerStep));
   requirePositive(spec.maxPieceLength, "max_piece_length", "m of leader distance", 1e6, 1e-6);
   checkThreads(spec.threads);
 
@@ -94,7 +96,7 @@ SpecFacts checkSpecFacts(const TeamSpec& spec) {
       const std::string sp = path + "[" + std::to_string(i) + "]";
       requireCoordinate(s.p, sp + "[0]", "p, m");
       requireCoordinate(s.q, sp + "[1]", "q, m");
-      if (s.p > 0.0) throw ConfigError(sp + "[0]", "p must be <= 0 (behind the leader), got " + num(s.p));
+      if (s.p > 0.0) throw ConfigError(sp + "[0]", "p must be <= 0 (behind the leader, m), got " + num(s.p));
     }
   }
 
