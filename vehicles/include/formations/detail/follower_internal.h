@@ -35,10 +35,10 @@ struct Switch {
 ///   Static -> Waiting        off its slot beyond the reacquire tolerances (updateAcquisitions)
 ///   Static -> Staged         a swap gives its slot to a follower that cannot reach its own: it
 ///                            holds its old slot as a staging slot (swapSlots)
-///   Waiting, Fallback, Staged -> OnCurve   a conflict-free curve is committed (tryPlan)
-///   Waiting <-> Fallback     a checked motion is chosen, or none can be (chooseFallback)
+///   Waiting, Fallback, Staged -> OnCurve   a conflict-free curve is committed (applyPlan)
+///   Waiting <-> Fallback     a checked motion is chosen; chosen again with no checker set
 ///   OnCurve -> Waiting       the curve is dropped: no projection point or a failed replan
-///                            (tryPlan, updateAcquisitions, step), the curve ends off its
+///                            (applyPlan, updateAcquisitions, step), the curve ends off its
 ///                            target, a switch begins (beginSwitch), a disturbance (disturb)
 ///   OnCurve -> Staged        the curve into a staging slot ends (advanceAcquiring)
 ///   OnCurve -> Static        the curve into its slot ends (advanceAcquiring)
@@ -74,4 +74,5 @@ struct FollowerInternal {
   /// Acquiring its slot (FollowerMode::kAcquiring): waiting, on a fallback, staged or on a curve.
   bool acquiring() const noexcept { return phase >= Phase::kWaiting; }
 };
+
 }  // namespace formations::detail
