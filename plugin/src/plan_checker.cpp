@@ -178,8 +178,8 @@ BulletPlanChecker::~BulletPlanChecker() {
 
 template <class PoseFn>
 std::optional<std::pair<int, double>> BulletPlanChecker::check(const Team& team, int self, double d0,
-                                                               double end, bool extendWindow, double selfRate,
-                                                               PoseFn&& candidate) {
+                                                               double end, bool extendWindow, bool skipAcquiring,
+                                                               double selfRate, PoseFn&& candidate) {
   ++checks_;
   if (!enabled_) return std::nullopt;
   // g: the largest |dX/dd| of any vehicle over the window. For a curve the window also extends
@@ -198,6 +198,8 @@ std::optional<std::pair<int, double>> BulletPlanChecker::check(const Team& team,
       g = std::max(g, other->hMax);
     } else if (f.mode == FollowerMode::kAcquiring) {
       g = std::max(g, f.controls.u / uL);
+    } else {
+      g = std::max(g, team.switchRate(j));  // 0 unless it switches
     }
   }
   if (extendWindow) end = std::max(end, team.switchEndDistance());
@@ -314,6 +316,7 @@ std::optional<std::pair<int, double>> BulletPlanChecker::check(const Team& team,
       chunkBox(self, c, selfLo, selfHi);
       for (int v = -1; v + 1 < nv; ++v) {
         if (v == self) continue;
+        if (skipAcquiring && v >= 0 && team.followers()[static_cast<std::size_t>(v)].mode == FollowerMode::kAcquiring) continue;
         Eigen::Vector2d lo, hi;
         chunkBox(v, c, lo, hi);
         if ((lo.array() <= selfHi.array()).all() && (hi.array() >= selfLo.array()).all()) near.push_back(v);
@@ -415,7 +418,7 @@ std::optional<std::pair<int, double>> BulletPlanChecker::firstConflict(const Tea
   const Slot target{plan.p, plan.q};
   const double d1 = plan.d0 + plan.length;
   // The candidate: on its curve, then in its slot.
-  return check(team, static_cast<int>(follower), plan.d0, d1, true, std::max(plan.hMax, 1.0 + std::abs(target.q) * team.admissible().curvatureBound()),
+  return check(team, static_cast<int>(follower), plan.d0, d1, true, false, std::max(plan.hMax, 1.0 + std::abs(target.q) * team.admissible().curvatureBound()),
                [&](double d) { return d <= d1 ? plan.poseAt(d) : team.slotPose(d + target.p, target.q); });
 }
 
@@ -424,7 +427,7 @@ std::optional<std::pair<int, double>> BulletPlanChecker::firstConflictMotion(con
   const double d0 = team.leaderDistance();
   const double uL = std::max(team.leaderControls().u, 1e-9);
   const geometry::Pose2 start = team.followers()[follower].pose;
-  return check(team, static_cast<int>(follower), d0, d0 + horizon, false, c.u / uL,
+  return check(team, static_cast<int>(follower), d0, d0 + horizon, false, false, c.u / uL,
                [&](double d) { return geometry::advanceArc(start, c.K, c.u * (d - d0) / uL); });
 }
 
@@ -432,8 +435,17 @@ std::optional<std::pair<int, double>> BulletPlanChecker::firstConflictLeader(con
                                                                              double horizon) {
   const double d0 = team.leaderDistance();
   const geometry::Pose2 start = team.leaderPose();
-  return check(team, -1, d0, d0 + horizon, false, 1.0,
+  return check(team, -1, d0, d0 + horizon, false, false, 1.0,
                [&](double d) { return geometry::advanceArc(start, c.K, d - d0); });
+}
+
+std::optional<std::pair<int, double>> BulletPlanChecker::firstConflictPredicted(const Team& team, std::size_t follower,
+                                                                                double end) {
+  const double d0 = team.leaderDistance();
+  const FollowerState& f = team.followers()[follower];
+  const double rate = std::max(team.switchRate(follower), 1.0 + std::abs(f.reference.q) * team.admissible().curvatureBound());
+  return check(team, static_cast<int>(follower), d0, std::max(end, d0), false, true, rate,
+               [&](double d) { return team.predictPose(static_cast<int>(follower), d); });
 }
 
 }  // namespace FORMATIONS_BULLET_PRECISION_NAMESPACE

@@ -20,6 +20,10 @@ formations_add_scenario_test(NAME scene/paper_fig1_acquire SCENARIO "${_formatio
   LABELS scene NO_CONTACTS FORMATION_BY 130 MAX_STATIC_ERROR 5e-3)
 formations_add_scenario_test(NAME scene/scripted_turns SCENARIO "${_formations_scenes}/scripted_turns.json" LABELS scene
   NO_CONTACTS FORMATION_BY 0 MAX_STATIC_ERROR 1e-6)
+# A vee-to-line switch in which followers 0 and 1 trade sides: their profiles meet, the check at
+# the switch's start reroutes one of them, and no bodies touch.
+formations_add_scenario_test(NAME scene/crossing_switch SCENARIO "${_formations_scenes}/crossing_switch.json"
+  LABELS scene NO_CONTACTS FORMATION_BY 15 MAX_STATIC_ERROR 5e-3 MAX_SWITCH_ERROR 1e-3)
 # Determinism across changes: a straight leader with followers in their slots, whose telemetry
 # no planning or leader-curvature change touches. After a change meant to alter it:
 #   cmake --build build --target write_golden_scene_straight_line_golden

@@ -8,9 +8,9 @@
 // runs formation_check on each. It asserts: exit 0, never 1 or 4 (limits, checked by
 // formation_check from the reported controls of every step), never 2 (the generator makes
 // valid scenes) and never a crash; and no contacts (formation_check --no-contacts, exit 3)
-// where collision checking is on, every body starts apart (a follower away from its slot with
-// two turning radii of room to every other body) and no switch moves two followers' (p, q)
-// profiles within a body of each other (switches are not collision-checked).
+// where collision checking is on and every body starts apart (a follower away from its slot
+// with two turning radii of room to every other body), switches whose (p, q) profiles bring two
+// followers within a body of each other included: switches are checked too.
 //   FORMATIONS_RANDOM_SCENES=N   scenes to run (default 150: the CI case, about 30 s)
 //   FORMATIONS_RANDOM_SEED=S     first seed (default 1); scene k uses seed S + k
 //   FORMATIONS_CHECK=PATH        another formation_check binary (default: the build's)
@@ -105,7 +105,7 @@ struct Generated {
   Json scene;
   bool apart = true;     // every body starts clear of every other
   bool checking = true;  // collision checking on
-  bool switchesClear = true;  // no two followers' switch profiles come within a body of each other
+  bool switchesClear = true;  // no two followers' switch profiles come within a body of each other (counted)
 };
 
 Generated randomScene(std::uint64_t seed) {
@@ -207,8 +207,8 @@ Generated randomScene(std::uint64_t seed) {
     if (linear) e["p_profile"] = "linear";
     schedule.push_back(e);
     at += over;
-    // A switch moves every follower along its own (p, q) profile with no collision checking
-    // (Eqs. 10, 11): the no-contact property applies only where those profiles stay clear, with
+    // A switch moves every follower along its own (p, q) profile (Eqs. 10, 11); the scenes
+    // where two profiles meet are counted (with checking on the team resolves them), with
     // the bodies at the path heading and turned from it by atan2(q', 1 + p') (derivatives by
     // leader distance, straight leader, at the requested Δd, which the team may only lengthen).
     for (int step = 0; step <= 200 && g.switchesClear; ++step) {
@@ -240,16 +240,17 @@ std::uint64_t envNumber(const char* name, std::uint64_t fallback) {
 
 TEST(Guarantees, RandomValidScenes) {
   const std::uint64_t count = envNumber("FORMATIONS_RANDOM_SCENES", 150), first = envNumber("FORMATIONS_RANDOM_SEED", 1);
-  std::uint64_t passed = 0, apartChecked = 0, looseContacts = 0;
+  std::uint64_t passed = 0, apartChecked = 0, crossing = 0, looseContacts = 0;
   for (std::uint64_t k = 0; k < count; ++k) {
     const std::uint64_t seed = first + k;
     const Generated g = randomScene(seed);
     TempDir dir;
     writeFile(dir.path() / "scene.json", g.scene.dump(1));
     std::vector<std::string> args{"scene.json", "--threads", "1"};
-    const bool strict = g.apart && g.checking && g.switchesClear;
+    const bool strict = g.apart && g.checking;
     if (strict) args.push_back("--no-contacts");
     apartChecked += strict;
+    crossing += strict && !g.switchesClear;
     const char* exe = std::getenv("FORMATIONS_CHECK");
     const ProgramResult r = runProgram(exe && *exe ? exe : FORMATIONS_CHECK_EXE, args, dir.path());
     const bool ok = r.exitCode == 0 || (!strict && r.exitCode == 3);
@@ -262,9 +263,11 @@ TEST(Guarantees, RandomValidScenes) {
     }
     ++passed;
   }
-  std::printf("random valid scenes: %llu of %llu passed (%llu held to no contacts; %llu of the others had contacts)\n",
+  std::printf("random valid scenes: %llu of %llu passed (%llu held to no contacts, %llu of them with switch profiles "
+              "that meet; %llu of the others had contacts)\n",
               static_cast<unsigned long long>(passed), static_cast<unsigned long long>(count),
-              static_cast<unsigned long long>(apartChecked), static_cast<unsigned long long>(looseContacts));
+              static_cast<unsigned long long>(apartChecked), static_cast<unsigned long long>(crossing),
+              static_cast<unsigned long long>(looseContacts));
   EXPECT_EQ(passed, count);
 }
 

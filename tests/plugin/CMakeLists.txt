@@ -34,7 +34,8 @@ target_compile_definitions(formations_scenario_input_tests PRIVATE
 # per adapter; with it, BulletPlanChecker asked directly (clearance, inflation,
 # firstConflictMotion). The full sweep (label "sweep", left out of scripts/test;
 # scripts/collision-sweep) runs with the default adapter only.
-formations_add_adapter_test(formations_collision_tests SOURCES test_collision_regression.cpp test_plan_checker.cpp)
+formations_add_adapter_test(formations_collision_tests SOURCES test_collision_regression.cpp test_plan_checker.cpp
+                            test_switch_check.cpp)
 if(FORMATIONS_ADAPTER)
   formations_add_test(formations_collision_sweep SOURCES test_collision_regression.cpp LIBS ${FORMATIONS_ADAPTER}
                       LABELS sweep)

@@ -36,6 +36,15 @@ class PlanChecker {
     (void)team, (void)c, (void)horizon;
     return std::nullopt;
   }
+  /// The first vehicle that `follower`, moving as Team::predictPose says (a switching follower
+  /// along its profile), would overlap while the leader covers [now, end], with the leader
+  /// distance of the overlap; std::nullopt if none. Acquiring followers are not checked against:
+  /// each checks its own motion against this one's before it commits to it. The default finds
+  /// no conflict.
+  virtual std::optional<std::pair<int, double>> firstConflictPredicted(const Team& team, std::size_t follower, double end) {
+    (void)team, (void)follower, (void)end;
+    return std::nullopt;
+  }
   /// A deterministic measure of the checking work done so far (BulletPlanChecker: pose
   /// evaluations plus weighted contact queries; same scene, same count), reported per step by
   /// Team::stepCheckWork(); 0 when a checker does not measure it.

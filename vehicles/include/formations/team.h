@@ -50,8 +50,12 @@ class Team {
   void setPlanChecker(PlanChecker* checker) noexcept { acquisition_.checker = checker; }
   /// Where vehicle v (−1 = leader) will be when the leader reaches distance d (m, >= now),
   /// assuming the leader keeps its current controls: static followers hold their slots, switching
-  /// ones follow their profile, acquiring ones their committed curve, others keep their controls.
+  /// ones follow their profile (heading along their own motion, θ_path + atan2(q', (1 + p')·N)),
+  /// acquiring ones their committed curve, others keep their controls.
   geometry::Pose2 predictPose(int v, double d) const noexcept;
+  /// While follower i switches, the largest speed of its motion per unit leader speed over the
+  /// switch (the maximum of Q, Eq. 6, over the profile, a bound on |dX/dd|); 0 otherwise.
+  double switchRate(std::size_t i) const noexcept { return internal_[i].sw.active ? internal_[i].qMax : 0.0; }
   /// A stamp of what predictPose(v, ·) depends on: it changes whenever that prediction may have
   /// changed (a step, a committed curve, a new waiting motion, a disturbance), so that a checker
   /// may keep predicted poses while it is unchanged. Never 0.
@@ -177,6 +181,11 @@ class Team {
   bool advanceFollower(detail::ChunkEvents* sink, std::size_t i, double dBegin, double L, double uL, double dt) noexcept;
   void updateSchedule(double dt) noexcept;
   void beginSwitch(detail::PendingSwitch& pending) noexcept;
+  /// Checks every switching follower's profile against the other vehicles (not the acquiring
+  /// ones, which check their own motion) and reroutes the followers it cannot free; see
+  /// switch_schedule.cpp. `feasible(length)` stores the followers' speed ranges for a length.
+  template <class Feasible>
+  double checkSwitch(double d0, double length, const Formation& to, PProfile profile, Feasible&& feasible) noexcept;
   void advanceStaticRange(detail::ChunkEvents* sink, std::size_t i, const Slot& slot, double da, double db, double uL) noexcept;
   void restrictStatic(control::SpeedInterval& iv, std::size_t i, const Slot& slot, double da, double db,
                       double Knew, double dNew) const noexcept;
@@ -197,6 +206,7 @@ class Team {
   bool tradeStages(std::size_t i) noexcept;
   std::optional<std::pair<int, double>> checkPlan(std::size_t i, const control::AcquisitionPlan& plan) noexcept;
   std::optional<std::pair<int, double>> checkMotion(std::size_t i, const control::Controls& c, double horizon) noexcept;
+  std::optional<std::pair<int, double>> checkPredicted(std::size_t i, double end) noexcept;
   void advanceAcquiring(detail::ChunkEvents* sink, std::size_t i, double dBegin, double L, double uL, double dt) noexcept;
   template <class Fn>
   void advancePieces(detail::ChunkEvents* sink, std::size_t i, double a, double b, double uL, Fn&& unitControls) noexcept;

@@ -3,20 +3,29 @@
 
 namespace formations {
 
-std::optional<std::pair<int, double>> Team::checkPlan(std::size_t i, const control::AcquisitionPlan& plan) noexcept {
-  const std::int64_t w0 = acquisition_.checker->work();
-  auto conflict = acquisition_.checker->firstConflict(*this, i, plan);
-  ++acquisition_.stepChecks;
-  acquisition_.stepWork += acquisition_.checker->work() - w0;
+namespace {
+
+template <class Query>
+std::optional<std::pair<int, double>> counted(detail::Acquisitions& a, Query&& query) noexcept {
+  const std::int64_t w0 = a.checker->work();
+  auto conflict = query(*a.checker);
+  ++a.stepChecks;
+  a.stepWork += a.checker->work() - w0;
   return conflict;
 }
 
+}  // namespace
+
+std::optional<std::pair<int, double>> Team::checkPlan(std::size_t i, const control::AcquisitionPlan& plan) noexcept {
+  return counted(acquisition_, [&](PlanChecker& c) { return c.firstConflict(*this, i, plan); });
+}
+
 std::optional<std::pair<int, double>> Team::checkMotion(std::size_t i, const Controls& c, double horizon) noexcept {
-  const std::int64_t w0 = acquisition_.checker->work();
-  auto conflict = acquisition_.checker->firstConflictMotion(*this, i, c, horizon);
-  ++acquisition_.stepChecks;
-  acquisition_.stepWork += acquisition_.checker->work() - w0;
-  return conflict;
+  return counted(acquisition_, [&](PlanChecker& k) { return k.firstConflictMotion(*this, i, c, horizon); });
+}
+
+std::optional<std::pair<int, double>> Team::checkPredicted(std::size_t i, double end) noexcept {
+  return counted(acquisition_, [&](PlanChecker& c) { return c.firstConflictPredicted(*this, i, end); });
 }
 
 }  // namespace formations

@@ -33,6 +33,8 @@ const char* toString(EventKind kind) noexcept {
     case EventKind::kSlotsSwapped: return "slots_swapped";
     case EventKind::kFollowerClamped: return "follower_clamped";
     case EventKind::kLeaderDiverted: return "leader_diverted";
+    case EventKind::kSwitchConflict: return "switch_conflict";
+    case EventKind::kSwitchRerouted: return "switch_rerouted";
     case EventKind::kCount: break;
   }
   return "unknown";

@@ -70,6 +70,95 @@ void Team::updateSchedule(double dt) noexcept {
   }
 }
 
+// Switch checking. Every follower that is not acquiring moves along its profile, and two
+// profiles can cross (a slot on the left in one formation and on the right in the next). Each
+// switching follower's profile is checked, as Team::predictPose gives it, against the leader
+// and the other switching followers (acquiring ones check their own curves against it). A
+// conflict is reported (kSwitchConflict, naming both and the leader distance), and resolved in
+// this order:
+//  - a longer switch, where every follower stays within its limits: the profiles turn less
+//    sharply, so bodies that meet only by the swing of their headings pass (in curvilinear
+//    coordinates every follower still moves along the same straight line from slot to slot);
+//  - else the follower found in conflict, the rear-most first (by target p, then the outer
+//    |q|), leaves the switch and acquires its new slot by a checked Hermite curve
+//    (kSwitchRerouted), as an acquiring follower does when a switch starts. Each reroute takes
+//    one follower out of the switch, so this ends, at worst with every follower rerouted; the
+//    acquisition planner's own checks and checked waiting motions then keep them apart.
+template <class Feasible>
+double Team::checkSwitch(double d0, double length, const Formation& to, PProfile profile, Feasible&& feasible) noexcept {
+  const std::size_t n = followers_.size();
+  auto assign = [&](double L) {
+    for (std::size_t i = 0; i < n; ++i) {
+      Internal& in = internal_[i];
+      if (in.acquiring) continue;
+      in.sw = {true, d0, d0 + L, in.slot, to.slots[followers_[i].slot], profile};
+      followers_[i].mode = FollowerMode::kSwitching;
+      touch(i);
+    }
+  };
+  assign(length);
+  if (!acquisition_.checker) return length;
+  std::vector<std::size_t> order;
+  for (std::size_t i = 0; i < n; ++i)
+    if (internal_[i].sw.active) order.push_back(i);
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    const Slot& sa = internal_[a].sw.to;
+    const Slot& sb = internal_[b].sw.to;
+    if (sa.p != sb.p) return sa.p < sb.p;
+    if (std::abs(sa.q) != std::abs(sb.q)) return std::abs(sa.q) > std::abs(sb.q);
+    return a < b;
+  });
+  std::size_t who = 0;
+  auto firstConflict = [&](double L) -> std::optional<std::pair<int, double>> {
+    for (std::size_t i : order) {
+      if (!internal_[i].sw.active) continue;
+      if (auto c = checkPredicted(i, d0 + L)) {
+        who = i;
+        return c;
+      }
+    }
+    return std::nullopt;
+  };
+  auto conflict = firstConflict(length);
+  if (!conflict) return length;
+  report(EventKind::kSwitchConflict, static_cast<int>(who), conflict->first, conflict->second);
+  for (const double stretch : {1.5, 2.5}) {
+    const double L = length * stretch;
+    if (!feasible(L, false)) continue;
+    assign(L);
+    if (!firstConflict(L)) {
+      feasible(L, true);
+      report(EventKind::kSwitchLengthened, -1, length, L);
+      return L;
+    }
+  }
+  assign(length);
+  while (conflict) {
+    Internal& in = internal_[who];
+    FollowerState& f = followers_[who];
+    report(EventKind::kSwitchRerouted, static_cast<int>(who), conflict->first, conflict->second);
+    in.sw.active = false;
+    in.slot = to.slots[f.slot];
+    in.acquiring = true;
+    in.exact = false;
+    in.planned = false;
+    in.staged = false;
+    in.holdFallback = false;
+    in.episodeReported = false;
+    in.conflictReported = false;
+    in.retryIn = 0;
+    in.waited = 0;
+    in.swapMark = 0;
+    in.neighbour = -1.0;
+    in.safeUntil = -std::numeric_limits<double>::infinity();
+    f.mode = FollowerMode::kAcquiring;
+    advance_.allExact = false;
+    touch(who);
+    conflict = firstConflict(length);
+  }
+  return length;
+}
+
 void Team::beginSwitch(PendingSwitch& pending) noexcept {
   const Formation& to = spec_.formations[pending.formation];
   const control::VehicleLimits& leaderLimits = spec_.vehicleTypes[bounds_.leaderType].limits;
@@ -119,23 +208,21 @@ void Team::beginSwitch(PendingSwitch& pending) noexcept {
   feasible(length, true);
   if (length != pending.entry.over) report(EventKind::kSwitchLengthened, -1, pending.entry.over, length);
 
-  double maxP1 = -std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < n; ++i) {
     Internal& in = internal_[i];
-    if (in.acquiring) {
-      // It plans again, for the new slot, in this step's acquisition pass; its fallback motion
-      // was checked against the static motion the others now leave, so it is chosen again too.
-      in.slot = to.slots[followers_[i].slot];
-      in.planned = false;
-      in.neighbour = -1.0;
-      in.retryIn = 0;
-      in.safeUntil = -std::numeric_limits<double>::infinity();
-      continue;
-    }
-    in.sw = {true, d0, d0 + length, in.slot, to.slots[followers_[i].slot], pending.entry.profile};
-    followers_[i].mode = FollowerMode::kSwitching;
-    maxP1 = std::max(maxP1, to.slots[followers_[i].slot].p);
+    if (!in.acquiring) continue;
+    // It plans again, for the new slot, in this step's acquisition pass; its fallback motion
+    // was checked against the static motion the others now leave, so it is chosen again too.
+    in.slot = to.slots[followers_[i].slot];
+    in.planned = false;
+    in.neighbour = -1.0;
+    in.retryIn = 0;
+    in.safeUntil = -std::numeric_limits<double>::infinity();
   }
+  length = checkSwitch(d0, length, to, pending.entry.profile, feasible);
+  double maxP1 = -std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < n; ++i)
+    if (internal_[i].sw.active) maxP1 = std::max(maxP1, to.slots[followers_[i].slot].p);
   if (n == 0) maxP1 = 0.0;
   schedule_.lock.end = d0 + length + maxP1;
   schedule_.running = true;

@@ -77,7 +77,12 @@ geometry::Pose2 Team::predictPose(int v, double d) const noexcept {
   }
   if (in.sw.active) {
     const control::CurvilinearJet jet = profileOf(in.sw.d0, in.sw.d1, in.sw.from, in.sw.to, in.sw.profile).at(d);
-    return slotPose(d + jet.p, jet.q);
+    geometry::Pose2 pose = slotPose(d + jet.p, jet.q);
+    // Its own heading: dX/dd = (1 + p')·N·t + q'·n (Eq. 6), N = 1 − q·K at the projection point.
+    const double s = d + jet.p;
+    const double K = s <= now ? path_.curvatureAt(s) : leaderControls_.K;
+    pose.theta += std::atan2(jet.dq, (1.0 + jet.dp) * (1.0 - jet.q * K));
+    return pose;
   }
   return slotPose(d + in.slot.p, in.slot.q);
 }
@@ -116,9 +121,9 @@ void Team::step(double dt) noexcept {
   }
   const double t0 = clock_.t;
   clock_.t = clock_.tBase + static_cast<double>(clock_.step - clock_.stepBase) * dt;
-  updateSchedule(dt);
   acquisition_.stepChecks = 0;
   acquisition_.stepWork = 0;
+  updateSchedule(dt);  // checks a switch that starts
   newGeneration();  // the switch schedule and the last advance changed predictions
   updateAcquisitions();
 

@@ -37,7 +37,8 @@ struct Footprint {
 /// Sampling: poses are sampled along the shared clock d (leader distance) every `step` metres.
 /// A point of vehicle i moves at most g·c·step/2 between a sample and any d within half a step
 /// of it, where g bounds every vehicle's |dX/dd| over the window (hMax of committed curves,
-/// N = 1 + |q|·K_c for slots, 1 for the leader, u/u_L for vehicles driven by time) and
+/// N = 1 + |q|·K_c for slots, the largest Q of a switch profile, 1 for the leader, u/u_L for
+/// vehicles driven by time) and
 /// c = max(1 + r·K_max) covers the sweep of a body's corners as it turns. Every box is inflated
 /// by a fixed amount δ (a fraction of the smallest half-width), and the step is chosen per check
 /// as 2δ/(g·c); so two bodies that overlap anywhere between samples overlap, inflated, at the
@@ -82,6 +83,9 @@ class BulletPlanChecker final : public PlanChecker {
                                                             const control::Controls& c, double horizon) override;
   std::optional<std::pair<int, double>> firstConflictLeader(const Team& team, const control::Controls& c,
                                                             double horizon) override;
+  /// Checks follower `follower`'s own predicted motion (a switch profile) up to `end`, against
+  /// the leader and every follower that is not acquiring.
+  std::optional<std::pair<int, double>> firstConflictPredicted(const Team& team, std::size_t follower, double end) override;
 
   /// Candidate curves checked so far.
   std::int64_t checks() const noexcept { return checks_; }
@@ -101,7 +105,7 @@ class BulletPlanChecker final : public PlanChecker {
  private:
   template <class PoseFn>
   std::optional<std::pair<int, double>> check(const Team& team, int self, double d0, double end,
-                                              bool extendWindow, double selfRate, PoseFn&& candidate);
+                                              bool extendWindow, bool skipAcquiring, double selfRate, PoseFn&& candidate);
 
   std::unique_ptr<btCollisionConfiguration> config_;
   std::unique_ptr<btCollisionDispatcher> dispatcher_;
