@@ -311,7 +311,6 @@ std::optional<std::pair<int, double>> BulletPlanChecker::check(const Team& team,
       chunk = c;
       for (int v : near) park(v);
       near.clear();
-      due.clear();
       Eigen::Vector2d selfLo, selfHi;
       chunkBox(self, c, selfLo, selfHi);
       for (int v = -1; v + 1 < nv; ++v) {
@@ -331,12 +330,10 @@ std::optional<std::pair<int, double>> BulletPlanChecker::check(const Team& team,
         if (last > k) k = last;
         continue;
       }
-    }
-    if (near.empty()) continue;
-    if (due.empty()) {
-      due.assign(near.size(), k);  // a chunk starts: every near vehicle is measured at its first sample
+      due.assign(near.size(), k);  // every near vehicle is measured at the chunk's first sample
       posedAt.assign(near.size(), -1);
     }
+    if (near.empty()) continue;
     ++samples_;
     ++work_;
     // Conservative advancement, pair by pair: two bodies cannot overlap for the next `clear`

@@ -20,6 +20,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "csv_fields.h"
+
 extern char** environ;
 
 namespace formations::testing {
@@ -200,14 +202,7 @@ inline std::vector<Row> readTelemetry(const fs::path& file, std::string* header 
   std::size_t lineNo = 1;
   while (std::getline(in, line)) {
     ++lineNo;
-    f.clear();
-    std::size_t start = 0;
-    for (;;) {
-      const std::size_t c = line.find(',', start);
-      f.push_back(line.substr(start, c == std::string::npos ? std::string::npos : c - start));
-      if (c == std::string::npos) break;
-      start = c + 1;
-    }
+    f = csvFields(line);
     if (f.size() != 15) {
       ADD_FAILURE() << file << ":" << lineNo << ": " << f.size() << " fields: " << line;
       return rows;

@@ -30,17 +30,6 @@ std::vector<std::string> linesOf(const fs::path& file) {
   return lines;
 }
 
-std::vector<std::string> fieldsOf(const std::string& row) {
-  std::vector<std::string> f;
-  std::size_t start = 0;
-  for (;;) {
-    const std::size_t c = row.find(',', start);
-    f.push_back(row.substr(start, c == std::string::npos ? std::string::npos : c - start));
-    if (c == std::string::npos) return f;
-    start = c + 1;
-  }
-}
-
 // The row without its last field, worst_step_cpu_ms: measured CPU time, which no two runs share.
 std::string withoutCpu(const std::string& row) { return row.substr(0, row.rfind(',')); }
 
@@ -48,7 +37,7 @@ std::string withoutCpu(const std::string& row) { return row.substr(0, row.rfind(
 int expectedExit(const std::vector<std::string>& lines) {
   bool touched = false, unformed = false;
   for (std::size_t k = 1; k < lines.size(); ++k) {
-    const std::vector<std::string> f = fieldsOf(lines[k]);
+    const std::vector<std::string> f = formations::testing::csvFields(lines[k]);
     touched = touched || f[7] != "0";
     unformed = unformed || f[3].empty();
   }
@@ -74,8 +63,8 @@ TEST(Sweep, ShardsMergedEqualOneRun) {
   // Shard k of 3 holds the k-th, (k+3)-th, ... seed of the range.
   const std::vector<std::string> first = linesOf(dir.path() / "s1.csv");
   ASSERT_EQ(first.size(), 3u);
-  EXPECT_EQ(fieldsOf(first[1])[1], "1");
-  EXPECT_EQ(fieldsOf(first[2])[1], "4");
+  EXPECT_EQ(formations::testing::csvFields(first[1])[1], "1");
+  EXPECT_EQ(formations::testing::csvFields(first[2])[1], "4");
   EXPECT_EQ(linesOf(dir.path() / "s3.csv").size(), 2u);
 
   const auto merged = formations::testing::runProgram(kSweep, {"merge", "merged.csv", "s3.csv", "s1.csv", "s2.csv"}, dir.path());
@@ -119,8 +108,8 @@ TEST(Sweep, RowAgreesWithItsSceneRunAlone) {
       dir.path());
   const std::vector<std::string> lines = linesOf(dir.path() / "row.csv");
   ASSERT_EQ(lines.size(), 2u) << sweep.err;
-  const std::vector<std::string> row = fieldsOf(lines[1]);
-  ASSERT_EQ(row.size(), fieldsOf(lines[0]).size());
+  const std::vector<std::string> row = formations::testing::csvFields(lines[1]);
+  ASSERT_EQ(row.size(), formations::testing::csvFields(lines[0]).size());
   EXPECT_EQ(row[0], "car-packed-straight-5");
   EXPECT_EQ(row[1], "2");
   const fs::path scene = dir.path() / "scenes" / "car-packed-straight-5-seed2.json";

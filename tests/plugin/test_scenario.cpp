@@ -4,6 +4,8 @@
 #include <formations/scenario/telemetry.h>
 
 #include <gtest/gtest.h>
+
+#include "csv_fields.h"
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -537,17 +539,6 @@ fs::path tempDir(const std::string& tag) {
   return p;
 }
 
-std::vector<std::string> splitCsv(const std::string& line) {
-  std::vector<std::string> out;
-  std::size_t start = 0;
-  for (;;) {
-    const std::size_t c = line.find(',', start);
-    out.push_back(line.substr(start, c == std::string::npos ? std::string::npos : c - start));
-    if (c == std::string::npos) return out;
-    start = c + 1;
-  }
-}
-
 // Bit-exact double parse check: the text must read back as exactly `expected`.
 ::testing::AssertionResult sameBits(const std::string& text, double expected) {
   char* end = nullptr;
@@ -611,7 +602,7 @@ TEST(Telemetry, CsvRoundTripsTheTeamStateBitExactly) {
   bool sawSwitching = false;
   const std::size_t n = team.followers().size();
   while (std::getline(in, line)) {
-    const auto f = splitCsv(line);
+    const auto f = formations::testing::csvFields(line);
     ASSERT_EQ(f.size(), 15u) << line;
     const std::size_t s = rows / (n + 1), v = rows % (n + 1);
     ASSERT_LT(s, states.size());
