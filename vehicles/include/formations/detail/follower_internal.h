@@ -32,6 +32,8 @@ struct Switch {
 ///
 /// Transitions (and where they happen):
 ///   Static -> Switching      a switch begins (beginSwitch); Switching -> Static at its end
+///   Switching -> Waiting     with checking on, its profile meets another vehicle at every
+///                            switch length tried: it acquires its new slot instead (checkSwitch)
 ///   Static -> Waiting        off its slot beyond the reacquire tolerances (updateAcquisitions)
 ///   Static -> Staged         a swap gives its slot to a follower that cannot reach its own: it
 ///                            holds its old slot as a staging slot (swapSlots)
