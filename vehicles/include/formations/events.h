@@ -34,7 +34,7 @@ enum class EventKind : std::uint8_t {
   kSlotsSwapped,          ///< a follower long blocked from its slot took the neighbouring slot of a static follower nearer to it, which moves into the freed slot; or two staged followers, each holding the other's slot, traded; value = {other follower, slot distance}
   kFollowerClamped,       ///< a follower control piece lay outside its limits by more than rounding and was clamped into them before it moved the follower (Team's single gate); value = {u, K} before the clamp
   kLeaderDiverted,        ///< with checking on, the leader's requested curvature would run it into a follower within the check horizon (its path turning back over the formation): it drove another; value = {K requested, K driven}
-  kSwitchConflict,        ///< with checking on, the follower's switch profile would bring it into contact with another vehicle (checked when the switch starts); value = {other vehicle (−1 leader), d of first overlap}
+  kSwitchConflict,        ///< with checking on, the follower's switch profile would bring it into contact with another vehicle (checked when the switch starts); value = {other vehicle (−1 leader), d of first overlap}; a d at or before the switch's start means the two meet in the checker's inflated boxes already in their slots (slots closer than the inflation, in a turn): that follower keeps its profile, unchecked
   kSwitchRerouted,        ///< a follower whose switch profile met another vehicle at every length tried acquires its new slot by a checked curve instead (mode acquiring); value = {other vehicle, d of first overlap}
   kCount
 };

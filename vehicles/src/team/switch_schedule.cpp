@@ -107,11 +107,21 @@ double Team::checkSwitch(double d0, double length, const Formation& to, PProfile
     if (std::abs(sa.q) != std::abs(sb.q)) return std::abs(sa.q) > std::abs(sb.q);
     return a < b;
   });
+  // A follower whose inflated box meets another's before the switch starts (d <= d0, where
+  // both still hold their slots: slots closer than the checker's inflation, in a turn) cannot
+  // be told apart by the checker; it is reported once and keeps its profile, as rerouting it
+  // out of a tight slot would only be worse.
+  std::vector<char> unchecked(n, 0);
   std::size_t who = 0;
   auto firstConflict = [&](double L) -> std::optional<std::pair<int, double>> {
     for (std::size_t i : order) {
-      if (internal_[i].phase != Phase::kSwitching) continue;
+      if (internal_[i].phase != Phase::kSwitching || unchecked[i]) continue;
       if (auto c = checkPredicted(i, d0 + L)) {
+        if (c->second <= d0) {
+          unchecked[i] = 1;
+          report(EventKind::kSwitchConflict, static_cast<int>(i), c->first, c->second);
+          continue;
+        }
         who = i;
         return c;
       }
@@ -120,6 +130,8 @@ double Team::checkSwitch(double d0, double length, const Formation& to, PProfile
   };
   auto conflict = firstConflict(length);
   if (!conflict) return length;
+  const std::size_t first = who;
+  const auto firstFound = conflict;
   report(EventKind::kSwitchConflict, static_cast<int>(who), conflict->first, conflict->second);
   for (const double stretch : {1.5, 2.5}) {
     const double L = length * stretch;
@@ -132,6 +144,8 @@ double Team::checkSwitch(double d0, double length, const Formation& to, PProfile
     }
   }
   assign(length);
+  who = first;
+  conflict = firstFound;
   while (conflict) {
     Internal& in = internal_[who];
     FollowerState& f = followers_[who];
