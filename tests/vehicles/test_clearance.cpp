@@ -6,8 +6,11 @@
 #include <formations/team.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
+#include <limits>
 #include <memory>
 #include <random>
 
@@ -208,6 +211,91 @@ TEST(Clearance, GridBehindATurningLeaderHasNoContacts) {
   EXPECT_TRUE(motion.ok()) << motion.report();
   EXPECT_EQ(team.limitViolations(), 0);
   EXPECT_EQ(team.eventTotal(EventKind::kFollowerClamped), 0);
+}
+
+// Random formations of a few hundred members: scattered, in rows (many columns at one p, as
+// large teams are laid out), and with coincident and overlapping members. The culled search
+// must give what the walk over every pair gives, to the bit, and the smallest first contact of
+// every pair searched on its own (a brute force over all n² pairs), to the search's precision.
+std::vector<control::ClearanceMember> randomLayout(std::mt19937_64& rng, int kind, int n) {
+  auto uni = [&](double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng); };
+  std::vector<control::ClearanceMember> m{{0.0, 0.0, 4.001, 2.001}};
+  const int cols = 25;
+  for (int i = 0; static_cast<int>(m.size()) < n; ++i) {
+    switch (kind) {
+      case 0:  // scattered, mixed sizes
+        m.push_back({-uni(5.0, 200.0), uni(-150.0, 150.0), uni(1.0, 6.0), uni(1.0, 4.0)});
+        break;
+      case 1: {  // rows 8 m apart, columns 5 m apart (4 m × 2 m cars)
+        const int r = i / cols, c = i % cols;
+        m.push_back({-8.0 * (r + 1), 5.0 * (c - 0.5 * (cols - 1)), 4.001, 2.001});
+        break;
+      }
+      case 2: {  // rows with jitter and a few odd sizes
+        const int r = i / cols, c = i % cols;
+        m.push_back({-8.0 * (r + 1) + uni(-0.5, 0.5), 5.0 * (c - 0.5 * (cols - 1)) + uni(-0.4, 0.4), uni(3.5, 4.5), uni(1.5, 2.5)});
+        break;
+      }
+      default: {  // rows, some members on top of others (coincident) or half over a neighbour
+        const int r = i / cols, c = i % cols;
+        m.push_back({-8.0 * (r + 1), 5.0 * (c - 0.5 * (cols - 1)), 4.001, 2.001});
+        if (uni(0.0, 1.0) < 0.05) m.push_back(m.back());
+        if (uni(0.0, 1.0) < 0.05) m.push_back({m.back().p - 1.0, m.back().q + 0.5, 4.001, 2.001});
+        break;
+      }
+    }
+  }
+  m.resize(static_cast<std::size_t>(n));
+  std::shuffle(m.begin() + 1, m.end(), rng);
+  return m;
+}
+
+TEST(Clearance, CulledSearchEqualsEveryPair) {
+  std::mt19937_64 rng(11);
+  int finite = 0, zero = 0, compared = 0;
+  for (int scene = 0; scene < 12; ++scene) {
+    const int kind = scene % 4;
+    const auto m = randomLayout(rng, kind, 250);
+    double maxQ = 0.0;
+    for (const auto& x : m) maxQ = std::max(maxQ, std::abs(x.q));
+    // From bounds a big team's limits give (|K|·max|q| < 1, where the search is culled) to
+    // curvatures at which slots wrap round the centre of the turn.
+    for (double kSearch : {0.05 / maxQ, 0.2 / maxQ, 0.9 / maxQ, 0.2}) {
+      // Brute force: each pair on its own, over the whole search; with skipOverlapping, the
+      // pairs that overlap at K = 0 (those searched up to 0 meet at 0) are left out.
+      std::vector<double> pairK;
+      std::vector<bool> pairOverlaps;
+      for (std::size_t i = 0; i < m.size(); ++i)
+        for (std::size_t j = i + 1; j < m.size(); ++j) {
+          pairK.push_back(control::clearanceBound({m[i], m[j]}, kSearch).K);
+          pairOverlaps.push_back(std::isfinite(pairK.back()) && control::clearanceBound({m[i], m[j]}, 0.0).K == 0.0);
+        }
+      for (bool skip : {false, true}) {
+        const control::ClearanceBound culled = control::clearanceBound(m, kSearch, skip);
+        const control::ClearanceBound every = control::detail::clearanceBoundEveryPair(m, kSearch, skip);
+        ASSERT_EQ(std::memcmp(&culled.K, &every.K, sizeof(double)), 0) << "scene " << scene << " kSearch " << kSearch;
+        ASSERT_EQ(culled.a, every.a) << "scene " << scene;
+        ASSERT_EQ(culled.b, every.b) << "scene " << scene;
+        ASSERT_EQ(std::memcmp(&culled.contactK, &every.contactK, sizeof(double)), 0) << "scene " << scene;
+        double brute = std::numeric_limits<double>::infinity();
+        for (std::size_t k = 0; k < pairK.size(); ++k)
+          if (!(skip && pairOverlaps[k])) brute = std::min(brute, pairK[k]);
+        if (std::isinf(brute)) {
+          EXPECT_TRUE(std::isinf(culled.K)) << "scene " << scene;
+        } else {
+          EXPECT_NEAR(culled.K, brute, 1e-12 * brute) << "scene " << scene << " kSearch " << kSearch;
+          // The pair named binds it, on its own too.
+          EXPECT_NEAR(control::clearanceBound({m[culled.a], m[culled.b]}, kSearch, skip).K, brute, 1e-12 * brute);
+          finite += culled.K > 0.0 ? 1 : 0;
+          zero += culled.K == 0.0 ? 1 : 0;
+        }
+        ++compared;
+      }
+    }
+  }
+  std::printf("%d searches compared: %d bound by a contact in a turn, %d by overlapping members\n", compared, finite, zero);
+  EXPECT_GT(finite, 30);
+  EXPECT_GT(zero, 4);
 }
 
 }  // namespace

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
+#include <utility>
 
 namespace formations::control {
 
@@ -87,7 +89,65 @@ bool footprintsOverlap(const ClearanceMember& a, const ClearanceMember& b, doubl
   return separationAt(a, b, K) < 0.0;
 }
 
-ClearanceBound clearanceBound(const std::vector<ClearanceMember>& members, double kSearch, bool skipOverlapping) {
+namespace {
+
+// The members sorted by p, split into cells of p (contiguous runs of the sorted order), each
+// cell's members also sorted by q: the pairs that can pass clearanceBound's reach test are
+// found cell by cell with a binary search in q instead of a walk over every later member.
+class CellsByP {
+ public:
+  CellsByP(const std::vector<ClearanceMember>& members, const std::vector<std::size_t>& order) {
+    const std::size_t n = order.size();
+    if (n == 0) return;
+    const double lo = members[order.front()].p, hi = members[order.back()].p;
+    // About √n cells: a formation's rows fall in cells of their own, and a walk over the cells
+    // in reach stays short next to the members it visits.
+    const double width = (hi - lo) / std::ceil(std::sqrt(static_cast<double>(n)));
+    std::size_t begin = 0;
+    while (begin < n) {
+      std::size_t end = begin + 1;
+      const double cellLo = members[order[begin]].p;
+      const double cellHi = width > 0.0 ? cellLo + width : cellLo;
+      while (end < n && members[order[end]].p <= cellHi) ++end;
+      cells_.push_back({begin, end, members[order[end - 1]].p});
+      begin = end;
+    }
+    byQ_.reserve(n);
+    for (std::size_t y = 0; y < n; ++y) byQ_.push_back({members[order[y]].q, y});
+    for (const Cell& c : cells_)
+      std::sort(byQ_.begin() + static_cast<std::ptrdiff_t>(c.begin), byQ_.begin() + static_cast<std::ptrdiff_t>(c.end));
+    cellOf_.resize(n);
+    for (std::size_t k = 0; k < cells_.size(); ++k)
+      for (std::size_t y = cells_[k].begin; y < cells_[k].end; ++y) cellOf_[y] = k;
+  }
+
+  struct Cell {
+    std::size_t begin, end;  // positions in the sorted order
+    double maxP;             // p of its last member
+  };
+  struct Entry {
+    double q;
+    std::size_t y;  // position in the sorted order
+    bool operator<(const Entry& o) const noexcept { return q < o.q || (q == o.q && y < o.y); }
+  };
+  const std::vector<Cell>& cells() const noexcept { return cells_; }
+  std::size_t cellOf(std::size_t y) const noexcept { return cellOf_[y]; }
+  // Positions y in (after, before) of cell k with q in [qLo, qHi], appended to out.
+  void collect(std::size_t k, double qLo, double qHi, std::size_t after, std::size_t before, std::vector<std::size_t>& out) const {
+    const auto first = byQ_.begin() + static_cast<std::ptrdiff_t>(cells_[k].begin);
+    const auto last = byQ_.begin() + static_cast<std::ptrdiff_t>(cells_[k].end);
+    for (auto it = std::lower_bound(first, last, Entry{qLo, 0}); it != last && it->q <= qHi; ++it)
+      if (it->y > after && it->y < before) out.push_back(it->y);
+  }
+
+ private:
+  std::vector<Cell> cells_;
+  std::vector<Entry> byQ_;
+  std::vector<std::size_t> cellOf_;
+};
+
+ClearanceBound clearanceBoundImpl(const std::vector<ClearanceMember>& members, double kSearch, bool skipOverlapping,
+                                  bool cull) {
   ClearanceBound out;
   const std::size_t n = members.size();
   if (!(kSearch > 0.0)) kSearch = 0.0;
@@ -100,18 +160,73 @@ ClearanceBound clearanceBound(const std::vector<ClearanceMember>& members, doubl
     maxHalf = std::max(maxHalf, 0.5 * std::hypot(m.length, m.width));
     maxQ = std::max(maxQ, std::abs(m.q));
   }
+  // Pairs at least this far apart along p, but less than 1/kMax, cannot meet: the path between
+  // them is an arc of turn < 1 rad, whose chord is >= sinc(1/2)·Δp > 0.95·Δp, and each centre
+  // is at most max |q| off it.
+  const double far = (2.0 * maxQ + 2.0 * maxHalf) / 0.95;
   const auto pastNear = [&](std::size_t x, double kMax) {
-    // Pairs at least this far apart along p, but less than 1/kMax, cannot meet: the path
-    // between them is an arc of turn < 1 rad, whose chord is >= sinc(1/2)·Δp > 0.95·Δp, and
-    // each centre is at most max |q| off it.
-    const double far = (2.0 * maxQ + 2.0 * maxHalf) / 0.95;
     const double wrap = kMax > 0.0 ? 1.0 / kMax : std::numeric_limits<double>::infinity();
     return std::pair<double, double>{members[order[x]].p + far, members[order[x]].p + wrap};
   };
+  // One pair in the sorted order, searched up to the current bound.
+  const auto visit = [&](std::size_t x, std::size_t y, double kMax) {
+    const ClearanceMember& a = members[order[x]];
+    const ClearanceMember& b = members[order[y]];
+    const double ha = 0.5 * std::hypot(a.length, a.width);
+    const double dp = b.p - a.p, dq = b.q - a.q;
+    const double hb = 0.5 * std::hypot(b.length, b.width);
+    // Straight-line distance minus the most the pair can move relative to each other up to
+    // kMax: beyond the bodies' reach they cannot meet.
+    const double reach = kMax * (0.5 * dp * dp + dp * (std::abs(b.q) + hb));
+    if (std::hypot(dp, dq) - reach > ha + hb) return;
+    if (skipOverlapping && !(separationAt(a, b, 0.0) > 0.0)) return;
+    for (double sign : {1.0, -1.0}) {
+      const double k = firstContact(a, b, sign, kMax);
+      if (k < out.K) {
+        out.K = k;
+        out.a = static_cast<int>(order[x]);
+        out.b = static_cast<int>(order[y]);
+        out.contactK = sign * k;
+      }
+    }
+  };
+  const CellsByP cells = cull ? CellsByP(members, order) : CellsByP({}, {});
+  std::vector<std::size_t> candidates;
   for (std::size_t x = 0; x < n; ++x) {
     const ClearanceMember& a = members[order[x]];
-    const double ha = 0.5 * std::hypot(a.length, a.width);
-    for (std::size_t y = x + 1; y < n; ++y) {
+    std::size_t y = x + 1;
+    // The members up to a.p + far, in the same order as the walk below, but only those the
+    // reach test can let through; skipped pairs change nothing, so the bound, its pair and its
+    // bits are those of the walk over every member.
+    if (cull) {
+      const double kMax0 = std::min(kSearch, out.K);
+      const double nearEnd = a.p + far;
+      const std::size_t yNear = static_cast<std::size_t>(
+          std::upper_bound(order.begin() + static_cast<std::ptrdiff_t>(y), order.end(), nearEnd,
+                           [&](double v, std::size_t m) { return v < members[m].p; }) -
+          order.begin());
+      const double ha = 0.5 * std::hypot(a.length, a.width);
+      candidates.clear();
+      for (std::size_t k = cells.cellOf(x); k < cells.cells().size() && cells.cells()[k].begin < yNear; ++k) {
+        const CellsByP::Cell& cell = cells.cells()[k];
+        const double D = std::min(cell.maxP, nearEnd) - a.p;  // >= every Δp in the cell
+        if (!(kMax0 * D <= 0.5)) {
+          // Turns of more than half a radian: the whole cell.
+          for (std::size_t c = std::max(cell.begin, x + 1); c < std::min(cell.end, yNear); ++c) candidates.push_back(c);
+          continue;
+        }
+        // The reach test passes only if |Δq| <= ha + hb + kMax·(Δp²/2 + Δp·(|b.q| + hb)), with
+        // Δp <= D, hb <= maxHalf and |b.q| <= |a.q| + |Δq|; solved for |Δq|, with room for the
+        // rounding of the test.
+        const double w = (ha + maxHalf + kMax0 * (0.5 * D * D + D * (std::abs(a.q) + maxHalf))) / (1.0 - kMax0 * D);
+        const double reachQ = w * (1.0 + 1e-9) + 1e-9 * (1.0 + std::abs(a.q) + D);
+        cells.collect(k, a.q - reachQ, a.q + reachQ, x, yNear, candidates);
+      }
+      std::sort(candidates.begin(), candidates.end());
+      for (std::size_t c : candidates) visit(x, c, std::min(kSearch, out.K));
+      y = yNear;
+    }
+    for (; y < n; ++y) {
       const double kMax = std::min(kSearch, out.K);
       const ClearanceMember& b = members[order[y]];
       const auto [nearEnd, wrapStart] = pastNear(x, kMax);
@@ -124,25 +239,24 @@ ClearanceBound clearanceBound(const std::vector<ClearanceMember>& members, doubl
         --y;
         continue;
       }
-      const double dp = b.p - a.p, dq = b.q - a.q;
-      const double hb = 0.5 * std::hypot(b.length, b.width);
-      // Straight-line distance minus the most the pair can move relative to each other up to
-      // kMax: beyond the bodies' reach they cannot meet.
-      const double reach = kMax * (0.5 * dp * dp + dp * (std::abs(b.q) + hb));
-      if (std::hypot(dp, dq) - reach > ha + hb) continue;
-      if (skipOverlapping && !(separationAt(a, b, 0.0) > 0.0)) continue;
-      for (double sign : {1.0, -1.0}) {
-        const double k = firstContact(a, b, sign, kMax);
-        if (k < out.K) {
-          out.K = k;
-          out.a = static_cast<int>(order[x]);
-          out.b = static_cast<int>(order[y]);
-          out.contactK = sign * k;
-        }
-      }
+      visit(x, y, kMax);
     }
   }
   return out;
 }
+
+}  // namespace
+
+ClearanceBound clearanceBound(const std::vector<ClearanceMember>& members, double kSearch, bool skipOverlapping) {
+  return clearanceBoundImpl(members, kSearch, skipOverlapping, true);
+}
+
+namespace detail {
+
+ClearanceBound clearanceBoundEveryPair(const std::vector<ClearanceMember>& members, double kSearch, bool skipOverlapping) {
+  return clearanceBoundImpl(members, kSearch, skipOverlapping, false);
+}
+
+}  // namespace detail
 
 }  // namespace formations::control

@@ -55,6 +55,15 @@ struct ClearanceBound {
 /// (a lower bound of their distance) and a bound on their relative motion per unit K make safe,
 /// so no contact between two steps is missed.
 /// With `skipOverlapping`, pairs that overlap at K = 0 are left out instead.
+/// Pairs that cannot meet within the search are culled by p and q, so a formation of many rows
+/// costs about as many pair checks as it has near neighbours.
 ClearanceBound clearanceBound(const std::vector<ClearanceMember>& members, double kSearch, bool skipOverlapping = false);
+
+namespace detail {
+/// clearanceBound without culling in q: every pair within reach along p is checked, in the same
+/// order, so the result (bound, pair and bits) is the same; for tests and benchmarks.
+ClearanceBound clearanceBoundEveryPair(const std::vector<ClearanceMember>& members, double kSearch,
+                                       bool skipOverlapping = false);
+}  // namespace detail
 
 }  // namespace formations::control
