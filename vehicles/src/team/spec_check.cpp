@@ -5,8 +5,12 @@
 
 #include <formations/spec_check.h>
 
+#include <algorithm>
+#include <cmath>
 #include <map>
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace formations {
 
@@ -152,29 +156,59 @@ SpecFacts checkSpecFacts(const TeamSpec& spec) {
     };
     std::vector<Body> bodies;
     if (spec.leaderBody) bodies.push_back({0.0, 0.0, lt.length, lt.width, -1});
-    double longest = lt.length;
+    double longest = lt.length, widest = spec.leaderBody ? lt.width : 0.0, maxAbsQ = 0.0;
     for (std::size_t i = 0; i < n; ++i) {
       const VehicleType& t = spec.vehicleTypes[out.types[i]];
       bodies.push_back({f.slots[i].p, f.slots[i].q, t.length, t.width, static_cast<int>(i)});
       longest = std::max(longest, t.length);
+      widest = std::max(widest, t.width);
+      maxAbsQ = std::max(maxAbsQ, std::abs(f.slots[i].q));
     }
     std::sort(bodies.begin(), bodies.end(), [](const Body& x, const Body& y) { return x.p > y.p || (x.p == y.p && x.slot < y.slot); });
     const std::string path = "formations." + f.name;
     auto name = [&](const Body& b) { return b.slot < 0 ? std::string("the leader (slot [0, 0])") : path + "[" + std::to_string(b.slot) + "]"; };
-    for (std::size_t x = 0; x < bodies.size(); ++x)
-      for (std::size_t y = x + 1; y < bodies.size() && bodies[x].p - bodies[y].p < longest; ++y) {
-        const Body& a = bodies[x];
-        const Body& b = bodies[y];
-        const double dp = std::abs(a.p - b.p), dq = std::abs(a.q - b.q);
-        const double needP = 0.5 * (a.length + b.length), needQ = 0.5 * (a.width + b.width);
-        if (!(dp < needP && dq < needQ)) continue;
-        const Body& later = a.slot < b.slot ? b : a;
-        const Body& other = a.slot < b.slot ? a : b;
-        throw ConfigError(name(later), "the footprints of its vehicle and of " + name(other) +
-                                           " overlap: their centres are " + num(std::hypot(dp, dq)) + " m apart (|Δp| = " +
-                                           num(dp) + " m, |Δq| = " + num(dq) + " m); they need |Δp| >= " + num(needP) +
-                                           " m or |Δq| >= " + num(needQ) + " m (half their lengths, widths)");
+    auto overlap = [&](std::size_t x, std::size_t y) {
+      const Body& a = bodies[x];
+      const Body& b = bodies[y];
+      const double dp = std::abs(a.p - b.p), dq = std::abs(a.q - b.q);
+      return dp < 0.5 * (a.length + b.length) && dq < 0.5 * (a.width + b.width);
+    };
+    // The first overlapping pair (x, y) in the order of a walk over every y > x up to `longest`
+    // behind x, found in columns of q: bodies whose |Δq| is below the widest width lie in the
+    // same or a neighbouring column (columns a little wider than that, and wide enough that
+    // q / width rounds to far less than a column).
+    const double column = std::max(widest, 1e-6 * maxAbsQ) * (1.0 + 1e-6);
+    std::vector<std::pair<long long, std::size_t>> byColumn;
+    byColumn.reserve(bodies.size());
+    for (std::size_t y = 0; y < bodies.size(); ++y) byColumn.push_back({static_cast<long long>(std::floor(bodies[y].q / column)), y});
+    std::sort(byColumn.begin(), byColumn.end());
+    for (std::size_t x = 0; x < bodies.size(); ++x) {
+      const std::size_t yEnd = static_cast<std::size_t>(
+          std::partition_point(bodies.begin() + static_cast<std::ptrdiff_t>(x + 1), bodies.end(),
+                               [&](const Body& b) { return bodies[x].p - b.p < longest; }) -
+          bodies.begin());
+      std::size_t first = yEnd;
+      const long long c = static_cast<long long>(std::floor(bodies[x].q / column));
+      for (long long k = c - 1; k <= c + 1; ++k) {
+        auto it = std::lower_bound(byColumn.begin(), byColumn.end(), std::pair<long long, std::size_t>{k, x + 1});
+        for (; it != byColumn.end() && it->first == k && it->second < first; ++it)
+          if (overlap(x, it->second)) {
+            first = it->second;
+            break;
+          }
       }
+      if (first == yEnd) continue;
+      const Body& a = bodies[x];
+      const Body& b = bodies[first];
+      const double dp = std::abs(a.p - b.p), dq = std::abs(a.q - b.q);
+      const double needP = 0.5 * (a.length + b.length), needQ = 0.5 * (a.width + b.width);
+      const Body& later = a.slot < b.slot ? b : a;
+      const Body& other = a.slot < b.slot ? a : b;
+      throw ConfigError(name(later), "the footprints of its vehicle and of " + name(other) +
+                                         " overlap: their centres are " + num(std::hypot(dp, dq)) + " m apart (|Δp| = " +
+                                         num(dp) + " m, |Δq| = " + num(dq) + " m); they need |Δp| >= " + num(needP) +
+                                         " m or |Δq| >= " + num(needQ) + " m (half their lengths, widths)");
+    }
   }
 
   // --- admissible set over every slot a follower can hold (any formation, and by monotonicity
