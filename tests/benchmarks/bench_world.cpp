@@ -107,34 +107,48 @@ double threadSeconds() {
   return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
-// bare/N and formation/N stepped alternately in one loop, each timed by this thread's CPU
-// clock: the ratio then sees the same machine load on both sides.
+// bare/N, bare/N with FormationAction's leaves, and formation/N stepped alternately in one
+// loop, each timed by this thread's CPU clock: the ratios then see the same machine load.
 void BM_WorldStepInterleaved(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
   static int builtFor = -1;
-  static std::unique_ptr<World> bare, formation;
+  static std::unique_ptr<World> bare, bareFat, formation;
   if (builtFor != n) {
     bare.reset();
+    bareFat.reset();
     formation.reset();
     bare = bareWorld(n);
+    BareOptions fat;
+    fat.fatLeaves = true;
+    bareFat = bareWorld(n, fat);
     formation = formationWorld(n);
     settle(*bare);
+    settle(*bareFat);
     settle(*formation);
     builtFor = n;
   }
-  double tBare = 0.0, tFormation = 0.0;
+  double tBare = 0.0, tBareFat = 0.0, tFormation = 0.0;
   for (auto _ : state) {
     const double t0 = threadSeconds();
     bare->step();
     const double t1 = threadSeconds();
+    bareFat->step();
+    const double t2 = threadSeconds();
     formation->step();
-    tFormation += threadSeconds() - t1;
+    tFormation += threadSeconds() - t2;
+    tBareFat += t2 - t1;
     tBare += t1 - t0;
   }
   const double steps = static_cast<double>(state.iterations());
   state.counters["bare_per_vehicle"] = tBare / steps / n;
+  state.counters["bare_fat_leaves_per_vehicle"] = tBareFat / steps / n;
   state.counters["formation_per_vehicle"] = tFormation / steps / n;
+  // Formation step time over the bare world's, Bullet refitting every leaf there ...
   state.counters["ratio"] = tFormation / tBare;
+  // ... and over a bare world whose mover keeps its leaves as FormationAction does: the
+  // action's own cost (team step, pose and velocity writes, contact monitoring) on top of the
+  // same Bullet work.
+  state.counters["ratio_fat_leaves"] = tFormation / tBareFat;
   state.counters["formation_Hz"] = steps / tFormation;
 }
 BENCHMARK(BM_WorldStepInterleaved)->FORMATIONS_WORLD_SIZES;

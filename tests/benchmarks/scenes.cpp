@@ -7,6 +7,7 @@
 #include <BulletCollision/BroadphaseCollision/btSimpleBroadphase.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <map>
 
@@ -18,17 +19,23 @@ constexpr double kBareSpeed = 11.0;  // m/s: the weaving leader's speed on a str
 
 // Moves bodies at constant speed along their start heading and writes what
 // FormationAction::writeBodies writes (both transforms, both pairs of velocities): the part of
-// a world step that any kinematic mover pays, without any formation math.
+// a world step that any kinematic mover pays, without any formation math. With `fatLeaves` it
+// also keeps each body's dbvt leaf as FormationAction does (a box covering 8 substeps ahead, at
+// most half the body's length, rewritten only when the body's own box leaves it).
 class TrivialAction final : public btActionInterface {
  public:
-  TrivialAction(std::vector<btRigidBody*> bodies, std::vector<geometry::Pose2> start, bool moving)
-      : bodies_(std::move(bodies)), start_(std::move(start)), moving_(moving) {
+  TrivialAction(btCollisionWorld& world, std::vector<btRigidBody*> bodies, std::vector<geometry::Pose2> start,
+                bool moving, bool fatLeaves)
+      : world_(world), bodies_(std::move(bodies)), start_(std::move(start)), moving_(moving), fatLeaves_(fatLeaves) {
     for (const geometry::Pose2& p : start_) {
       const double half = 0.5 * p.theta;
       rotations_.emplace_back(0.0, 0.0, std::sin(half), std::cos(half));
       velocities_.emplace_back(moving_ ? kBareSpeed * std::cos(p.theta) : 0.0,
                                moving_ ? kBareSpeed * std::sin(p.theta) : 0.0, 0.0);
+      cosSin_.push_back({std::cos(p.theta), std::sin(p.theta)});
     }
+    leafMin_.assign(bodies_.size(), btVector3(0.0, 0.0, 0.0));
+    leafMax_.assign(bodies_.size(), btVector3(-1.0, -1.0, -1.0));
   }
   void updateAction(btCollisionWorld*, btScalar dt) override {
     t_ += dt;
@@ -43,16 +50,42 @@ class TrivialAction final : public btActionInterface {
       body.setAngularVelocity(w);
       body.setInterpolationLinearVelocity(v);
       body.setInterpolationAngularVelocity(w);
+      if (fatLeaves_ && dt > 0) fatten(i, tr.getOrigin(), static_cast<double>(dt));
     }
   }
   void debugDraw(btIDebugDraw*) override {}
 
  private:
+  // FormationAction::fattenLeaf for a car moving straight at kBareSpeed.
+  void fatten(std::size_t i, const btVector3& o, double dt) {
+    btBroadphaseProxy* proxy = bodies_[i]->getBroadphaseHandle();
+    if (!proxy) return;
+    const VehicleType t = car();
+    const double hl = 0.5 * t.length, hw = 0.5 * t.width, hh = 0.5 * t.height;
+    const double c = cosSin_[i][0], s = cosSin_[i][1], x = o.x(), y = o.y();
+    const double pad = static_cast<double>(gContactBreakingThreshold) + 1e-3;
+    const double ac = std::abs(c), as = std::abs(s);
+    const double ex = ac * hl + as * hw + pad + 1e-6 * std::abs(x), ey = as * hl + ac * hw + pad + 1e-6 * std::abs(y);
+    const double ez = hh + pad;
+    btVector3& lo = leafMin_[i];
+    btVector3& hi = leafMax_[i];
+    if (lo.x() <= x - ex && lo.y() <= y - ey && lo.z() <= -ez && x + ex <= hi.x() && y + ey <= hi.y() && ez <= hi.z()) return;
+    const double lead = moving_ ? std::min(hl, 8.0 * kBareSpeed * dt) : 0.0;
+    const double dx = lead * c, dy = lead * s, slack = 0.05;
+    lo = btVector3(std::min(x, x + dx) - ex - slack, std::min(y, y + dy) - ey - slack, -ez - slack);
+    hi = btVector3(std::max(x, x + dx) + ex + slack, std::max(y, y + dy) + ey + slack, ez + slack);
+    world_.getBroadphase()->setAabb(proxy, lo, hi, world_.getDispatcher());
+  }
+
+  btCollisionWorld& world_;
   std::vector<btRigidBody*> bodies_;
   std::vector<geometry::Pose2> start_;
   std::vector<btQuaternion> rotations_;
   std::vector<btVector3> velocities_;
+  std::vector<std::array<double, 2>> cosSin_;
+  std::vector<btVector3> leafMin_, leafMax_;
   bool moving_;
+  bool fatLeaves_;
   double t_ = 0.0;
 };
 
@@ -227,7 +260,7 @@ std::unique_ptr<World> bareWorld(int n, const BareOptions& options) {
     raw.push_back(body.get());
     w->bodies.push_back(std::move(body));
   }
-  auto action = std::make_unique<TrivialAction>(raw, poses, options.moving);
+  auto action = std::make_unique<TrivialAction>(*w->world, raw, poses, options.moving, options.fatLeaves);
   action->updateAction(w->world.get(), 0.0);  // bodies in place before they enter the broadphase
   for (btRigidBody* b : raw) w->world->addRigidBody(b, bullet::kVehicleGroup, options.mask);
   w->world->addAction(action.get());

@@ -109,6 +109,9 @@ struct BareOptions {
   BareLayout layout = BareLayout::kTeam;
   bool moving = true;            ///< the trivial action moves the bodies (else it only rewrites them)
   bool forceUpdateAllAabbs = true;
+  /// The mover keeps each body's dbvt leaf ahead of it as FormationAction does (a box over the
+  /// next 8 substeps of motion, rewritten only when the body's box leaves it).
+  bool fatLeaves = false;
   double columnSpacing = kColumnSpacing;  ///< kStraightGrid's q spacing, m (2.1 m: neighbours' AABBs overlap, boxes do not)
   int mask = bullet::kVehicleMask;        ///< vehicle mask (without kVehicleGroup: no vehicle pairs)
 };

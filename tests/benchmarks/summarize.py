@@ -7,8 +7,9 @@ The optional second file is a run of formations_benchmarks_float (single-precisi
 BM_WorldStepLarge rows join the large-world table beside the first file's.
 
 Takes each benchmark's median when the run had repetitions (else its only run) and prints CPU
-time per item, the large-world table (BM_WorldStepLarge: ms and Hz per mode), the world-step ratios formation/bare (and teams/bare_teams) at each N, and the
-machine the numbers came from. CPU time is this thread's, so it depends less on the machine's
+time per item, the large-world table (BM_WorldStepLarge: ms and Hz per mode), the world-step ratios formation/bare (and teams/bare_teams) at each N, the interleaved
+ratios (BM_WorldStepInterleaved: against the bare world and against one with the action's
+leaves), and the machine the numbers came from. CPU time is this thread's, so it depends less on the machine's
 load than wall time does (both are in the JSON).
 """
 import json
@@ -116,6 +117,19 @@ def main():
         row.append(f"{i['ratio']:.2f}" if i else "–")
         print("| " + " | ".join(row) + " |")
     print()
+
+    interleaved = sorted((int(m.group(1)), b) for name, b in runs.items()
+                         for m in [re.match(r"BM_WorldStepInterleaved/(\d+)$", name)] if m and b)
+    if interleaved:
+        print("| interleaved world step, N | bare ns/vehicle | bare, action's leaves, ns/vehicle | formation ns/vehicle "
+              "| formation / bare | formation / bare with the action's leaves | formation Hz |")
+        print("| ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
+        for n, b in interleaved:
+            fat = b.get("ratio_fat_leaves")
+            print(f"| {n} | {ns(b['bare_per_vehicle'])} | {ns(b.get('bare_fat_leaves_per_vehicle'))} "
+                  f"| {ns(b['formation_per_vehicle'])} | {b['ratio']:.2f} | {f'{fat:.2f}' if fat else '–'} "
+                  f"| {b['formation_Hz']:.0f} |")
+        print()
 
     threaded = [(m, b) for name, b in runs.items()
                 for m in [re.match(r"BM_FollowerStaticThreads/n:(\d+)/threads:(\d+)/real_time$", name)] if m and b]
