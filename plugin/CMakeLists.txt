@@ -24,7 +24,8 @@ foreach(precision IN ITEMS single double)
                    "${module} not found (apt-get install libbullet-dev pkg-config)")
     continue()
   endif()
-  add_library(${target} src/formation_action.cpp src/residency.cpp src/vehicle_grid.cpp src/plan_checker.cpp)
+  add_library(${target} src/formation_action.cpp src/residency.cpp src/vehicle_grid.cpp src/plan_checker.cpp
+                        src/dynamics_world.cpp)
   add_library(Formations::${export} ALIAS ${target})
   string(TOUPPER "${precision}" upper)
   set_target_properties(${target} PROPERTIES EXPORT_NAME ${export} OUTPUT_NAME ${target}

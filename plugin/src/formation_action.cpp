@@ -1,5 +1,7 @@
 #include <formations/bullet/formation_action.h>
 
+#include <formations/bullet/dynamics_world.h>
+
 #include "spatial_state.h"
 
 #include <BulletCollision/BroadphaseCollision/btDbvtBroadphase.h>
@@ -124,7 +126,8 @@ FormationAction::FormationAction(btDiscreteDynamicsWorld& world, std::unique_ptr
     btRigidBody::btRigidBodyConstructionInfo info(0.0, nullptr, shapes_[static_cast<std::size_t>(type)].get(),
                                                   btVector3(0.0, 0.0, 0.0));
     auto body = std::make_unique<btRigidBody>(info);
-    body->setCollisionFlags(body->getCollisionFlags() | btCollisionObject::CF_KINEMATIC_OBJECT);
+    // kActionBodyFlag: the action sets the velocities, so a DynamicsWorld skips their estimate.
+    body->setCollisionFlags(body->getCollisionFlags() | btCollisionObject::CF_KINEMATIC_OBJECT | kActionBodyFlag);
     body->setActivationState(DISABLE_DEACTIVATION);
     body->setUserIndex(id + kUserIndexOffset);
     bodies_.push_back(std::move(body));

@@ -3,6 +3,7 @@
 // every substep against finite differences of its own poses, a crate riding on a turning truck's
 // roof, and a crate pushed from rest.
 #include "bullet_world.h"
+#include <formations/bullet/dynamics_world.h>
 #include <formations/bullet/formation_action.h>
 
 #include <btBulletDynamicsCommon.h>
@@ -57,6 +58,13 @@ double ulp(double x) {
 
 class TrueVelocityTest : public ::testing::Test {
  public:
+  // `dynamicsWorld`: the world is a formations::bullet::DynamicsWorld (no saveKinematicState
+  // estimate for the vehicles) instead of a btDiscreteDynamicsWorld.
+  explicit TrueVelocityTest(bool dynamicsWorld = false)
+      : own_(dynamicsWorld ? std::make_unique<DynamicsWorld>(&bullet_.dispatcher, &bullet_.broadphase, &bullet_.solver,
+                                                             &bullet_.config)
+                           : nullptr),
+        world_(own_ ? *own_ : bullet_.world) {}
   ~TrueVelocityTest() override {
     if (action_) world_.removeAction(action_.get());
     action_.reset();
@@ -99,7 +107,8 @@ class TrueVelocityTest : public ::testing::Test {
   int frame() { return world_.stepSimulation(kFrameTimes[pick_(rng_)], kMaxSubSteps, kFixed); }
 
   formations::testing::BulletWorld bullet_;
-  btDiscreteDynamicsWorld& world_ = bullet_.world;
+  std::unique_ptr<DynamicsWorld> own_;  // shares bullet_'s parts; bullet_.world then stays empty
+  btDiscreteDynamicsWorld& world_;
   std::vector<std::unique_ptr<btCollisionShape>> shapes_;
   std::vector<std::unique_ptr<btRigidBody>> bodies_;
   std::unique_ptr<FormationAction> action_;
@@ -187,7 +196,11 @@ TeamSpec varyingSpec() {
                    {{1.0, 4.0, 0.0}, {2.0, 6.0, 0.04}, {2.0, 5.0, -0.05}, {1.0, 3.0, 0.0}, {2.0, 6.0, 0.08}});
 }
 
-TEST_F(TrueVelocityTest, EverySubstepSeesTheVelocityOfTheMotionOverThatSubstep) {
+void everySubstepSeesItsVelocity(TrueVelocityTest& t) {
+  btDiscreteDynamicsWorld& world_ = t.world_;
+  auto addTeam = [&](TeamSpec spec, double z) -> FormationAction& { return t.addTeam(std::move(spec), z); };
+  auto frame = [&] { return t.frame(); };
+  auto RecordProperty = [](const char* key, const std::string& value) { ::testing::Test::RecordProperty(key, value); };
   // The probe is installed before the action: the action keeps it and calls it after its own.
   Probe probe;
   world_.setInternalTickCallback(&Probe::preTick, &probe, true);
@@ -214,6 +227,8 @@ TEST_F(TrueVelocityTest, EverySubstepSeesTheVelocityOfTheMotionOverThatSubstep) 
   EXPECT_NEAR(action.leaderBody()->getLinearVelocity().x(), c.u * std::cos(th), 1e-5);
   EXPECT_NEAR(action.leaderBody()->getAngularVelocity().z(), c.u * c.K, 1e-5);
 }
+
+TEST_F(TrueVelocityTest, EverySubstepSeesTheVelocityOfTheMotionOverThatSubstep) { everySubstepSeesItsVelocity(*this); }
 
 TEST_F(TrueVelocityTest, APreTickCallbackSetAfterTheActionIsKeptFromTheNextSubstepOn) {
   FormationAction& action = addTeam(varyingSpec(), 1.0);
@@ -348,21 +363,31 @@ RoofRide rideOnTheRoof(TrueVelocityTest& test) {
   return r;
 }
 
-TEST_F(TrueVelocityTest, ACrateOnARoofStaysThroughStraightsAndTurnsWithJitteryFrames) {
-  world_.setGravity(btVector3(0, 0, -kG));
-  addGround();
-  const RoofRide r = rideOnTheRoof(*this);
+void crateStaysOnTheRoof(TrueVelocityTest& t, bool record) {
+  t.world_.setGravity(btVector3(0, 0, -kG));
+  t.addGround();
+  const RoofRide r = rideOnTheRoof(t);
   std::printf("[ roof ] crate drift max %.4g m, lag max %.4g m/s, fell at %.2f s, lateral %.3g m/s²\n", r.maxDrift,
               r.maxLag, r.fellAt, r.maxLateral);
-  RecordProperty("roof_drift_m", std::to_string(r.maxDrift));
-  RecordProperty("roof_lag_mps", std::to_string(r.maxLag));
+  if (record) {
+    ::testing::Test::RecordProperty("roof_drift_m", std::to_string(r.maxDrift));
+    ::testing::Test::RecordProperty("roof_lag_mps", std::to_string(r.maxLag));
+  }
   ASSERT_LT(r.maxLateral, 0.3 * 0.5 * kG) << "the test drives well within friction";
   EXPECT_LT(r.fellAt, 0.0) << "the crate fell off";
   EXPECT_LT(r.maxDrift, 0.3);
   EXPECT_LT(r.maxLag, 0.2);
 }
 
-TEST_F(TrueVelocityTest, ACratePushedFromRestTakesTheTrucksSpeed) {
+TEST_F(TrueVelocityTest, ACrateOnARoofStaysThroughStraightsAndTurnsWithJitteryFrames) { crateStaysOnTheRoof(*this, true); }
+
+void pushedCrateTakesTheSpeed(TrueVelocityTest& t) {
+  btDiscreteDynamicsWorld& world_ = t.world_;
+  auto addTeam = [&](TeamSpec spec, double z) -> FormationAction& { return t.addTeam(std::move(spec), z); };
+  auto addGround = [&] { t.addGround(); };
+  auto addCrate = [&](const btVector3& at, const btVector3& v) { return t.addCrate(at, v); };
+  auto frame = [&] { return t.frame(); };
+  auto RecordProperty = [](const char* key, const std::string& value) { ::testing::Test::RecordProperty(key, value); };
   world_.setGravity(btVector3(0, 0, -kG));
   addGround();
   constexpr double kU = 5.0;
@@ -389,6 +414,41 @@ TEST_F(TrueVelocityTest, ACratePushedFromRestTakesTheTrucksSpeed) {
   EXPECT_LT(maxSpeedError, 0.05 * kU);
   EXPECT_LT(maxGap, 0.05) << "the crate stays against the truck";
   EXPECT_LT(maxPenetration, 0.05);
+}
+
+TEST_F(TrueVelocityTest, ACratePushedFromRestTakesTheTrucksSpeed) { pushedCrateTakesTheSpeed(*this); }
+
+// The same in a DynamicsWorld, which leaves the vehicles out of saveKinematicState: the action's
+// velocities are all the solver needs.
+class DynamicsWorldTest : public TrueVelocityTest {
+ public:
+  DynamicsWorldTest() : TrueVelocityTest(true) {}
+};
+
+TEST_F(DynamicsWorldTest, EverySubstepSeesTheVelocityOfTheMotionOverThatSubstep) { everySubstepSeesItsVelocity(*this); }
+TEST_F(DynamicsWorldTest, ACrateOnARoofStaysThroughStraightsAndTurnsWithJitteryFrames) { crateStaysOnTheRoof(*this, false); }
+TEST_F(DynamicsWorldTest, ACratePushedFromRestTakesTheTrucksSpeed) { pushedCrateTakesTheSpeed(*this); }
+
+TEST_F(DynamicsWorldTest, OtherKinematicBodiesStillGetBulletsVelocityEstimate) {
+  FormationAction& action = addTeam(truckSpec({{-12.0, 0.0}}, {{5.0, 5.0, 0.0}}), 1.0);
+  EXPECT_TRUE(action.leaderBody()->getCollisionFlags() & kActionBodyFlag);
+  EXPECT_TRUE(action.followerBody(0)->getCollisionFlags() & kActionBodyFlag);
+  // A user's kinematic box moved by hand between calls, 0.5 m along x per 1/60 s call (one
+  // substep of 1/120 s twice): Bullet's estimate, (world − interpolation)/dt, is 30 m/s.
+  shapes_.push_back(std::make_unique<btBoxShape>(btVector3(0.5, 0.5, 0.5)));
+  bodies_.push_back(std::make_unique<btRigidBody>(btRigidBody::btRigidBodyConstructionInfo(0.0, nullptr, shapes_.back().get())));
+  btRigidBody& box = *bodies_.back();
+  box.setCollisionFlags(box.getCollisionFlags() | btCollisionObject::CF_KINEMATIC_OBJECT);
+  box.setActivationState(DISABLE_DEACTIVATION);
+  box.getWorldTransform().setOrigin(btVector3(0.0, 50.0, 0.5));
+  box.setInterpolationWorldTransform(box.getWorldTransform());
+  world_.addRigidBody(&box);
+  for (int k = 1; k <= 5; ++k) {
+    box.getWorldTransform().setOrigin(btVector3(0.5 * k, 50.0, 0.5));
+    world_.stepSimulation(1.0 / 60.0, kMaxSubSteps, kFixed);
+    EXPECT_NEAR(box.getLinearVelocity().x(), 30.0, 1e-4) << "call " << k;
+  }
+  EXPECT_NEAR(action.leaderBody()->getLinearVelocity().x(), 5.0, 1e-4);
 }
 
 }  // namespace

@@ -156,6 +156,9 @@ struct ActionOptions {
 /// be exact only for calls that run one substep: saveKinematicState divides by the time of the
 /// whole call.) After stepSimulation returns, and in the post-tick callback, each body
 /// carries the vehicle's instantaneous velocity, (u·cos θ, u·sin θ, 0) m/s and (0, 0, u·K) rad/s.
+/// The vehicle bodies carry the collision flag kActionBodyFlag: a world built as
+/// formations::bullet::DynamicsWorld skips saveKinematicState's estimate for them, which the
+/// pre-tick overwrites unread (a quarter of a 100-vehicle world's step, see docs/performance.md).
 ///
 /// The pre-tick callback slot (btDynamicsWorld::setInternalTickCallback(cb, info, true)) is the
 /// action's while it exists; one callback serves every action in the world:
