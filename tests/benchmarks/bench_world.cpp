@@ -107,27 +107,31 @@ double threadSeconds() {
   return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
-// bare/N, bare/N with FormationAction's leaves, and formation/N stepped alternately in one
-// loop, each timed by this thread's CPU clock: the ratios then see the same machine load.
+// bare/N, bare/N with FormationAction's leaves, formation/N and formation/N in a
+// bullet::DynamicsWorld stepped alternately in one loop, each timed by this thread's CPU clock:
+// the ratios then see the same machine load.
 void BM_WorldStepInterleaved(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
   static int builtFor = -1;
-  static std::unique_ptr<World> bare, bareFat, formation;
+  static std::unique_ptr<World> bare, bareFat, formation, formationDw;
   if (builtFor != n) {
     bare.reset();
     bareFat.reset();
     formation.reset();
+    formationDw.reset();
     bare = bareWorld(n);
     BareOptions fat;
     fat.fatLeaves = true;
     bareFat = bareWorld(n, fat);
     formation = formationWorld(n);
+    formationDw = formationWorld(n, Broadphase::kDbvt, 1, {}, true);
     settle(*bare);
     settle(*bareFat);
     settle(*formation);
+    settle(*formationDw);
     builtFor = n;
   }
-  double tBare = 0.0, tBareFat = 0.0, tFormation = 0.0;
+  double tBare = 0.0, tBareFat = 0.0, tFormation = 0.0, tFormationDw = 0.0;
   for (auto _ : state) {
     const double t0 = threadSeconds();
     bare->step();
@@ -135,7 +139,10 @@ void BM_WorldStepInterleaved(benchmark::State& state) {
     bareFat->step();
     const double t2 = threadSeconds();
     formation->step();
-    tFormation += threadSeconds() - t2;
+    const double t3 = threadSeconds();
+    formationDw->step();
+    tFormationDw += threadSeconds() - t3;
+    tFormation += t3 - t2;
     tBareFat += t2 - t1;
     tBare += t1 - t0;
   }
@@ -150,6 +157,10 @@ void BM_WorldStepInterleaved(benchmark::State& state) {
   // same Bullet work.
   state.counters["ratio_fat_leaves"] = tFormation / tBareFat;
   state.counters["formation_Hz"] = steps / tFormation;
+  // The formation world as a bullet::DynamicsWorld (no saveKinematicState for the vehicles).
+  state.counters["formation_dw_per_vehicle"] = tFormationDw / steps / n;
+  state.counters["ratio_dw"] = tFormationDw / tBare;
+  state.counters["ratio_dw_fat_leaves"] = tFormationDw / tBareFat;
 }
 BENCHMARK(BM_WorldStepInterleaved)->FORMATIONS_WORLD_SIZES;
 

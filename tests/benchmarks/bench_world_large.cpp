@@ -4,6 +4,7 @@
 // the environment variable FORMATIONS_BENCH_1M is set (about 10 GB and minutes to build):
 //   bare  the same boxes moved by a trivial action (every box a body in the world);
 //   all   FormationAction with Residency::kAll (every vehicle a body in the world);
+//   all_dw  the same in a bullet::DynamicsWorld (no saveKinematicState for the vehicles);
 //   near  FormationAction with Residency::kNear (only vehicles near another vehicle or a
 //         non-static body are in the world).
 // Run them on their own (they take minutes to build and warm):
@@ -25,13 +26,14 @@ using benchmark::Counter;
 // One crate per this many vehicles.
 constexpr int kCrateEvery = 1000;
 
-enum class LargeMode { kBare, kAll, kNear };
+enum class LargeMode { kBare, kAll, kAllDynamicsWorld, kNear };
 
 std::unique_ptr<World> makeLargeWorld(LargeMode mode, int n) {
   std::unique_ptr<World> w;
   switch (mode) {
     case LargeMode::kBare: w = bareWorld(n); break;
     case LargeMode::kAll: w = formationWorld(n); break;
+    case LargeMode::kAllDynamicsWorld: w = formationWorld(n, Broadphase::kDbvt, 1, {}, true); break;
     case LargeMode::kNear: {
       bullet::ActionOptions o;
       o.residency = bullet::Residency::kNear;
@@ -81,6 +83,7 @@ void BM_WorldStepLarge(benchmark::State& state, LargeMode mode) {
 void registerLarge() {
   const bool million = std::getenv("FORMATIONS_BENCH_1M") != nullptr;
   const std::pair<const char*, LargeMode> modes[] = {{"bare", LargeMode::kBare}, {"all", LargeMode::kAll},
+                                                      {"all_dw", LargeMode::kAllDynamicsWorld},
                                                       {"near", LargeMode::kNear}};
   for (const auto& [name, mode] : modes) {
     auto* b = benchmark::RegisterBenchmark((std::string("BM_WorldStepLarge/") + name).c_str(),

@@ -1,5 +1,6 @@
 #include "scenes.h"
 
+#include <formations/bullet/dynamics_world.h>
 #include <formations/control/leader_controller.h>
 
 #include <BulletCollision/BroadphaseCollision/btAxisSweep3.h>
@@ -110,14 +111,18 @@ std::unique_ptr<btBroadphaseInterface> makeBroadphase(Broadphase kind, int n) {
   return nullptr;
 }
 
-std::unique_ptr<World> emptyWorld(Broadphase kind, int n) {
+std::unique_ptr<World> emptyWorld(Broadphase kind, int n, bool dynamicsWorld = false) {
   auto w = std::make_unique<World>();
   w->config = std::make_unique<btDefaultCollisionConfiguration>();
   w->dispatcher = std::make_unique<btCollisionDispatcher>(w->config.get());
   w->broadphase = makeBroadphase(kind, n);
   w->solver = std::make_unique<btSequentialImpulseConstraintSolver>();
-  w->world = std::make_unique<btDiscreteDynamicsWorld>(w->dispatcher.get(), w->broadphase.get(), w->solver.get(),
+  if (dynamicsWorld)
+    w->world = std::make_unique<bullet::DynamicsWorld>(w->dispatcher.get(), w->broadphase.get(), w->solver.get(),
                                                        w->config.get());
+  else
+    w->world = std::make_unique<btDiscreteDynamicsWorld>(w->dispatcher.get(), w->broadphase.get(), w->solver.get(),
+                                                         w->config.get());
   w->world->setGravity(btVector3(0.0, 0.0, -9.81));
   return w;
 }
@@ -269,8 +274,9 @@ std::unique_ptr<World> bareWorld(int n, const BareOptions& options) {
   return w;
 }
 
-std::unique_ptr<World> formationWorld(int n, Broadphase broadphase, int threads, const bullet::ActionOptions& options) {
-  std::unique_ptr<World> w = emptyWorld(broadphase, n);
+std::unique_ptr<World> formationWorld(int n, Broadphase broadphase, int threads, const bullet::ActionOptions& options,
+                                      bool dynamicsWorld) {
+  std::unique_ptr<World> w = emptyWorld(broadphase, n, dynamicsWorld);
   auto team = std::make_unique<Team>(warmStaticTeam(n - 1, Layout::kGrid));
   team->setThreads(threads);
   auto action = std::make_unique<bullet::FormationAction>(*w->world, std::move(team), options);

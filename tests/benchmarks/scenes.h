@@ -121,9 +121,10 @@ struct BareOptions {
 std::unique_ptr<World> bareWorld(int n, const BareOptions& options = {});
 /// One FormationAction driving a warmed-up team of n − 1 followers (n bodies with the leader),
 /// whose steps use `threads` threads (Team::setThreads).
-/// `options` are the action's (ActionOptions::residency among them).
+/// `options` are the action's (ActionOptions::residency among them). With `dynamicsWorld` the
+/// world is a bullet::DynamicsWorld (no saveKinematicState estimate for the vehicles).
 std::unique_ptr<World> formationWorld(int n, Broadphase broadphase = Broadphase::kDbvt, int threads = 1,
-                                      const bullet::ActionOptions& options = {});
+                                      const bullet::ActionOptions& options = {}, bool dynamicsWorld = false);
 /// Edge of the crates addCrates drops, m (5 kg boxes, friction 1).
 inline constexpr double kCrateSize = 0.6;
 /// Puts a crate on the roof of every `every`-th vehicle of warmStaticTeam(n − 1) (where the

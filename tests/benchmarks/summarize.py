@@ -54,7 +54,7 @@ def large_table(tables):
         for n in sizes:
             cells = [f"{n:,}".replace(",", " "), precision]
             b = runs.get(f"BM_WorldStepLarge/bare/{n}")
-            for mode in ("bare", "all", "near"):
+            for mode in ("bare", "all", "all_dw", "near"):
                 r = runs.get(f"BM_WorldStepLarge/{mode}/{n}")
                 cells += [f"{ms(r):.3g}", f"{r['Hz']:.1f}"] if r else ["–", "–"]
             a, near = runs.get(f"BM_WorldStepLarge/all/{n}"), runs.get(f"BM_WorldStepLarge/near/{n}")
@@ -64,9 +64,9 @@ def large_table(tables):
             rows.append(cells)
     if not rows:
         return
-    print("| N vehicles | Bullet | bare ms | bare Hz | all ms | all Hz | near ms | near Hz | bare / all | bare / near "
-          "| near: vehicles in the world |")
-    print("| ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
+    print("| N vehicles | Bullet | bare ms | bare Hz | all ms | all Hz | all, DynamicsWorld ms | all, DynamicsWorld Hz "
+          "| near ms | near Hz | bare / all | bare / near | near: vehicles in the world |")
+    print("| ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
     for cells in rows:
         print("| " + " | ".join(cells) + " |")
     print()
@@ -121,13 +121,16 @@ def main():
     interleaved = sorted((int(m.group(1)), b) for name, b in runs.items()
                          for m in [re.match(r"BM_WorldStepInterleaved/(\d+)$", name)] if m and b)
     if interleaved:
+        def ratio(b, key):
+            return f"{b[key]:.2f}" if key in b else "–"
         print("| interleaved world step, N | bare ns/vehicle | bare, action's leaves, ns/vehicle | formation ns/vehicle "
-              "| formation / bare | formation / bare with the action's leaves | formation Hz |")
-        print("| ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
+              "| formation, DynamicsWorld, ns/vehicle | formation / bare | formation / bare with the action's leaves "
+              "| DynamicsWorld formation / bare | DynamicsWorld formation / bare with the action's leaves | formation Hz |")
+        print("| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
         for n, b in interleaved:
-            fat = b.get("ratio_fat_leaves")
             print(f"| {n} | {ns(b['bare_per_vehicle'])} | {ns(b.get('bare_fat_leaves_per_vehicle'))} "
-                  f"| {ns(b['formation_per_vehicle'])} | {b['ratio']:.2f} | {f'{fat:.2f}' if fat else '–'} "
+                  f"| {ns(b['formation_per_vehicle'])} | {ns(b.get('formation_dw_per_vehicle'))} | {ratio(b, 'ratio')} "
+                  f"| {ratio(b, 'ratio_fat_leaves')} | {ratio(b, 'ratio_dw')} | {ratio(b, 'ratio_dw_fat_leaves')} "
                   f"| {b['formation_Hz']:.0f} |")
         print()
 
