@@ -107,35 +107,60 @@ double threadSeconds() {
   return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
-// bare/N and formation/N stepped alternately in one loop, each timed by this thread's CPU
-// clock: the ratio then sees the same machine load on both sides.
+// bare/N, bare/N with FormationAction's leaves, formation/N and formation/N in a
+// bullet::DynamicsWorld stepped alternately in one loop, each timed by this thread's CPU clock:
+// the ratios then see the same machine load.
 void BM_WorldStepInterleaved(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
   static int builtFor = -1;
-  static std::unique_ptr<World> bare, formation;
+  static std::unique_ptr<World> bare, bareFat, formation, formationDw;
   if (builtFor != n) {
     bare.reset();
+    bareFat.reset();
     formation.reset();
+    formationDw.reset();
     bare = bareWorld(n);
+    BareOptions fat;
+    fat.fatLeaves = true;
+    bareFat = bareWorld(n, fat);
     formation = formationWorld(n);
+    formationDw = formationWorld(n, Broadphase::kDbvt, 1, {}, true);
     settle(*bare);
+    settle(*bareFat);
     settle(*formation);
+    settle(*formationDw);
     builtFor = n;
   }
-  double tBare = 0.0, tFormation = 0.0;
+  double tBare = 0.0, tBareFat = 0.0, tFormation = 0.0, tFormationDw = 0.0;
   for (auto _ : state) {
     const double t0 = threadSeconds();
     bare->step();
     const double t1 = threadSeconds();
+    bareFat->step();
+    const double t2 = threadSeconds();
     formation->step();
-    tFormation += threadSeconds() - t1;
+    const double t3 = threadSeconds();
+    formationDw->step();
+    tFormationDw += threadSeconds() - t3;
+    tFormation += t3 - t2;
+    tBareFat += t2 - t1;
     tBare += t1 - t0;
   }
   const double steps = static_cast<double>(state.iterations());
   state.counters["bare_per_vehicle"] = tBare / steps / n;
+  state.counters["bare_fat_leaves_per_vehicle"] = tBareFat / steps / n;
   state.counters["formation_per_vehicle"] = tFormation / steps / n;
+  // Formation step time over the bare world's, Bullet refitting every leaf there ...
   state.counters["ratio"] = tFormation / tBare;
+  // ... and over a bare world whose mover keeps its leaves as FormationAction does: the
+  // action's own cost (team step, pose and velocity writes, contact monitoring) on top of the
+  // same Bullet work.
+  state.counters["ratio_fat_leaves"] = tFormation / tBareFat;
   state.counters["formation_Hz"] = steps / tFormation;
+  // The formation world as a bullet::DynamicsWorld (no saveKinematicState for the vehicles).
+  state.counters["formation_dw_per_vehicle"] = tFormationDw / steps / n;
+  state.counters["ratio_dw"] = tFormationDw / tBare;
+  state.counters["ratio_dw_fat_leaves"] = tFormationDw / tBareFat;
 }
 BENCHMARK(BM_WorldStepInterleaved)->FORMATIONS_WORLD_SIZES;
 

@@ -7,8 +7,9 @@ The optional second file is a run of formations_benchmarks_float (single-precisi
 BM_WorldStepLarge rows join the large-world table beside the first file's.
 
 Takes each benchmark's median when the run had repetitions (else its only run) and prints CPU
-time per item, the large-world table (BM_WorldStepLarge: ms and Hz per mode), the world-step ratios formation/bare (and teams/bare_teams) at each N, and the
-machine the numbers came from. CPU time is this thread's, so it depends less on the machine's
+time per item, the large-world table (BM_WorldStepLarge: ms and Hz per mode), the world-step ratios formation/bare (and teams/bare_teams) at each N, the interleaved
+ratios (BM_WorldStepInterleaved: against the bare world and against one with the action's
+leaves), and the machine the numbers came from. CPU time is this thread's, so it depends less on the machine's
 load than wall time does (both are in the JSON).
 """
 import json
@@ -53,7 +54,7 @@ def large_table(tables):
         for n in sizes:
             cells = [f"{n:,}".replace(",", " "), precision]
             b = runs.get(f"BM_WorldStepLarge/bare/{n}")
-            for mode in ("bare", "all", "near"):
+            for mode in ("bare", "all", "all_dw", "near"):
                 r = runs.get(f"BM_WorldStepLarge/{mode}/{n}")
                 cells += [f"{ms(r):.3g}", f"{r['Hz']:.1f}"] if r else ["–", "–"]
             a, near = runs.get(f"BM_WorldStepLarge/all/{n}"), runs.get(f"BM_WorldStepLarge/near/{n}")
@@ -63,9 +64,9 @@ def large_table(tables):
             rows.append(cells)
     if not rows:
         return
-    print("| N vehicles | Bullet | bare ms | bare Hz | all ms | all Hz | near ms | near Hz | bare / all | bare / near "
-          "| near: vehicles in the world |")
-    print("| ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
+    print("| N vehicles | Bullet | bare ms | bare Hz | all ms | all Hz | all, DynamicsWorld ms | all, DynamicsWorld Hz "
+          "| near ms | near Hz | bare / all | bare / near | near: vehicles in the world |")
+    print("| ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
     for cells in rows:
         print("| " + " | ".join(cells) + " |")
     print()
@@ -116,6 +117,22 @@ def main():
         row.append(f"{i['ratio']:.2f}" if i else "–")
         print("| " + " | ".join(row) + " |")
     print()
+
+    interleaved = sorted((int(m.group(1)), b) for name, b in runs.items()
+                         for m in [re.match(r"BM_WorldStepInterleaved/(\d+)$", name)] if m and b)
+    if interleaved:
+        def ratio(b, key):
+            return f"{b[key]:.2f}" if key in b else "–"
+        print("| interleaved world step, N | bare ns/vehicle | bare, action's leaves, ns/vehicle | formation ns/vehicle "
+              "| formation, DynamicsWorld, ns/vehicle | formation / bare | formation / bare with the action's leaves "
+              "| DynamicsWorld formation / bare | DynamicsWorld formation / bare with the action's leaves | formation Hz |")
+        print("| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
+        for n, b in interleaved:
+            print(f"| {n} | {ns(b['bare_per_vehicle'])} | {ns(b.get('bare_fat_leaves_per_vehicle'))} "
+                  f"| {ns(b['formation_per_vehicle'])} | {ns(b.get('formation_dw_per_vehicle'))} | {ratio(b, 'ratio')} "
+                  f"| {ratio(b, 'ratio_fat_leaves')} | {ratio(b, 'ratio_dw')} | {ratio(b, 'ratio_dw_fat_leaves')} "
+                  f"| {b['formation_Hz']:.0f} |")
+        print()
 
     threaded = [(m, b) for name, b in runs.items()
                 for m in [re.match(r"BM_FollowerStaticThreads/n:(\d+)/threads:(\d+)/real_time$", name)] if m and b]
