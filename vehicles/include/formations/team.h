@@ -56,13 +56,13 @@ class Team {
   /// While follower i switches, the largest speed of its motion per unit leader speed over the
   /// switch (the maximum of Q, Eq. 6, over the profile, a bound on |dX/dd|); 0 otherwise.
   double switchRate(std::size_t i) const noexcept {
-    return internal_[i].phase == detail::Phase::kSwitching ? internal_[i].qMax : 0.0;
+    return hot_[i].phase == detail::Phase::kSwitching ? cold_[i].qMax : 0.0;
   }
   /// A stamp of what predictPose(v, ·) depends on: it changes whenever that prediction may have
   /// changed (a step, a committed curve, a new waiting motion, a disturbance), so that a checker
   /// may keep predicted poses while it is unchanged. Never 0.
   std::uint64_t predictionStamp(int v) const noexcept {
-    return v < 0 ? stamps_.generation : std::max(stamps_.generation, internal_[static_cast<std::size_t>(v)].stamp);
+    return v < 0 ? stamps_.generation : std::max(stamps_.generation, cold_[static_cast<std::size_t>(v)].stamp);
   }
   /// Pose of the point at leader arc length s (m) and offset q (m), heading along the path:
   /// on the recorded path where s <= leaderDistance(), on the arc of the leader's current
@@ -148,7 +148,7 @@ class Team {
   /// came from (merged in follower order after the join), or in the team's store (nullptr).
   void report(detail::ChunkEvents* sink, EventKind kind, int follower, double a = 0.0, double b = 0.0) noexcept;
   /// Marks follower i's prediction as changed (predictionStamp).
-  void touch(std::size_t i) noexcept { internal_[i].stamp = ++stamps_.clock; }
+  void touch(std::size_t i) noexcept { cold_[i].stamp = ++stamps_.clock; }
   /// Marks follower i's prediction as changed when the scope ends, after whatever changed it.
   struct TouchOnExit {
     Team& team;
@@ -162,7 +162,7 @@ class Team {
   void setPhase(std::size_t i, detail::Phase phase, bool stamp = true) noexcept;
   /// Drops follower i's committed curve, if it is on one (kOnCurve -> kWaiting).
   void dropCurve(std::size_t i) noexcept {
-    if (internal_[i].phase == detail::Phase::kOnCurve) setPhase(i, detail::Phase::kWaiting);
+    if (hot_[i].phase == detail::Phase::kOnCurve) setPhase(i, detail::Phase::kWaiting);
   }
   /// Marks every prediction as changed (predictionStamp).
   void newGeneration() noexcept { stamps_.generation = ++stamps_.clock; }
@@ -243,7 +243,8 @@ class Team {
   geometry::LeaderPath path_;          ///< the leader's past path
   control::Controls leaderControls_;   ///< the leader's controls over the last step
   std::vector<FollowerState> followers_;
-  std::vector<detail::FollowerInternal> internal_;     ///< per follower, beside followers_
+  std::vector<detail::FollowerHot> hot_;    ///< per follower, beside followers_: what a static step reads
+  std::vector<detail::FollowerCold> cold_;  ///< per follower, beside followers_: its switch and acquisition
   detail::Clock clock_;
   detail::EventLog log_;
   detail::SwitchSchedule schedule_;

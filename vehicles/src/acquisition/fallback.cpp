@@ -6,7 +6,7 @@
 namespace formations {
 
 Controls Team::waitingControls(std::size_t i) noexcept {
-  Internal& in = internal_[i];
+  Hot& hot = hot_[i];
   const FollowerState& f = followers_[i];
   const control::VehicleLimits& lim = spec_.vehicleTypes[f.type].limits;
   auto pursue = [&](const Eigen::Vector2d& target) {
@@ -25,12 +25,12 @@ Controls Team::waitingControls(std::size_t i) noexcept {
     // neither waits in line behind the follower in the next slot back nor ploughs through the
     // rows; the next plan then starts short and clear. Speed: the slot's plus a catch-up term.
     const double spacing = slotSpacing(i);
-    const geometry::Pose2 slot = slotPose(path_.endS() + in.slot.p, in.slot.q);
+    const geometry::Pose2 slot = slotPose(path_.endS() + hot.slot.p, hot.slot.q);
     const double side = (f.pose.position() - slot.position()).dot(slot.normal()) >= 0.0 ? 1.0 : -1.0;
     const Eigen::Vector2d corridor = slot.position() + 0.5 * spacing * (side * slot.normal() - slot.tangent());
     const Eigen::Vector2d aim = corridor + slot.tangent() / lim.K_max;
     const double along = (corridor - f.pose.position()).dot(slot.tangent());
-    const double N = 1.0 - in.slot.q * leaderControls_.K;
+    const double N = 1.0 - hot.slot.q * leaderControls_.K;
     c = {leaderControls_.u * std::max(N, 0.0) + 0.05 * along, pursue(aim)};
   }
   return {std::clamp(c.u, lim.u_min, lim.u_max), std::clamp(c.K, -lim.K_max, lim.K_max)};
@@ -41,10 +41,11 @@ void Team::chooseFallback(std::size_t i) noexcept {
   // others' predicted motion over the next few seconds: the waiting motion itself, else the
   // first of a few simple manoeuvres, else the one whose first conflict comes latest.
   const TouchOnExit touched{*this, i};  // its prediction changes below
-  Internal& in = internal_[i];
-  const bool held = in.phase == Phase::kFallback;
-  in.safeUntil = std::numeric_limits<double>::infinity();
-  if (!acquisition_.checker || in.phase == Phase::kStaged) {
+  Hot& hot = hot_[i];
+  Cold& cold = cold_[i];
+  const bool held = hot.phase == Phase::kFallback;
+  cold.safeUntil = std::numeric_limits<double>::infinity();
+  if (!acquisition_.checker || hot.phase == Phase::kStaged) {
     // A staged follower holds its staging slot (others plan around it); without a checker, it waits.
     if (held) setPhase(i, Phase::kWaiting);
     return;
@@ -68,7 +69,7 @@ void Team::chooseFallback(std::size_t i) noexcept {
   // follower that has waited kTrappedSteps is likely trapped in a gap of the formation, where
   // moving like it is free for ever: when its slot lies behind, it tries next to drift back
   // along the path at the slowest speed (aligned), out of the gap and into reach of a curve.
-  Controls options[] = {waitingControls(i),      held ? in.fallback : align, align,
+  Controls options[] = {waitingControls(i),      held ? cold.fallback : align, align,
                         like,                    hold,                   {lim.u_min, lim.K_max},
                         {lim.u_min, -lim.K_max},
                         {lim.u_min, 0.0},        {lim.u_max, 0.0},       {lim.u_max, lim.K_max},
@@ -77,15 +78,15 @@ void Team::chooseFallback(std::size_t i) noexcept {
                         {lim.u_max, kHalf},      {lim.u_max, -kHalf},    {uMid, kHalf},
                         {uMid, -kHalf},          {}};
   std::size_t count = std::size(options) - 1;
-  if (in.waited >= kTrappedSteps && proj && in.neighbour > 0.0) {
-    const double dp = in.slot.p - (proj->s - path_.endS());  // m along the path, + ahead of the follower
+  if (cold.waited >= kTrappedSteps && proj && cold.neighbour > 0.0) {
+    const double dp = hot.slot.p - (proj->s - path_.endS());  // m along the path, + ahead of the follower
     double qLo = std::numeric_limits<double>::infinity(), qHi = -qLo;
     for (const FollowerState& o : followers_) {
       const Slot& os = spec_.formations[schedule_.formation].slots[static_cast<std::size_t>(o.slot)];
       qLo = std::min(qLo, os.q);
       qHi = std::max(qHi, os.q);
     }
-    if (dp < -0.5 * in.neighbour && q > qLo && q < qHi) {
+    if (dp < -0.5 * cold.neighbour && q > qLo && q < qHi) {
       // Second, before the motion it already drives (the rest move down one place).
       std::copy_backward(options + 1, options + count, options + count + 1);
       options[1] = {lim.u_min, align.K};
@@ -102,28 +103,28 @@ void Team::chooseFallback(std::size_t i) noexcept {
     const auto conflict = checkMotion(i, c, horizon);
     if (!conflict) {
       latest = std::numeric_limits<double>::infinity();
-      in.fallback = c;
+      cold.fallback = c;
       break;
     }
     if (conflict->second > latest) {
       latest = conflict->second;
       other = conflict->first;
-      in.fallback = c;
+      cold.fallback = c;
     }
   }
-  in.safeUntil = std::isfinite(latest) ? latest : now + horizon;
+  cold.safeUntil = std::isfinite(latest) ? latest : now + horizon;
   if (std::isfinite(latest)) {
     // Every motion meets someone within the horizon: choose again well before the overlap
     // (half the time to it), and name the pair when it is too close to avoid.
     const double steps = (latest - now) / (uL * clock_.lastDt);
-    in.retryIn = std::clamp(static_cast<int>(0.5 * steps), 0, std::min(in.retryIn, kRetrySteps));
+    cold.retryIn = std::clamp(static_cast<int>(0.5 * steps), 0, std::min(cold.retryIn, kRetrySteps));
     if (steps < 3.0) report(EventKind::kConflictUnresolved, static_cast<int>(i), other, latest);
   }
   setPhase(i, Phase::kFallback);
-  in.fallbackLeader = leaderControls_;
+  cold.fallbackLeader = leaderControls_;
   // predictPose extrapolates the current controls: followers choosing after this one in the
   // same step must see the motion it has just committed to.
-  followers_[i].controls = in.fallback;
+  followers_[i].controls = cold.fallback;
 }
 
 double Team::fallbackHorizon() const noexcept {
@@ -136,11 +137,12 @@ void Team::recheckFallback(std::size_t i) noexcept {
   // slots ahead of the recorded path. New leader controls void that check, so check the motion
   // again (the others' committed motions are checked against it only through this one), and
   // choose a new one as soon as it meets someone within its horizon, while there is most room.
-  Internal& in = internal_[i];
-  if (!acquisition_.checker || in.phase != Phase::kFallback) return;
-  if (in.fallbackLeader.u == leaderControls_.u && in.fallbackLeader.K == leaderControls_.K) return;
-  if (!checkMotion(i, in.fallback, fallbackHorizon())) {
-    in.fallbackLeader = leaderControls_;
+  Hot& hot = hot_[i];
+  Cold& cold = cold_[i];
+  if (!acquisition_.checker || hot.phase != Phase::kFallback) return;
+  if (cold.fallbackLeader.u == leaderControls_.u && cold.fallbackLeader.K == leaderControls_.K) return;
+  if (!checkMotion(i, cold.fallback, fallbackHorizon())) {
+    cold.fallbackLeader = leaderControls_;
     return;
   }
   chooseFallback(i);

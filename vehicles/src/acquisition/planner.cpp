@@ -8,24 +8,26 @@
 namespace formations {
 
 double Team::slotSpacing(std::size_t i) noexcept {
-  Internal& in = internal_[i];
-  if (in.neighbour < 0.0) {
+  Hot& hot = hot_[i];
+  Cold& cold = cold_[i];
+  if (cold.neighbour < 0.0) {
     const FollowerState& f = followers_[i];
-    in.neighbour = std::numeric_limits<double>::infinity();
+    cold.neighbour = std::numeric_limits<double>::infinity();
     const Formation& fm = spec_.formations[schedule_.formation];
     for (const FollowerState& o : followers_) {
       if (&o == &f) continue;
       const Slot& os = fm.slots[o.slot];
-      in.neighbour = std::min(in.neighbour, std::hypot(os.p - in.slot.p, os.q - in.slot.q));
+      cold.neighbour = std::min(cold.neighbour, std::hypot(os.p - hot.slot.p, os.q - hot.slot.q));
     }
-    if (!std::isfinite(in.neighbour)) in.neighbour = 4.0 * spec_.vehicleTypes[f.type].length;
+    if (!std::isfinite(cold.neighbour)) cold.neighbour = 4.0 * spec_.vehicleTypes[f.type].length;
   }
-  return in.neighbour;
+  return cold.neighbour;
 }
 
 Team::PlanOutcome Team::planCurve(std::size_t i, bool replan) noexcept {
-  const Internal& in = internal_[i];
-  assert(replan == (in.phase == Phase::kOnCurve));  // a first plan is for a follower without a curve
+  const Hot& hot = hot_[i];
+  const Cold& cold = cold_[i];
+  assert(replan == (hot.phase == Phase::kOnCurve));  // a first plan is for a follower without a curve
   const FollowerState& f = followers_[i];
   const double d = path_.endS();
   PlanOutcome out;
@@ -43,14 +45,14 @@ Team::PlanOutcome Team::planCurve(std::size_t i, bool replan) noexcept {
   // A speed range narrower than the margins leaves no inner interval: take its middle.
   r.followerSpeed = lo <= hi ? std::clamp(f.controls.u, lo, hi) : 0.5 * (lim.u_min + lim.u_max);
   r.limits = lim;
-  r.p = in.slot.p;
-  r.q = in.slot.q;
+  r.p = hot.slot.p;
+  r.q = hot.slot.q;
   r.uL = leaderControls_.u;
   r.KL = leaderControls_.K;
   r.minLength = 1.0;
   // Long curves around a turning leader only loop: look no farther than 30 times the distance
   // to the slot (plus a floor for nearby slots).
-  const Eigen::Vector2d slotNow = path_.pointAt(d + in.slot.p, in.slot.q);
+  const Eigen::Vector2d slotNow = path_.pointAt(d + hot.slot.p, hot.slot.q);
   r.maxLength = 500.0 + 30.0 * (slotNow - f.pose.position()).norm();
   const auto base = control::planAcquisition(path_, r);
   if (!base) {
@@ -85,7 +87,7 @@ Team::PlanOutcome Team::planCurve(std::size_t i, bool replan) noexcept {
     if (!acquisition_.checker) break;
     ++variant;
   }
-  if (!chosen && acquisition_.checker && in.phase != Phase::kStaged) {
+  if (!chosen && acquisition_.checker && hot.phase != Phase::kStaged) {
     // Two-segment approach: the direct curve is blocked (typically by followers already in the
     // slots around its own), so first acquire a staging slot in the gaps of the formation just
     // behind or beside its slot (half the slot spacing off, where every neighbour is at least
@@ -104,13 +106,13 @@ Team::PlanOutcome Team::planCurve(std::size_t i, bool replan) noexcept {
     }
     const double h = 0.5 * std::min(slotSpacing(i), 4.0 * spec_.vehicleTypes[f.type].length);
     const double pMin = std::max(pLo - h, bounds_.minP - 0.5 * spec_.historyMargin);
-    const geometry::Pose2 slotPoseNow = slotPose(d + in.slot.p, in.slot.q);
+    const geometry::Pose2 slotPoseNow = slotPose(d + hot.slot.p, hot.slot.q);
     const double side = (f.pose.position() - slotPoseNow.position()).dot(slotPoseNow.normal()) >= 0.0 ? 1.0 : -1.0;
     Slot candidates[7];
     int nc = 0;
-    if (replan && in.phase == Phase::kOnCurve && (in.plan.p != in.slot.p || in.plan.q != in.slot.q)) candidates[nc++] = {in.plan.p, in.plan.q};
+    if (replan && hot.phase == Phase::kOnCurve && (cold.plan.p != hot.slot.p || cold.plan.q != hot.slot.q)) candidates[nc++] = {cold.plan.p, cold.plan.q};
     const Slot offsets[] = {{-h, 0.0}, {-h, side * h}, {-h, -side * h}, {0.0, side * h}, {0.0, -side * h}, {-2.0 * h, 0.0}};
-    for (const Slot& o : offsets) candidates[nc++] = {in.slot.p + o.p, in.slot.q + o.q};
+    for (const Slot& o : offsets) candidates[nc++] = {hot.slot.p + o.p, hot.slot.q + o.q};
     for (int k = 0; k < nc && !chosen; ++k) {
       const Slot& c = candidates[k];
       if (c.q < qLo || c.q > qHi || c.p < pMin || c.p >= 0.0) continue;

@@ -11,23 +11,24 @@ void Team::swapSlots(std::size_t i) noexcept {
   // that is nearer to it, and that neighbour moves one slot over into the freed slot: first
   // holding its old slot as a staging slot (static, Eq. 9), then by an ordinary checked curve.
   // i's target comes one slot nearer; repeated, it works outwards until a curve is free.
-  Internal& in = internal_[i];
-  in.swapMark = in.waited;
+  Hot& hot = hot_[i];
+  Cold& cold = cold_[i];
+  cold.swapMark = cold.waited;
   if (schedule_.running) return;
   FollowerState& f = followers_[i];
   const double spacing = slotSpacing(i);
   const double d = path_.endS();
-  const Eigen::Vector2d mine = slotPose(d + in.slot.p, in.slot.q).position();
+  const Eigen::Vector2d mine = slotPose(d + hot.slot.p, hot.slot.q).position();
   const double own = (mine - f.pose.position()).norm();
   std::size_t best = i;
   double bestDistance = own - 0.5 * spacing;  // a real step nearer, not a tie
   for (std::size_t j = 0; j < followers_.size(); ++j) {
-    const Internal& o = internal_[j];
-    if (j == i || o.phase != Phase::kStatic || followers_[j].type != f.type) continue;
+    const Hot& oHot = hot_[j];
+    if (j == i || oHot.phase != Phase::kStatic || followers_[j].type != f.type) continue;
     // Only along a row or a column: a diagonal move would cross the lanes of two other slots.
-    if (o.slot.p != in.slot.p && o.slot.q != in.slot.q) continue;
-    if (std::hypot(o.slot.p - in.slot.p, o.slot.q - in.slot.q) > kSwapReach * spacing) continue;
-    const Eigen::Vector2d theirs = slotPose(d + o.slot.p, o.slot.q).position();
+    if (oHot.slot.p != hot.slot.p && oHot.slot.q != hot.slot.q) continue;
+    if (std::hypot(oHot.slot.p - hot.slot.p, oHot.slot.q - hot.slot.q) > kSwapReach * spacing) continue;
+    const Eigen::Vector2d theirs = slotPose(d + oHot.slot.p, oHot.slot.q).position();
     const double dist = (theirs - f.pose.position()).norm();
     // The neighbour's slot must lie between i and i's slot (i beyond it, seen from i's slot):
     // its move into i's slot then leads away from i, not through it.
@@ -39,48 +40,52 @@ void Team::swapSlots(std::size_t i) noexcept {
     }
   }
   if (best == i) return;
-  Internal& o = internal_[best];
+  Hot& oHot = hot_[best];
+  Cold& oCold = cold_[best];
   std::swap(f.slot, followers_[best].slot);
-  std::swap(in.slot, o.slot);
-  in.neighbour = -1.0;
-  o.neighbour = -1.0;
-  in.conflictReported = false;
-  in.episodeReported = false;
+  std::swap(hot.slot, oHot.slot);
+  cold.neighbour = -1.0;
+  oCold.neighbour = -1.0;
+  cold.conflictReported = false;
+  cold.episodeReported = false;
   // The neighbour holds where it is (its old slot) as a staging slot, then plans into i's old slot.
-  o.stage = in.slot;
-  o.exact = false;
-  o.retryIn = 0;
-  o.waited = 0;
-  o.swapMark = 0;
-  o.episodeReported = false;
-  o.conflictReported = false;
-  o.cursor = path_.find(d + o.stage.p);
+  oCold.stage = hot.slot;
+  oHot.exact = false;
+  oCold.retryIn = 0;
+  oCold.waited = 0;
+  oCold.swapMark = 0;
+  oCold.episodeReported = false;
+  oCold.conflictReported = false;
+  oHot.cursor = path_.find(d + oCold.stage.p);
   setPhase(best, Phase::kStaged);
   touch(i);
   report(EventKind::kSlotsSwapped, static_cast<int>(i), static_cast<double>(best),
-         std::hypot(o.slot.p - in.slot.p, o.slot.q - in.slot.q));
+         std::hypot(oHot.slot.p - hot.slot.p, oHot.slot.q - hot.slot.q));
 }
 
 bool Team::tradeStages(std::size_t i) noexcept {
   // Two followers each holding, as a staging slot, the slot the other is to take (after a swap,
   // one may stage in the slot the other then heads for): neither can enter while the other is
   // there. They trade slots and are in them already: both static from here.
-  Internal& in = internal_[i];
+  Hot& hot = hot_[i];
+  Cold& cold = cold_[i];
   for (std::size_t j = 0; j < followers_.size(); ++j) {
-    Internal& o = internal_[j];
-    if (j == i || o.phase != Phase::kStaged) continue;
-    if (o.stage.p != in.slot.p || o.stage.q != in.slot.q || in.stage.p != o.slot.p || in.stage.q != o.slot.q) continue;
+    Hot& oHot = hot_[j];
+    Cold& oCold = cold_[j];
+    if (j == i || oHot.phase != Phase::kStaged) continue;
+    if (oCold.stage.p != hot.slot.p || oCold.stage.q != hot.slot.q || cold.stage.p != oHot.slot.p || cold.stage.q != oHot.slot.q) continue;
     std::swap(followers_[i].slot, followers_[j].slot);
-    std::swap(in.slot, o.slot);
+    std::swap(hot.slot, oHot.slot);
     const double d = path_.endS();
     for (std::size_t k : {i, j}) {
-      Internal& x = internal_[k];
-      x.neighbour = -1.0;
-      x.cursor = path_.find(d + x.slot.p);
+      Hot& xHot = hot_[k];
+      Cold& xCold = cold_[k];
+      xCold.neighbour = -1.0;
+      xHot.cursor = path_.find(d + xHot.slot.p);
       setPhase(k, Phase::kStatic);
     }
     report(EventKind::kSlotsSwapped, static_cast<int>(i), static_cast<double>(j),
-           std::hypot(in.slot.p - o.slot.p, in.slot.q - o.slot.q));
+           std::hypot(hot.slot.p - oHot.slot.p, hot.slot.q - oHot.slot.q));
     return true;
   }
   return false;

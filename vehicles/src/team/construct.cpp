@@ -10,7 +10,8 @@ Team::Team(TeamSpec spec) : spec_(std::move(spec)) {
   detail::SpecFacts facts = detail::checkSpecFacts(spec_);
   const std::size_t n = spec_.followers.size();
   followers_.resize(n);
-  internal_.resize(n);
+  hot_.resize(n);
+  cold_.resize(n);
   for (std::size_t i = 0; i < n; ++i) followers_[i].type = facts.types[i];
   bounds_.leaderType = facts.leaderType;
   bounds_.admissible = std::move(facts.admissible);
@@ -45,12 +46,12 @@ Team::Team(TeamSpec spec) : spec_(std::move(spec)) {
   }
   for (std::size_t i = 0; i < n; ++i) {
     const Slot s = f0.slots[followers_[i].slot];
-    internal_[i].slot = s;
+    hot_[i].slot = s;
     const Eigen::Vector2d x = path_.pointAt(dStart + s.p, s.q);
     followers_[i].pose = {x.x(), x.y(), path_.poseAt(dStart + s.p).theta};
     followers_[i].reference = s;
     setPhase(i, Phase::kStatic, false);  // a new team: every prediction is of the first generation
-    internal_[i].cursor = path_.firstIndex() - 1;
+    hot_[i].cursor = path_.firstIndex() - 1;
   }
   leaderControls_ = {bounds_.admissible.straightSpeeds().lo, 0.0};
   for (std::size_t i = 0; i < n; ++i) {
@@ -61,10 +62,10 @@ Team::Team(TeamSpec spec) : spec_(std::move(spec)) {
     // Starts elsewhere: acquires its slot (Hermite curve) from its first step on.
     followers_[i].pose = *spec_.followers[i].pose;
     setPhase(i, Phase::kWaiting, false);
-    internal_[i].exact = false;
+    hot_[i].exact = false;
   }
   log_.events.reserve(kEventCapacity);
-  for (std::size_t i = 0; i < n; ++i) advance_.nonStatic += internal_[i].acquiring() ? 1 : 0;
+  for (std::size_t i = 0; i < n; ++i) advance_.nonStatic += hot_[i].acquiring() ? 1 : 0;
   governor_.typeOffsets.resize(spec_.vehicleTypes.size());
 
   setThreads(spec_.threads);

@@ -43,23 +43,24 @@ void Team::advancePieces(ChunkEvents* sink, std::size_t i, double a, double b, d
 }
 
 bool Team::advanceFollower(ChunkEvents* sink, std::size_t i, double dBegin, double L, double uL, double dt) noexcept {
-  Internal& in = internal_[i];
+  Hot& hot = hot_[i];
+  Cold& cold = cold_[i];
   FollowerState& f = followers_[i];
   const double dEnd = dBegin + L;
   // Curves and switches are followed to second order, not exactly: from then on the
   // reacquire check watches this follower.
-  if (in.phase != Phase::kStatic) in.exact = false;
-  if (in.acquiring()) {
+  if (hot.phase != Phase::kStatic) hot.exact = false;
+  if (hot.acquiring()) {
     advanceAcquiring(sink, i, dBegin, L, uL, dt);
     return true;
   }
-  if (in.phase == Phase::kStatic) {
+  if (hot.phase == Phase::kStatic) {
     // (advanceRange() gives the followers of an indexed row their row's pieces.)
-    advanceStaticRange(sink, i, in.slot, dBegin, dEnd, uL);
-    f.reference = in.slot;
-    return rows_.rows[rows_.rowOf[i]].p == in.slot.p;  // false: its slot changed since prepareRows() indexed them
+    advanceStaticRange(sink, i, hot.slot, dBegin, dEnd, uL);
+    f.reference = hot.slot;
+    return rows_.rows[rows_.rowOf[i]].p == hot.slot.p;  // false: its slot changed since prepareRows() indexed them
   }
-  const Switch& sw = in.sw;
+  const Switch& sw = cold.sw;
   if (dBegin < sw.d0) advanceStaticRange(sink, i, sw.from, dBegin, std::min(dEnd, sw.d0), uL);
 
   const double a = std::max(dBegin, sw.d0), b = std::min(dEnd, sw.d1);
@@ -73,9 +74,9 @@ bool Team::advanceFollower(ChunkEvents* sink, std::size_t i, double dBegin, doub
 
   if (dEnd >= sw.d1) {
     const Slot target = sw.to;
-    in.slot = target;
+    hot.slot = target;
     setPhase(i, Phase::kStatic, false);
-    in.cursor = path_.find(std::max(dBegin, sw.d1) + target.p);
+    hot.cursor = path_.find(std::max(dBegin, sw.d1) + target.p);
     if (dEnd > sw.d1) advanceStaticRange(sink, i, target, std::max(dBegin, sw.d1), dEnd, uL);
     f.reference = target;
     return true;
@@ -86,22 +87,23 @@ bool Team::advanceFollower(ChunkEvents* sink, std::size_t i, double dBegin, doub
 }
 
 void Team::advanceAcquiring(ChunkEvents* sink, std::size_t i, double dBegin, double L, double uL, double dt) noexcept {
-  Internal& in = internal_[i];
+  Hot& hot = hot_[i];
+  Cold& cold = cold_[i];
   FollowerState& f = followers_[i];
   const control::VehicleLimits& lim = spec_.vehicleTypes[f.type].limits;
-  f.reference = in.slot;
-  if (in.phase == Phase::kStaged) {
+  f.reference = hot.slot;
+  if (hot.phase == Phase::kStaged) {
     // Holding a staging slot (Eq. 9, as a static follower) until a curve into its slot is free.
-    advanceStaticRange(sink, i, in.stage, dBegin, dBegin + L, uL);
+    advanceStaticRange(sink, i, cold.stage, dBegin, dBegin + L, uL);
     return;
   }
-  if (in.phase != Phase::kOnCurve) {
+  if (hot.phase != Phase::kOnCurve) {
     // Approaching the leader (no projection point yet) or waiting for a feasible/conflict-free
     // curve: drive by time with controls inside the limits.
-    driveArc(sink, i, in.phase == Phase::kFallback ? in.fallback : waitingControls(i), dt, limitBounds(lim));
+    driveArc(sink, i, hot.phase == Phase::kFallback ? cold.fallback : waitingControls(i), dt, limitBounds(lim));
     return;
   }
-  const control::AcquisitionPlan& plan = in.plan;
+  const control::AcquisitionPlan& plan = cold.plan;
   const double dEnd = dBegin + L, d1 = plan.d0 + plan.length;
   const double a = std::max(dBegin, plan.d0), b = std::min(dEnd, d1);
   if (b > a) {
@@ -124,18 +126,18 @@ void Team::advanceAcquiring(ChunkEvents* sink, std::size_t i, double dBegin, dou
       if (dEnd > d1 && L > 0.0) driveArc(sink, i, held, dt * (dEnd - d1) / L, limitBounds(lim));
       return;
     }
-    if (target.p != in.slot.p || target.q != in.slot.q) {
+    if (target.p != hot.slot.p || target.q != hot.slot.q) {
       // First segment of a two-segment approach done: hold the staging slot, plan the second.
       setPhase(i, Phase::kStaged, false);
-      in.stage = target;
-      in.retryIn = 0;
-      in.cursor = path_.find(d1 + target.p);
+      cold.stage = target;
+      cold.retryIn = 0;
+      hot.cursor = path_.find(d1 + target.p);
       if (dEnd > d1) advanceStaticRange(sink, i, target, d1, dEnd, uL);
       return;
     }
     setPhase(i, Phase::kStatic, false);
-    in.cursor = path_.find(d1 + in.slot.p);
-    if (dEnd > d1) advanceStaticRange(sink, i, in.slot, d1, dEnd, uL);
+    hot.cursor = path_.find(d1 + hot.slot.p);
+    if (dEnd > d1) advanceStaticRange(sink, i, hot.slot, d1, dEnd, uL);
     report(sink, EventKind::kAcquireCompleted, static_cast<int>(i), slotError(i).first, plan.length);
   }
 }

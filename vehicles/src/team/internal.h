@@ -21,7 +21,8 @@ using geometry::Pose2;
 // Team's components and their parts, by the names the stage files use.
 using detail::AdvanceCounts, detail::ChunkEvents, detail::LimitBounds, detail::PendingSwitch, detail::RowOffsets,
     detail::Phase, detail::StaticPiece, detail::StaticRow, detail::Switch, detail::TypeOffsets;
-using Internal = detail::FollowerInternal;
+using Hot = detail::FollowerHot;
+using Cold = detail::FollowerCold;
 
 constexpr std::size_t kEventCapacity = 4096;
 constexpr double kLimitSlack = 1e-9;  // relative, for rounding in limit checks

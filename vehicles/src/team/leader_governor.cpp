@@ -24,7 +24,7 @@ std::pair<double, double> Team::curvatureRange(geometry::LeaderPath::Index first
 
 void Team::restrictStatic(control::SpeedInterval& iv, std::size_t i, const Slot& slot, double da,
                           double db, double Knew, double dNew) const noexcept {
-  const auto [kLo, kHi] = curvatureRange(path_.find(da + slot.p, internal_[i].cursor), db + slot.p, Knew, dNew);
+  const auto [kLo, kHi] = curvatureRange(path_.find(da + slot.p, hot_[i].cursor), db + slot.p, Knew, dNew);
   const double n1 = 1.0 - slot.q * kLo, n2 = 1.0 - slot.q * kHi;
   iv.restrictBy(spec_.vehicleTypes[followers_[i].type].limits, std::min(n1, n2), std::max(n1, n2));
 }
@@ -50,7 +50,7 @@ bool Team::clampStaticFast(control::SpeedInterval& iv, double d, double dMax, do
     governor_.staticPMin = std::numeric_limits<double>::infinity();
     governor_.rowOffsets.clear();
     for (std::size_t i = 0; i < followers_.size(); ++i) {
-      const Slot& slot = internal_[i].slot;
+      const Slot& slot = hot_[i].slot;
       TypeOffsets& t = governor_.typeOffsets[followers_[i].type];
       t.qMin = t.any ? std::min(t.qMin, slot.q) : slot.q;
       t.qMax = t.any ? std::max(t.qMax, slot.q) : slot.q;
@@ -123,12 +123,13 @@ Controls Team::clampLeader(Controls req, double dt) noexcept {
   control::SpeedInterval iv{leaderLimits.u_min, leaderLimits.u_max};
   const bool fast = clampStaticFast(iv, d, dMax, c.K);
   for (std::size_t i = 0; i < followers_.size() && !fast; ++i) {
-    const Internal& in = internal_[i];
-    if (in.acquiring()) {
+    const Hot& hot = hot_[i];
+    const Cold& cold = cold_[i];
+    if (hot.acquiring()) {
       // A committed curve needs u_L·|H'| inside the limits; the plan sampled |H'| with a
       // margin of kAcquisitionMargin, of which half is kept here for the unsampled extremes.
       const control::VehicleLimits& lim = spec_.vehicleTypes[followers_[i].type].limits;
-      if (in.phase == Phase::kOnCurve) {
+      if (hot.phase == Phase::kOnCurve) {
         continue;  // after the hard constraints, below
       } else if (iv.lo <= lim.u_max * (1.0 - spec_.acquireSpeedHeadroom)) {
         // Leave it room to catch up with its slot (it drives by time, not bound to u_L).
@@ -136,31 +137,32 @@ Controls Team::clampLeader(Controls req, double dt) noexcept {
       }
       continue;
     }
-    if (in.phase == Phase::kStatic) {
-      restrictStatic(iv, i, in.slot, d, dMax, c.K, d);
+    if (hot.phase == Phase::kStatic) {
+      restrictStatic(iv, i, hot.slot, d, dMax, c.K, d);
       continue;
     }
     // The plan sampled Q densely; its extremes may lie between samples, so keep the same
     // relative margin inside the limits that the plan was checked with.
     const control::VehicleLimits& lim = spec_.vehicleTypes[followers_[i].type].limits;
     const control::VehicleLimits inner{lim.u_min * (1.0 + kPlanMargin), lim.u_max * (1.0 - kPlanMargin), lim.K_max};
-    if (d < in.sw.d1 && dMax > in.sw.d0) iv.restrictBy(inner, in.qMin, in.qMax);
-    if (d < in.sw.d0) restrictStatic(iv, i, in.sw.from, d, std::min(dMax, in.sw.d0), c.K, d);
-    if (dMax > in.sw.d1) restrictStatic(iv, i, in.sw.to, std::max(d, in.sw.d1), dMax, c.K, d);
+    if (d < cold.sw.d1 && dMax > cold.sw.d0) iv.restrictBy(inner, cold.qMin, cold.qMax);
+    if (d < cold.sw.d0) restrictStatic(iv, i, cold.sw.from, d, std::min(dMax, cold.sw.d0), c.K, d);
+    if (dMax > cold.sw.d1) restrictStatic(iv, i, cold.sw.to, std::max(d, cold.sw.d1), dMax, c.K, d);
   }
   // Committed curves come after the hard constraints (the leader's, static and switching
   // followers'): a curve whose speed range no longer fits is replanned for the chosen speed
   // (in step()) instead of being driven outside its limits.
   const double m = 0.5 * control::kAcquisitionMargin;
   for (std::size_t i : acquisition_.order) {
-    Internal& in = internal_[i];
-    in.speedMismatch = false;
-    if (in.phase != Phase::kOnCurve) continue;
+    Hot& hot = hot_[i];
+    Cold& cold = cold_[i];
+    cold.speedMismatch = false;
+    if (hot.phase != Phase::kOnCurve) continue;
     const control::VehicleLimits& lim = spec_.vehicleTypes[followers_[i].type].limits;
     control::SpeedInterval narrowed = iv;
-    narrowed.restrictBy({lim.u_min * (1.0 + m), lim.u_max * (1.0 - m), lim.K_max}, in.plan.hMin, in.plan.hMax);
+    narrowed.restrictBy({lim.u_min * (1.0 + m), lim.u_max * (1.0 - m), lim.K_max}, cold.plan.hMin, cold.plan.hMax);
     if (narrowed.empty() || iv.empty()) {
-      in.speedMismatch = true;
+      cold.speedMismatch = true;
     } else {
       iv = narrowed;
     }

@@ -17,7 +17,7 @@ inline void Team::drive(ChunkEvents* sink, std::size_t i, Pose2& pose, Controls&
     exact(pose);  // inside up to rounding: the producer's own motion, bit for bit
   } else {
     report(sink, EventKind::kFollowerClamped, static_cast<int>(i), c.u, c.K);
-    internal_[i].exact = false;
+    hot_[i].exact = false;
     pose = geometry::advanceArc(pose, inside.K, inside.u * time);
   }
   controls = inside;
@@ -54,7 +54,7 @@ inline void Team::applyStaticPiece(ChunkEvents* sink, std::size_t i, Pose2& pose
       const Controls held = controls;
       const double time = piece.len / uL;
       drive(sink, i, pose, controls, held, time, lim, [&](Pose2& at) { at = geometry::advanceArc(at, held.K, held.u * time); });
-      internal_[i].exact = false;
+      hot_[i].exact = false;
     }
   }
   if (piece.kink != 0.0) {

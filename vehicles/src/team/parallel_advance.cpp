@@ -8,8 +8,8 @@ AdvanceCounts Team::advanceRange(std::size_t begin, std::size_t end, ChunkEvents
   const double dBegin = advance_.job.dBegin, L = advance_.job.L, uL = advance_.job.uL, dt = advance_.job.dt;
   AdvanceCounts counts;
   for (std::size_t i = begin; i < end; ++i) {
-    Internal& in = internal_[i];
-    if (rows_.active && in.phase == Phase::kStatic && rows_.rows[rows_.rowOf[i]].p == in.slot.p) {
+    Hot& hot = hot_[i];
+    if (rows_.active && hot.phase == Phase::kStatic && rows_.rows[rows_.rowOf[i]].p == hot.slot.p) {
       // A static follower of an indexed row: its row's pieces (prepareRows), the same bits as
       // advanceStaticRange() walking its own window.
       const StaticRow& row = rows_.rows[rows_.rowOf[i]];
@@ -17,24 +17,24 @@ AdvanceCounts Team::advanceRange(std::size_t begin, std::size_t end, ChunkEvents
       const LimitBounds& lim = rows_.typeBounds[f.type];
       Pose2 pose = f.pose;
       Controls controls = f.controls;
-      const double q = in.slot.q;
+      const double q = hot.slot.q;
       const StaticPiece* piece = rows_.pieces.data() + row.first;
       for (std::size_t k = 0; k < row.count; ++k) applyStaticPiece(sink, i, pose, controls, q, uL, piece[k], lim);
       f.pose = pose;
       f.controls = controls;
-      f.reference = in.slot;
+      f.reference = hot.slot;
       if (pose.theta == row.thetaEnd) {
         f.headingOf = pose.theta;
         f.cosTheta = row.cosEnd;
         f.sinTheta = row.sinEnd;
       }
-      in.cursor = row.cursor;
-      counts.watched += in.exact ? 0 : 1;
+      hot.cursor = row.cursor;
+      counts.watched += hot.exact ? 0 : 1;
       continue;
     }
     counts.rowMisses += advanceFollower(sink, i, dBegin, L, uL, dt) ? 0 : 1;
-    counts.nonStatic += in.phase != Phase::kStatic ? 1 : 0;
-    counts.watched += in.acquiring() || !in.exact ? 1 : 0;
+    counts.nonStatic += hot.phase != Phase::kStatic ? 1 : 0;
+    counts.watched += hot.acquiring() || !hot.exact ? 1 : 0;
   }
   return counts;
 }

@@ -12,8 +12,8 @@ LimitBounds Team::limitBounds(const control::VehicleLimits& lim) noexcept {
 void Team::advanceStaticRange(ChunkEvents* sink, std::size_t i, const Slot& slot, double da, double db, double uL) noexcept {
   FollowerState& f = followers_[i];
   const LimitBounds lim = limitBounds(spec_.vehicleTypes[f.type].limits);
-  Internal& in = internal_[i];
-  in.cursor = walkStatic(da + slot.p, db + slot.p, in.cursor, [&](const StaticPiece& piece) {
+  Hot& hot = hot_[i];
+  hot.cursor = walkStatic(da + slot.p, db + slot.p, hot.cursor, [&](const StaticPiece& piece) {
     applyStaticPiece(sink, i, f.pose, f.controls, slot.q, uL, piece, lim);
   });
 }
@@ -104,7 +104,7 @@ void Team::prepareRows(double dBegin, double dEnd) noexcept {
     // Only when slots have changed (a switch or an acquisition ended): this allocates.
     std::vector<double> ps;
     ps.reserve(n);
-    for (const Internal& in : internal_) ps.push_back(in.slot.p);
+    for (const Hot& hot : hot_) ps.push_back(hot.slot.p);
     std::sort(ps.begin(), ps.end());
     ps.erase(std::unique(ps.begin(), ps.end()), ps.end());
     rows_.rows.clear();
@@ -113,7 +113,7 @@ void Team::prepareRows(double dBegin, double dEnd) noexcept {
     for (double p : ps) rows_.rows.push_back(StaticRow{p, 0, 0, path_.find(dBegin + p)});
     rows_.rowOf.resize(n);
     for (std::size_t i = 0; i < n; ++i) {
-      const double p = internal_[i].slot.p;
+      const double p = hot_[i].slot.p;
       const auto it = std::lower_bound(rows_.rows.begin(), rows_.rows.end(), p, [](const StaticRow& r, double v) { return r.p < v; });
       rows_.rowOf[i] = static_cast<std::uint32_t>(it - rows_.rows.begin());
     }

@@ -89,9 +89,10 @@ double Team::checkSwitch(double d0, double length, const Formation& to, PProfile
   const std::size_t n = followers_.size();
   auto assign = [&](double L) {
     for (std::size_t i = 0; i < n; ++i) {
-      Internal& in = internal_[i];
-      if (in.acquiring()) continue;
-      in.sw = {d0, d0 + L, in.slot, to.slots[followers_[i].slot], profile};
+      Hot& hot = hot_[i];
+      Cold& cold = cold_[i];
+      if (hot.acquiring()) continue;
+      cold.sw = {d0, d0 + L, hot.slot, to.slots[followers_[i].slot], profile};
       setPhase(i, Phase::kSwitching);
     }
   };
@@ -99,10 +100,10 @@ double Team::checkSwitch(double d0, double length, const Formation& to, PProfile
   if (!acquisition_.checker) return length;
   std::vector<std::size_t> order;
   for (std::size_t i = 0; i < n; ++i)
-    if (internal_[i].phase == Phase::kSwitching) order.push_back(i);
+    if (hot_[i].phase == Phase::kSwitching) order.push_back(i);
   std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-    const Slot& sa = internal_[a].sw.to;
-    const Slot& sb = internal_[b].sw.to;
+    const Slot& sa = cold_[a].sw.to;
+    const Slot& sb = cold_[b].sw.to;
     if (sa.p != sb.p) return sa.p < sb.p;
     if (std::abs(sa.q) != std::abs(sb.q)) return std::abs(sa.q) > std::abs(sb.q);
     return a < b;
@@ -110,7 +111,7 @@ double Team::checkSwitch(double d0, double length, const Formation& to, PProfile
   std::size_t who = 0;
   auto firstConflict = [&](double L) -> std::optional<std::pair<int, double>> {
     for (std::size_t i : order) {
-      if (internal_[i].phase != Phase::kSwitching) continue;
+      if (hot_[i].phase != Phase::kSwitching) continue;
       if (auto c = checkPredicted(i, d0 + L)) {
         who = i;
         return c;
@@ -133,18 +134,19 @@ double Team::checkSwitch(double d0, double length, const Formation& to, PProfile
   }
   assign(length);
   while (conflict) {
-    Internal& in = internal_[who];
+    Hot& hot = hot_[who];
+    Cold& cold = cold_[who];
     FollowerState& f = followers_[who];
     report(EventKind::kSwitchRerouted, static_cast<int>(who), conflict->first, conflict->second);
-    in.slot = to.slots[f.slot];
-    in.exact = false;
-    in.episodeReported = false;
-    in.conflictReported = false;
-    in.retryIn = 0;
-    in.waited = 0;
-    in.swapMark = 0;
-    in.neighbour = -1.0;
-    in.safeUntil = -std::numeric_limits<double>::infinity();
+    hot.slot = to.slots[f.slot];
+    hot.exact = false;
+    cold.episodeReported = false;
+    cold.conflictReported = false;
+    cold.retryIn = 0;
+    cold.waited = 0;
+    cold.swapMark = 0;
+    cold.neighbour = -1.0;
+    cold.safeUntil = -std::numeric_limits<double>::infinity();
     setPhase(who, Phase::kWaiting);
     advance_.allExact = false;
     conflict = firstConflict(length);
@@ -165,9 +167,9 @@ void Team::beginSwitch(PendingSwitch& pending) noexcept {
   auto feasible = [&](double length, bool store) {
     control::SpeedInterval speeds{leaderLimits.u_min, leaderLimits.u_max};
     for (std::size_t i = 0; i < n; ++i) {
-      if (internal_[i].acquiring()) continue;  // it retargets instead
+      if (hot_[i].acquiring()) continue;  // it retargets instead
       const control::VehicleLimits& lim = spec_.vehicleTypes[followers_[i].type].limits;
-      const control::SwitchProfile prof = profileOf(d0, d0 + length, internal_[i].slot, to.slots[followers_[i].slot], pending.entry.profile);
+      const control::SwitchProfile prof = profileOf(d0, d0 + length, hot_[i].slot, to.slots[followers_[i].slot], pending.entry.profile);
       // Both static ends are part of the motion (the step that holds d0 or d1 has them too).
       double qLo = 1.0 - prof.q0 * KL, qHi = qLo;
       const double n1 = 1.0 - prof.q1 * KL;
@@ -183,8 +185,8 @@ void Team::beginSwitch(PendingSwitch& pending) noexcept {
       speeds.restrictBy({lim.u_min * (1.0 + kPlanMargin), lim.u_max * (1.0 - kPlanMargin), lim.K_max}, qLo, qHi);
       if (speeds.empty()) return false;
       if (store) {
-        internal_[i].qMin = qLo;
-        internal_[i].qMax = qHi;
+        cold_[i].qMin = qLo;
+        cold_[i].qMax = qHi;
       }
     }
     return true;
@@ -202,20 +204,21 @@ void Team::beginSwitch(PendingSwitch& pending) noexcept {
   if (length != pending.entry.over) report(EventKind::kSwitchLengthened, -1, pending.entry.over, length);
 
   for (std::size_t i = 0; i < n; ++i) {
-    Internal& in = internal_[i];
-    if (!in.acquiring()) continue;
+    Hot& hot = hot_[i];
+    Cold& cold = cold_[i];
+    if (!hot.acquiring()) continue;
     // It plans again, for the new slot, in this step's acquisition pass; its fallback motion
     // was checked against the static motion the others now leave, so it is chosen again too.
-    in.slot = to.slots[followers_[i].slot];
+    hot.slot = to.slots[followers_[i].slot];
     dropCurve(i);
-    in.neighbour = -1.0;
-    in.retryIn = 0;
-    in.safeUntil = -std::numeric_limits<double>::infinity();
+    cold.neighbour = -1.0;
+    cold.retryIn = 0;
+    cold.safeUntil = -std::numeric_limits<double>::infinity();
   }
   length = checkSwitch(d0, length, to, pending.entry.profile, feasible);
   double maxP1 = -std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < n; ++i)
-    if (internal_[i].phase == Phase::kSwitching) maxP1 = std::max(maxP1, to.slots[followers_[i].slot].p);
+    if (hot_[i].phase == Phase::kSwitching) maxP1 = std::max(maxP1, to.slots[followers_[i].slot].p);
   if (n == 0) maxP1 = 0.0;
   schedule_.lock.end = d0 + length + maxP1;
   schedule_.running = true;

@@ -57,7 +57,7 @@ std::pair<double, double> Team::slotError(std::size_t i) const noexcept {
 }
 
 void Team::setPhase(std::size_t i, Phase phase, bool stamp) noexcept {
-  internal_[i].phase = phase;
+  hot_[i].phase = phase;
   followers_[i].mode = phase == Phase::kStatic      ? FollowerMode::kStatic
                        : phase == Phase::kSwitching ? FollowerMode::kSwitching
                                                     : FollowerMode::kAcquiring;
@@ -65,26 +65,27 @@ void Team::setPhase(std::size_t i, Phase phase, bool stamp) noexcept {
 }
 
 const control::AcquisitionPlan* Team::acquisition(std::size_t i) const noexcept {
-  return internal_[i].phase == Phase::kOnCurve ? &internal_[i].plan : nullptr;
+  return hot_[i].phase == Phase::kOnCurve ? &cold_[i].plan : nullptr;
 }
 
 geometry::Pose2 Team::predictPose(int v, double d) const noexcept {
   const double now = path_.endS();
   if (v < 0) return geometry::advanceArc(path_.endPose(), leaderControls_.K, d - now);
   const std::size_t i = static_cast<std::size_t>(v);
-  const Internal& in = internal_[i];
+  const Hot& hot = hot_[i];
+  const Cold& cold = cold_[i];
   const FollowerState& f = followers_[i];
-  if (in.acquiring()) {
-    if (in.phase == Phase::kOnCurve) {
-      if (d <= in.plan.d0 + in.plan.length) return in.plan.poseAt(d);
-      return slotPose(d + in.plan.p, in.plan.q);  // its slot, or the staging slot it then holds
+  if (hot.acquiring()) {
+    if (hot.phase == Phase::kOnCurve) {
+      if (d <= cold.plan.d0 + cold.plan.length) return cold.plan.poseAt(d);
+      return slotPose(d + cold.plan.p, cold.plan.q);  // its slot, or the staging slot it then holds
     }
-    if (in.phase == Phase::kStaged) return slotPose(d + in.stage.p, in.stage.q);
+    if (hot.phase == Phase::kStaged) return slotPose(d + cold.stage.p, cold.stage.q);
     const double uL = std::max(leaderControls_.u, 1e-9);
     return geometry::advanceArc(f.pose, f.controls.K, f.controls.u * (d - now) / uL);
   }
-  if (in.phase == Phase::kSwitching) {
-    const control::CurvilinearJet jet = profileOf(in.sw.d0, in.sw.d1, in.sw.from, in.sw.to, in.sw.profile).at(d);
+  if (hot.phase == Phase::kSwitching) {
+    const control::CurvilinearJet jet = profileOf(cold.sw.d0, cold.sw.d1, cold.sw.from, cold.sw.to, cold.sw.profile).at(d);
     geometry::Pose2 pose = slotPose(d + jet.p, jet.q);
     // Its own heading: dX/dd = (1 + p')·N·t + q'·n (Eq. 6), N = 1 − q·K at the projection point.
     const double s = d + jet.p;
@@ -92,7 +93,7 @@ geometry::Pose2 Team::predictPose(int v, double d) const noexcept {
     pose.theta += std::atan2(jet.dq, (1.0 + jet.dp) * (1.0 - jet.q * K));
     return pose;
   }
-  return slotPose(d + in.slot.p, in.slot.q);
+  return slotPose(d + hot.slot.p, hot.slot.q);
 }
 
 void Team::disturb(std::size_t i, double dx, double dy, double dtheta) noexcept {
@@ -100,13 +101,14 @@ void Team::disturb(std::size_t i, double dx, double dy, double dtheta) noexcept 
   followers_[i].pose.x += dx;
   followers_[i].pose.y += dy;
   followers_[i].pose.theta += dtheta;
-  Internal& in = internal_[i];
-  in.exact = false;
+  Hot& hot = hot_[i];
+  Cold& cold = cold_[i];
+  hot.exact = false;
   advance_.allExact = false;
-  if (in.acquiring()) {
+  if (hot.acquiring()) {
     // A curve or a held staging slot starts from where the follower was: plan again from here.
     setPhase(i, Phase::kWaiting);
-    in.retryIn = 0;
+    cold.retryIn = 0;
   }
   touch(i);
   report(EventKind::kDisturbed, static_cast<int>(i), dx, dy);
@@ -151,15 +153,15 @@ void Team::step(double dt) noexcept {
   leaderControls_ = c;
   newGeneration();  // predictions extrapolate the leader's controls
   for (std::size_t i : acquisition_.order) {
-    Internal& in = internal_[i];
-    if (!in.speedMismatch) continue;
+    Cold& cold = cold_[i];
+    if (!cold.speedMismatch) continue;
     // Replan for the leader speed just chosen; failing that, leave the curve and wait.
     if (tryPlan(i, true) != PlanResult::kPlanned) {
       setPhase(i, Phase::kWaiting);
-      in.retryIn = kRetrySteps;
+      cold.retryIn = kRetrySteps;
       chooseFallback(i);
     }
-    in.speedMismatch = false;
+    cold.speedMismatch = false;
   }
   for (std::size_t i : acquisition_.order) recheckFallback(i);
   const double dBegin = path_.endS(), L = c.u * dt;

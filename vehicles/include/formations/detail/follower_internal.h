@@ -1,7 +1,10 @@
 #pragma once
 /// @file
 /// A follower's phase and what its step and acquisition keep besides FollowerState, as plain
-/// data (part of Team's private state, formations/detail/team_state.h). Not API.
+/// data in two parallel arrays of Team, indexed by follower: the few bytes a static step reads
+/// (FollowerHot) apart from the switch and acquisition state it does not (FollowerCold), so that
+/// a step over a static formation walks a compact array. Part of Team's private state
+/// (formations/detail/team_state.h). Not API.
 #include <formations/control/hermite.h>
 #include <formations/control/limits.h>
 #include <formations/geometry/leader_path.h>
@@ -49,13 +52,20 @@ struct Switch {
 /// A team starts with every follower Static, or Waiting where its spec gives a start pose.
 enum class Phase : std::uint8_t { kStatic, kSwitching, kWaiting, kFallback, kStaged, kOnCurve };
 
-/// What a follower's step and its acquisition keep besides FollowerState.
-struct FollowerInternal {
-  // What a static step reads comes first (32 bytes): cursor, slot, phase, exact.
-  geometry::LeaderPath::Index cursor = 0;
-  Slot slot;       // static slot (the start slot while switching; the target while acquiring)
+/// What a static follower's step reads and writes besides FollowerState (32 bytes): the
+/// follower advance and the static row kernel touch nothing else of a static follower.
+struct FollowerHot {
+  geometry::LeaderPath::Index cursor = 0;  // path segment at its projection window's end (a hint for find())
+  Slot slot;                      // static slot (the start slot while switching; the target while acquiring)
   Phase phase = Phase::kStatic;   // changed only by Team::setPhase()
   bool exact = true;              // static in its slot since the start, never disturbed: it cannot be off its slot
+
+  /// Acquiring its slot (FollowerMode::kAcquiring): waiting, on a fallback, staged or on a curve.
+  bool acquiring() const noexcept { return phase >= Phase::kWaiting; }
+};
+
+/// What a follower's switch and acquisition keep, beside its FollowerHot (a static step reads none of it).
+struct FollowerCold {
   Switch sw;       // switch plan, when switching
   double qMin = 1.0, qMax = 1.0;  // range of Q (Eq. 6) over the switch
   bool episodeReported = false;   // no-projection / infeasible already reported
@@ -72,9 +82,8 @@ struct FollowerInternal {
   control::AcquisitionPlan plan;  // the curve of kOnCurve
   std::uint64_t stamp = 0;        // predictionStamp: set by touch() when its own prediction changes
   int swapMark = 0;               // `waited` at its last slot swap (swapSlots)
-
-  /// Acquiring its slot (FollowerMode::kAcquiring): waiting, on a fallback, staged or on a curve.
-  bool acquiring() const noexcept { return phase >= Phase::kWaiting; }
 };
+
+static_assert(sizeof(FollowerHot) <= 32, "a static step's per-follower data stays two to a cache line");
 
 }  // namespace formations::detail
