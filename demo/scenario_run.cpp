@@ -156,7 +156,7 @@ RunWorld::RunWorld(const scenario::Scenario& sc, const char* program, bullet::Re
   // Acquisition curves are checked against the other vehicles with Bullet before a follower
   // commits to one (scenario "collision_checking", default on).
   if (sc.collisionChecking) {
-    checker_.emplace(action_.team());
+    checker_.emplace(action_.team(), 0.0, sc.collisionInflation);
     action_.team().setPlanChecker(&*checker_);
   }
   world_.addAction(&action_);

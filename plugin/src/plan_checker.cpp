@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <string>
 
 namespace formations::bullet {
 inline namespace FORMATIONS_BULLET_PRECISION_NAMESPACE {
@@ -84,6 +85,9 @@ BulletPlanChecker::BulletPlanChecker(const Team& team, double clearance, double 
       pairCache_(std::make_unique<btNullPairCache>()),
       broadphase_(std::make_unique<btDbvtBroadphase>(pairCache_.get())),
       world_(std::make_unique<btCollisionWorld>(dispatcher_.get(), broadphase_.get(), config_.get())) {
+  if (!(inflationFraction > 0.0 && inflationFraction <= kMaxInflationFraction))
+    throw ConfigError("inflation_fraction", "must be in (0, " + std::to_string(kMaxInflationFraction) +
+                                                "] (of the smallest half-width), got " + std::to_string(inflationFraction));
   const auto& types = team.vehicleTypes();
   std::vector<int> typeOf{team.leaderType()};
   for (const auto& f : team.followers()) typeOf.push_back(f.type);

@@ -8,6 +8,7 @@
 // left to checkSpec (those checks without building a team), whose ConfigError paths use the
 // same JSON form; they are rethrown as ScenarioError so that callers see one exception type. The text is parsed in json_document.cpp, values are read by json_fields.cpp
 // and sections by scenario_sections.cpp.
+#include <formations/plan_checker.h>
 #include <formations/scenario/scenario.h>
 #include <formations/spec_check.h>
 
@@ -44,7 +45,8 @@ class Reader : public SectionReader {
 Scenario Reader::read(const Json& root) {
   keys(root, "", {"name", "dt", "duration", "vehicle_types", "leader", "formations", "followers", "schedule"},
        {"seed", "pieces_per_step", "history_margin", "disturbances", "collision_checking", "reacquire",
-        "assign_slots", "max_steps", "threads", "parallel_min_followers", "allow_overlapping_slots"});
+        "assign_slots", "max_steps", "threads", "parallel_min_followers", "allow_overlapping_slots", "plan_budget",
+        "collision_inflation"});
   Scenario sc;
   sc.file = file_;
   sc.name = string(root["name"], "name", "scenario name");
@@ -87,9 +89,11 @@ Scenario Reader::read(const Json& root) {
     sc.seed = s.get<std::uint64_t>();
   }
   TeamSpec& team = sc.team;
-  // pieces_per_step and threads: an int here, its range in checkSpec.
+  // pieces_per_step, plan_budget and threads: an int here, its range in checkSpec.
   if (root.contains("pieces_per_step"))
     team.piecesPerStep = integer(root["pieces_per_step"], "pieces_per_step", "[1, 1024] (sub-pieces per step while switching)");
+  if (root.contains("plan_budget"))
+    team.planBudget = integer(root["plan_budget"], "plan_budget", "[1, " + std::to_string(kMaxPlanBudget) + "] (first-plan attempts per step)");
   if (root.contains("threads"))
     team.threads = integer(root["threads"], "threads", "[0, 256] (threads that advance the followers; 0: one per hardware core)");
   if (root.contains("parallel_min_followers")) {
@@ -151,6 +155,13 @@ Scenario Reader::read(const Json& root) {
   // acquisition: collision checking, error correction, disturbances
   if (root.contains("collision_checking"))
     sc.collisionChecking = boolean(root["collision_checking"], "collision_checking", "check acquisition curves for collisions");
+  if (root.contains("collision_inflation")) {
+    const std::string what = "(0, " + num(kMaxInflationFraction) + "] (the checker's boxes grow by this fraction of the smallest half-width)";
+    const Json& f = root["collision_inflation"];
+    const double v = number(f, "collision_inflation", what);
+    if (!(v > 0.0 && v <= kMaxInflationFraction)) fail("collision_inflation", "must be a number in " + what + ", got " + describe(f));
+    sc.collisionInflation = v;
+  }
   if (root.contains("allow_overlapping_slots"))
     team.allowOverlappingSlots = boolean(root["allow_overlapping_slots"], "allow_overlapping_slots",
                                          "a testing aid: accept slots whose footprints overlap");

@@ -46,6 +46,20 @@ geometry::Pose2 drivenBy(const geometry::Pose2& p, const control::Controls& c, d
 
 }  // namespace
 
+TEST(PlanChecker, InflationFractionOutsideItsRangeIsRefused) {
+  const Team team = passingTeam(100.0);
+  for (const double bad : {0.0, -0.25, 1.0 + 1e-12, std::nan("")}) {
+    try {
+      const bullet::BulletPlanChecker checker(team, 0.0, bad);
+      ADD_FAILURE() << "accepted " << bad;
+    } catch (const ConfigError& e) {
+      EXPECT_EQ(e.path(), "inflation_fraction");
+    }
+  }
+  // The largest fraction grows the 17 m boxes by their whole half-width.
+  EXPECT_DOUBLE_EQ(bullet::BulletPlanChecker(team, 0.0, 1.0).inflation(), 8.5);
+}
+
 TEST(PlanChecker, ClearanceAndInflationWidenTheBoxesByExactlyTheirSum) {
   // Passing side by side (headings 0 and π), the checker's boxes (17 m + 2·(clearance + δ)
   // across, δ = inflationFraction · 8.5 m) meet when the lateral distance is below that width:

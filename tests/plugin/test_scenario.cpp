@@ -82,6 +82,8 @@ TEST(ScenarioParse, ValidScenarioLoads) {
   EXPECT_EQ(sc.steps(), 300);
   EXPECT_EQ(sc.file, fs::path("ok.json"));
   EXPECT_FALSE(sc.virtualLeader);
+  EXPECT_EQ(sc.team.planBudget, 6);          // the defaults
+  EXPECT_EQ(sc.collisionInflation, 0.25);
   ASSERT_EQ(sc.team.vehicleTypes.size(), 1u);
   EXPECT_EQ(sc.team.vehicleTypes[0].limits.u_min, 30.0);
   EXPECT_EQ(sc.team.vehicleTypes[0].limits.K_max, 0.01);
@@ -98,6 +100,8 @@ TEST(ScenarioParse, OptionalFieldsAreRead) {
   Json j = validScenario();
   j["seed"] = 42;
   j["pieces_per_step"] = 8;
+  j["plan_budget"] = 3;
+  j["collision_inflation"] = 0.225;
   j["history_margin"] = 80.5;
   j["leader"]["virtual"] = true;
   j["vehicle_types"]["aircraft"]["height"] = 4;
@@ -106,6 +110,8 @@ TEST(ScenarioParse, OptionalFieldsAreRead) {
   const auto sc = parseScenario(j.dump(), kFile);
   EXPECT_EQ(sc.seed, 42u);
   EXPECT_EQ(sc.team.piecesPerStep, 8);
+  EXPECT_EQ(sc.team.planBudget, 3);
+  EXPECT_EQ(sc.collisionInflation, 0.225);
   EXPECT_EQ(sc.team.historyMargin, 80.5);
   EXPECT_TRUE(sc.virtualLeader);
   EXPECT_EQ(sc.team.vehicleTypes[0].height, 4.0);
@@ -496,6 +502,20 @@ TEST(ScenarioErrors, BadControllerAndSchedulePieces) {
   j = validScenario();
   j["pieces_per_step"] = 0;
   expectError(j, "pieces_per_step", "[1, 1024]");
+  j = validScenario();
+  j["plan_budget"] = 0;
+  expectError(j, "plan_budget", "must be an integer in [1, 1000000] (first-plan attempts per step), got 0");
+  j = validScenario();
+  j["plan_budget"] = 2.5;
+  expectError(j, "plan_budget", "integer");
+  for (const double bad : {0.0, -0.1, 1.5}) {
+    j = validScenario();
+    j["collision_inflation"] = bad;
+    expectError(j, "collision_inflation", "must be a number in (0, 1]");
+  }
+  j = validScenario();
+  j["collision_inflation"] = "big";
+  expectError(j, "collision_inflation", "number");
   j = validScenario();
   j["leader"]["controller"] = Json::parse(R"({"kind": "waypoints", "targets": [[1, 2, 3]]})");
   expectError(j, "leader.controller.targets[0]", "[x, y]");

@@ -48,6 +48,8 @@ TEST(SpecCheck, NamesTheBrokenFieldAsTeamDoes) {
       {"leader.type", [](TeamSpec& s) { s.leaderType = "glider"; }},
       {"leader.controller", [](TeamSpec& s) { s.controller = nullptr; }},
       {"pieces_per_step", [](TeamSpec& s) { s.piecesPerStep = 0; }},
+      {"plan_budget", [](TeamSpec& s) { s.planBudget = 0; }},
+      {"plan_budget", [](TeamSpec& s) { s.planBudget = kMaxPlanBudget + 1; }},
       {"threads", [](TeamSpec& s) { s.threads = 300; }},
       {"formations.vee", [](TeamSpec& s) { s.formations[0].slots.pop_back(); }},
       {"formations.vee[1][0]", [](TeamSpec& s) { s.formations[0].slots[1].p = 5.0; }},

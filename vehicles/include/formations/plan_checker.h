@@ -14,6 +14,13 @@ namespace formations {
 
 class Team;
 
+/// The default inflation fraction of a plan checker: every box grows by this fraction of the
+/// smallest half-width of the team's vehicles (bullet::BulletPlanChecker; scenario
+/// "collision_inflation").
+constexpr double kDefaultInflationFraction = 0.25;
+/// The largest inflation fraction: a box grows by at most the smallest half-width.
+constexpr double kMaxInflationFraction = 1.0;
+
 /// Checks candidate acquisition curves against the rest of the team before a follower commits
 /// to one (the Bullet adapter implements it with Bullet's collision world).
 class PlanChecker {

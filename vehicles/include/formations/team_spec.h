@@ -92,12 +92,19 @@ struct TeamSpec {
   double acquireSpeedHeadroom = 0.2;    ///< while a follower waits for a curve the leader keeps below (1 − this)·its u_max, so it can catch up
   double reacquireDistance = 1.0;       ///< a static follower farther than this from its slot re-acquires it, m (<= 0: never)
   double reacquireHeading = 0.1;        ///< ... or whose heading differs by more than this, rad (<= 0: never)
+  /// Most first-plan attempts (acquisition curve searches) per step, in [1, kMaxPlanBudget]; the
+  /// followers past it wait a step while their checked motion stays safe, so that a large team
+  /// never makes one step slow.
+  int planBudget = 6;
   /// Threads that advance the followers in parallel each step (0: one per hardware core, 1: none
   /// besides the caller); the result is bit-identical for every value.
   int threads = 0;
   /// Fewest followers for which a step uses those threads; smaller teams run on the calling thread.
   std::size_t parallelMinFollowers = 512;
 };
+
+/// The largest TeamSpec::planBudget.
+constexpr int kMaxPlanBudget = 1000000;
 
 /// Bad configuration: names the field (JSON-style path, e.g. `formations.vee[3][1]`) and what
 /// would be valid. Thrown only while a team is built, never from step().

@@ -84,7 +84,7 @@ void Team::updateAcquisitions() noexcept {
     return a < b;
   });
   bool earlierWaiting = false;
-  int budget = kPlanBudget;
+  int budget = spec_.planBudget;
   const double soon = 3.0 * std::max(leaderControls_.u, 1e-9) * clock_.lastDt;  // m of leader distance
   for (std::size_t i : acquisition_.order) {
     Hot& hot = hot_[i];
@@ -103,7 +103,7 @@ void Team::updateAcquisitions() noexcept {
       if (earlierWaiting && cold.waited < kMaxWaitSteps) {
         r = PlanResult::kConflict;  // staggered: not its turn yet
       } else if (budget <= 0 && (hot.phase == Phase::kStaged || (hot.phase == Phase::kFallback && cold.safeUntil > d + soon))) {
-        // Planning budget of this step spent (at most kPlanBudget curves are searched per
+        // Planning budget of this step spent (at most spec_.planBudget curves are searched per
         // step, so that a large team never makes one step slow): try next step.
         cold.waited += 1;
         earlierWaiting = earlierWaiting || cold.blocking;

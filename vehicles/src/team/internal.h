@@ -33,7 +33,6 @@ constexpr int kSwapSteps = 600;      // steps of failed curve searches after whi
 constexpr double kSwapReach = 1.75;  // slots at most this many times the nearest-slot distance from a follower's own are its neighbours for swapSlots
 constexpr int kTrappedSteps = 3600;   // steps waiting for a curve after which a follower drifts back out of a gap
 constexpr double kCompletionTolerance = 5e-3;  // m: a curve that ends farther from its slot is followed by another
-constexpr int kPlanBudget = 6;  // first-plan attempts (tryPlan) per step; the rest wait a step while their motion is safe
 
 inline bool finite(double v) { return std::isfinite(v); }
 

@@ -80,6 +80,9 @@ SpecFacts checkSpecFacts(const TeamSpec& spec) {
   if (spec.piecesPerStep < 1 || spec.piecesPerStep > 1024)
     throw ConfigError("pieces_per_step", "must be an integer in [1, 1024] (sub-pieces per step while switching), got " +
                                              std::to_string(spec.piecesPerStep));
+  if (spec.planBudget < 1 || spec.planBudget > kMaxPlanBudget)
+    throw ConfigError("plan_budget", "must be an integer in [1, " + std::to_string(kMaxPlanBudget) +
+                                         "] (first-plan attempts per step), got " + std::to_string(spec.planBudget));
   requirePositive(spec.maxPieceLength, "max_piece_length", "m of leader distance", 1e6, 1e-6);
   checkThreads(spec.threads);
 

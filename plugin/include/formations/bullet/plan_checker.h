@@ -2,6 +2,7 @@
 /// @file
 /// Collision checking of acquisition curves with Bullet's collision world.
 #include <formations/bullet/precision.h>
+#include <formations/plan_checker.h>
 #include <formations/team.h>
 
 #include <array>
@@ -71,8 +72,9 @@ class BulletPlanChecker final : public PlanChecker {
   /// largest δ at which every two inflated boxes keep a fifth of the gap between their
   /// footprints (0.4 of it for boxes side by side, down to 0.28 for boxes turned 45° against
   /// each other), at least 0.1% of the smallest half-width, so that inflated boxes do not meet
-  /// from the first sample on.
-  explicit BulletPlanChecker(const Team& team, double clearance = 0.0, double inflationFraction = 0.25);
+  /// from the first sample on. Throws ConfigError unless `inflationFraction` lies in
+  /// (0, kMaxInflationFraction].
+  explicit BulletPlanChecker(const Team& team, double clearance = 0.0, double inflationFraction = kDefaultInflationFraction);
   ~BulletPlanChecker() override;
   BulletPlanChecker(const BulletPlanChecker&) = delete;
   BulletPlanChecker& operator=(const BulletPlanChecker&) = delete;

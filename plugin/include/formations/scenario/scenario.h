@@ -11,6 +11,10 @@
 ///     duration         number > 0, simulated time, s; the run takes round(duration/dt) >= 1 steps
 ///     seed?            integer >= 0
 ///     pieces_per_step? integer in [1, 1024], sub-pieces per step where controls vary (switching)
+///     plan_budget?     integer in [1, 1e6], most acquisition curve searches started per step (default 6)
+///     collision_checking? bool (default true), check acquisition curves with Bullet before committing
+///     collision_inflation? number in (0, 1], the checker's boxes grow by this fraction of the smallest
+///                      half-width of the team's vehicles, or less where vehicles start packed (default 0.25)
 ///     history_margin?  number > 0, leader history kept beyond the farthest follower, m
 ///     threads?         integer in [0, 256], threads that advance the followers (0, the default: one
 ///                      per hardware core); results are bit-identical for every value
@@ -33,6 +37,7 @@
 ///
 /// Team's constructor checks the rest (references between sections, schedule order, a team whose
 /// admissible leader set is empty); its ConfigError comes out as a ScenarioError with the same path.
+#include <formations/plan_checker.h>
 #include <formations/team.h>
 
 #include <cstdint>
@@ -83,6 +88,8 @@ struct Scenario {
   TeamSpec team;               ///< everything else, ready for Team's constructor
   std::vector<Disturbance> disturbances;  ///< "disturbances" (optional), sorted by t
   bool collisionChecking = true;          ///< "collision_checking" (optional): check acquisition curves with Bullet
+  /// "collision_inflation" (optional): the plan checker's inflation fraction, in (0, kMaxInflationFraction].
+  double collisionInflation = kDefaultInflationFraction;
   std::filesystem::path file;  ///< where it was loaded from (or the name given to parseScenario)
   /// Makes a new leader controller in its initial state. Controllers keep state (script cursor,
   /// PID integral), so `team.controller` serves one Team; use freshTeamSpec() for any further one.
