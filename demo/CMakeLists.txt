@@ -31,7 +31,7 @@ include(FormationsScenarioTest)
 
 # formation_sweep: the acquisition sweep as a user command (scene families by seed, checked and
 # unchecked runs, one CSV row per scene, --shard K/N and `merge`).
-add_executable(formations_sweep formation_sweep.cpp sweep_family.cpp sweep_run.cpp scenario_run.cpp render_output.cpp output_budget.cpp
+add_executable(formations_sweep formation_sweep.cpp sweep_family.cpp sweep_robust.cpp sweep_run.cpp scenario_run.cpp render_output.cpp output_budget.cpp
                run_folder.cpp telemetry_output.cpp)
 set_target_properties(formations_sweep PROPERTIES
   OUTPUT_NAME formation_sweep

@@ -4,14 +4,19 @@
 // CSV row: formation time checked and unchecked and their ratio (the price of safety), contacts,
 // the smallest clearance and the most expensive step. `--shard K/N` runs every Nth seed, so
 // that N machines share a sweep; `formation_sweep merge` joins their CSVs into the file one run
-// would have written.
+// would have written. `formation_sweep robust` runs the checked scenes of the baseline and of
+// each variation of demo/sweep_robust.h (inflation ±10%, plan budget halved and doubled, another
+// thread count) and writes, per variation, its successes and median formation time against the
+// baseline's.
 //
-// Exit codes: 0 every checked run ended in formation without contacts, 1 runtime failure,
-// 2 bad usage or an unusable input or output file, 3 a checked run had a vehicle contact,
-// 5 a checked run did not end in formation, 128 + signal when interrupted (the rows of the
-// finished scenes are kept).
+// Exit codes: 0 every checked run ended in formation without contacts (robust: every variation
+// met the robustness goal), 1 runtime failure, 2 bad usage or an unusable input or output file,
+// 3 a checked run had a vehicle contact, 5 a checked run did not end in formation, 6 (robust) a
+// variation missed the goal, 128 + signal when interrupted (the rows of the finished scenes are
+// kept).
 #include "scenario_run.h"
 #include "sweep_family.h"
+#include "sweep_robust.h"
 #include "sweep_run.h"
 
 #include <formations/scenario/scenario.h>
@@ -35,17 +40,24 @@ namespace fs = std::filesystem;
 namespace fd = formations::demo;
 
 constexpr const char* kProgram = "formation_sweep";
-constexpr int kExitOk = 0, kExitRuntime = 1, kExitContact = 3, kExitNotFormed = 5;
+constexpr int kExitOk = 0, kExitRuntime = 1, kExitContact = 3, kExitNotFormed = 5, kExitNotRobust = 6;
 constexpr const char* kHeader =
     "family,seed,followers,formation_time_checked_s,formation_time_unchecked_s,ratio,contact_steps,contact_pairs,"
     "contact_pairs_unchecked,min_clearance_m,worst_step_queries,worst_step_cpu_ms";
+constexpr const char* kRunsHeader =
+    "variation,family,seed,followers,plan_budget,collision_inflation,threads,parallel_min_followers,formation_time_s,"
+    "contact_steps,contact_pairs,min_clearance_m,worst_step_queries,worst_step_cpu_ms";
+constexpr const char* kSummaryHeader =
+    "variation,plan_budget,collision_inflation,threads,parallel_min_followers,scenes,successes,baseline_successes,"
+    "success_to_failure,median_formation_time_s,baseline_median_formation_time_s,median_change_pct,within_goal";
 
 struct Options {
   fd::SweepFamily family;
   std::uint64_t firstSeed = 1, lastSeed = 10;
   int shard = 1, shards = 1;
-  int threads = 1;
+  fd::SweepSettings settings;      // --threads, --parallel-min-followers, --plan-budget, --inflation-scale
   std::optional<fs::path> out;     // --out FILE; stdout when absent
+  std::optional<fs::path> runs;    // --runs FILE (robust only)
   std::optional<fs::path> scenes;  // --write-scenes DIR
   std::string error;
   bool help = false;
@@ -127,12 +139,31 @@ const std::vector<Flag>& flags() {
        [](Options& o, const std::string& v) {
          std::optional<int> t;
          if (const auto e = fd::parseThreads(v, t)) fail(o, *e);
-         else o.threads = *t;
+         else o.settings.threads = *t;
+       }},
+      {"--parallel-min-followers", "N", "fewest followers for which a step uses the threads, 1 to 1000000000 (default 512)",
+       [](Options& o, const std::string& v) {
+         if (const auto n = whole(v, 1, 1000000000)) o.settings.parallelMinFollowers = static_cast<std::size_t>(*n);
+         else fail(o, "--parallel-min-followers: must be a whole number from 1 to 1000000000, got '" + v + "'");
+       }},
+      {"--plan-budget", "N", "most acquisition curve searches started per step, 1 to 1000000 (default 6)",
+       [](Options& o, const std::string& v) {
+         if (const auto n = whole(v, 1, formations::kMaxPlanBudget)) o.settings.planBudget = static_cast<int>(*n);
+         else fail(o, "--plan-budget: must be a whole number from 1 to " + std::to_string(formations::kMaxPlanBudget) + ", got '" + v + "'");
+       }},
+      {"--inflation-scale", "X", "multiplies the checker's inflation fraction 0.25, > 0 and at most 4 (default 1)",
+       [](Options& o, const std::string& v) {
+         char* end = nullptr;
+         const double x = std::strtod(v.c_str(), &end);
+         if (!v.empty() && *end == '\0' && std::isfinite(x) && x > 0 && x <= fd::kMaxInflationScale) o.settings.inflationScale = x;
+         else fail(o, "--inflation-scale: must be a number in (0, 4] (the inflation fraction 0.25 times it is at most 1), got '" + v + "'");
        }},
       {"--out", "FILE", "write the CSV to FILE (written as FILE.partial, renamed when the sweep ends; default stdout)",
        [](Options& o, const std::string& v) { o.out = fs::path(v); }},
-      {"--write-scenes", "DIR", "also write each scene as DIR/<family>-seed<N>.json (run it again with formation_check)",
+      {"--write-scenes", "DIR", "also write each scene as DIR/<family>-seed<N>.json (robust: -seed<N>-<variation>.json; run it again with formation_check)",
        [](Options& o, const std::string& v) { o.scenes = fs::path(v); }},
+      {"--runs", "FILE", "robust only: also write one CSV row per checked run to FILE",
+       [](Options& o, const std::string& v) { o.runs = fs::path(v); }},
       {"--help", nullptr, "print this help", [](Options& o, const std::string&) { o.help = true; }},
   };
   return table;
@@ -140,16 +171,25 @@ const std::vector<Flag>& flags() {
 
 std::string usage() {
   return std::string("usage: formation_sweep [OPTIONS]\n"
+                     "       formation_sweep robust [OPTIONS]\n"
                      "       formation_sweep merge OUT.csv IN.csv [IN.csv ...]\n\n"
                      "Runs each seed of a scene family twice, with and without collision checking, and writes one CSV\n"
                      "row per scene:\n  ") +
          kHeader +
          "\nEmpty fields: no formation time (some follower not static at the end) or no ratio. merge joins\n"
-         "the CSVs of shards (same header, no scene twice) sorted by family and seed.\n\nOptions:\n" +
+         "the CSVs of shards (same header, no scene twice) sorted by family and seed.\n\n"
+         "robust runs the checked scenes of the baseline (the options' settings) and of each variation: inflation\n"
+         "scale x0.9 and x1.1, plan budget halved and doubled, 2 threads (1 if the baseline has 2) on the pool\n"
+         "(parallel_min_followers 1); it writes one summary row per variation to --out:\n  " +
+         std::string(kSummaryHeader) +
+         "\nand with --runs FILE one row per run:\n  " + kRunsHeader +
+         "\nA success is a run in formation with no contact; the median counts a scene not in formation as\n"
+         "infinitely slow; within_goal: no success turned into a failure and the median moved by at most 15%.\n\n"
+         "Options:\n" +
          fd::flagHelp(flags(), 18) +
          "\nExit codes: 0 every checked run ended in formation without contacts, 1 runtime failure, 2 bad\n"
-         "usage or file, 3 a checked run had a contact, 5 a checked run did not end in formation,\n"
-         "128 + signal when interrupted (the rows of finished scenes are kept).\n";
+         "usage or file, 3 a checked run had a contact, 5 a checked run did not end in formation, 6 (robust)\n"
+         "a variation missed the goal, 128 + signal when interrupted (the rows of finished scenes are kept).\n";
 }
 
 std::string field(double x) {
@@ -160,10 +200,20 @@ std::string field(double x) {
 }
 std::string field(const std::optional<double>& x) { return x ? field(*x) : ""; }
 
-// One scenario of the sweep, checked or not, loaded the way a user's file is.
-formations::scenario::Scenario scene(const Options& o, std::uint64_t seed, bool checked, std::string& json) {
-  json = fd::sweepScenarioJson(o.family, seed, checked, o.threads);
-  return formations::scenario::parseScenario(json, fd::familyName(o.family) + "-seed" + std::to_string(seed) + ".json");
+// One scenario of the sweep, checked or not, loaded the way a user's file is; `suffix` ends its name.
+formations::scenario::Scenario scene(const Options& o, const fd::SweepSettings& settings, std::uint64_t seed, bool checked,
+                                     std::string& json, const std::string& suffix = "") {
+  json = fd::sweepScenarioJson(o.family, seed, checked, settings);
+  return formations::scenario::parseScenario(json, fd::familyName(o.family) + "-seed" + std::to_string(seed) + suffix + ".json");
+}
+
+// --write-scenes DIR made, or the message of a usage error.
+std::optional<std::string> makeScenesFolder(const Options& o) {
+  if (!o.scenes) return std::nullopt;
+  std::error_code ec;
+  fs::create_directories(*o.scenes, ec);
+  if (ec || !fs::is_directory(*o.scenes)) return "--write-scenes: cannot create the folder '" + o.scenes->string() + "'";
+  return std::nullopt;
 }
 
 // The CSV sink: stdout, or FILE.partial renamed to FILE by close().
@@ -198,12 +248,7 @@ class CsvOut {
 };
 
 int sweep(const Options& o) {
-  if (o.scenes) {
-    std::error_code ec;
-    fs::create_directories(*o.scenes, ec);
-    if (ec || !fs::is_directory(*o.scenes))
-      return fd::usageError(kProgram, "--write-scenes: cannot create the folder '" + o.scenes->string() + "'");
-  }
+  if (const auto e = makeScenesFolder(o)) return fd::usageError(kProgram, *e);
   std::optional<CsvOut> csv;
   try {
     csv.emplace(o.out);
@@ -218,10 +263,10 @@ int sweep(const Options& o) {
     if (fd::receivedSignal()) break;
     if (static_cast<int>((seed - o.firstSeed) % static_cast<std::uint64_t>(o.shards)) == o.shard - 1) {
       std::string json;
-      const auto checkedScene = scene(o, seed, true, json);
+      const auto checkedScene = scene(o, o.settings, seed, true, json);
       if (o.scenes) std::ofstream(*o.scenes / (family + "-seed" + std::to_string(seed) + ".json")) << json;
       const fd::SweepOutcome checked = fd::runSweepScene(checkedScene, kProgram);
-      const fd::SweepOutcome unchecked = checked.interrupted ? checked : fd::runSweepScene(scene(o, seed, false, json), kProgram);
+      const fd::SweepOutcome unchecked = checked.interrupted ? checked : fd::runSweepScene(scene(o, o.settings, seed, false, json), kProgram);
       if (checked.interrupted || unchecked.interrupted) break;
       std::optional<double> ratio;
       if (checked.formationTime && unchecked.formationTime && *unchecked.formationTime > 0)
@@ -253,6 +298,81 @@ int sweep(const Options& o) {
   }
   if (touched > 0) return kExitContact;
   return formed == scenes ? kExitOk : kExitNotFormed;
+}
+
+// formation_sweep robust: every seed's checked scene with the baseline's settings and each
+// variation's, then one summary row per variation.
+int robust(const Options& o) {
+  if (o.shards != 1) return fd::usageError(kProgram, "--shard: robust compares whole seed ranges; run it without --shard");
+  if (const auto e = makeScenesFolder(o)) return fd::usageError(kProgram, *e);
+  std::optional<CsvOut> summary, runs;
+  try {
+    summary.emplace(o.out);
+    if (o.runs) runs.emplace(o.runs);
+  } catch (const OutputError& e) {
+    return fd::usageError(kProgram, e.what());
+  }
+  if (runs) runs->line(kRunsHeader);
+  const std::string family = fd::familyName(o.family);
+  const std::vector<fd::RobustVariation> variations = fd::robustVariations(o.settings);
+  std::vector<std::vector<fd::RobustRun>> results(variations.size());
+  auto inflation = [](const fd::SweepSettings& s) { return field(s.inflationScale * formations::kDefaultInflationFraction); };
+  bool interrupted = false;
+  int runsDone = 0;
+  for (std::uint64_t seed = o.firstSeed; !interrupted; ++seed) {
+    for (std::size_t v = 0; v < variations.size() && !interrupted; ++v) {
+      const fd::SweepSettings& s = variations[v].settings;
+      const std::string suffix = "-" + variations[v].name;
+      std::string json;
+      const auto sc = scene(o, s, seed, true, json, suffix);
+      if (o.scenes) std::ofstream(*o.scenes / (family + "-seed" + std::to_string(seed) + suffix + ".json")) << json;
+      const fd::SweepOutcome r = fd::runSweepScene(sc, kProgram);
+      interrupted = r.interrupted;
+      if (interrupted) break;
+      if (runs)
+        runs->line(variations[v].name + "," + family + "," + std::to_string(seed) + "," + std::to_string(o.family.followers) + "," +
+                   std::to_string(s.planBudget) + "," + inflation(s) + "," + std::to_string(s.threads) + "," +
+                   std::to_string(s.parallelMinFollowers) + "," + field(r.formationTime) + "," + std::to_string(r.contactSteps) +
+                   "," + std::to_string(r.contactPairs) + "," + field(r.minClearance) + "," + std::to_string(r.worstStepQueries) +
+                   "," + field(r.worstStepCpuMs));
+      std::fprintf(stderr, "%s: %s seed %llu %s: formation time %s s; contact pairs %lld\n", kProgram, family.c_str(),
+                   static_cast<unsigned long long>(seed), variations[v].name.c_str(),
+                   r.formationTime ? field(r.formationTime).c_str() : "none", static_cast<long long>(r.contactPairs));
+      results[v].push_back({r.formationTime, r.contactPairs});
+      ++runsDone;
+    }
+    if (seed == o.lastSeed || fd::receivedSignal()) break;
+  }
+  if (runs) runs->close();
+  if (interrupted || fd::receivedSignal()) {
+    const int sig = fd::receivedSignal();
+    std::fprintf(stderr, "%s: interrupted by %s: the rows of %d finished runs are kept; no summary\n", kProgram,
+                 fd::signalName(sig), runsDone);
+    return 128 + sig;
+  }
+  summary->line(kSummaryHeader);
+  std::fprintf(stderr, "%s: %s, seeds %llu-%llu: robustness against the baseline (goal: no success lost, median within %g%%)\n",
+               kProgram, family.c_str(), static_cast<unsigned long long>(o.firstSeed), static_cast<unsigned long long>(o.lastSeed),
+               fd::kRobustMedianChangePercent);
+  std::fprintf(stderr, "| variation | plan budget | inflation | threads | successes | success to failure | median s | change %% | goal |\n"
+                       "| --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
+  bool robustAll = true;
+  for (std::size_t v = 0; v < variations.size(); ++v) {
+    const fd::SweepSettings& s = variations[v].settings;
+    const fd::RobustSummary r = fd::summarizeRobust(results[0], results[v]);
+    robustAll = robustAll && r.withinGoal;
+    summary->line(variations[v].name + "," + std::to_string(s.planBudget) + "," + inflation(s) + "," + std::to_string(s.threads) + "," +
+                  std::to_string(s.parallelMinFollowers) + "," + std::to_string(r.scenes) + "," + std::to_string(r.successes) + "," +
+                  std::to_string(r.baselineSuccesses) + "," + std::to_string(r.successToFailure) + "," + field(r.median) + "," +
+                  field(r.baselineMedian) + "," + field(r.changePercent) + "," + (r.withinGoal ? "yes" : "no"));
+    char change[32] = "-";
+    if (r.changePercent) std::snprintf(change, sizeof change, "%+.1f", *r.changePercent);
+    std::fprintf(stderr, "| %s | %d | %s | %d | %d/%d | %d | %s | %s | %s |\n", variations[v].name.c_str(), s.planBudget,
+                 inflation(s).c_str(), s.threads, r.successes, r.scenes, r.successToFailure,
+                 r.median ? field(r.median).c_str() : "none", change, r.withinGoal ? "yes" : "no");
+  }
+  summary->close();
+  return robustAll ? kExitOk : kExitNotRobust;
 }
 
 // formation_sweep merge OUT IN...: the rows of every IN (same header, no family and seed twice),
@@ -294,16 +414,21 @@ int main(int argc, char** argv) {
   fd::installSignalHandlers();
   try {
     if (argc >= 2 && std::string(argv[1]) == "merge") return merge(argc, argv);
+    const bool robustMode = argc >= 2 && std::string(argv[1]) == "robust";
     Options o;
     std::optional<fs::path> positional;
-    if (const auto error = fd::parseCommandLine(argc, argv, flags(), o, positional)) return fd::usageError(kProgram, *error);
-    if (positional) return fd::usageError(kProgram, "unexpected argument '" + positional->string() + "' (the only command is merge)");
+    // robust: its options follow the command word, read as if it were the program name.
+    if (const auto error = fd::parseCommandLine(argc - (robustMode ? 1 : 0), argv + (robustMode ? 1 : 0), flags(), o, positional))
+      return fd::usageError(kProgram, *error);
+    if (positional)
+      return fd::usageError(kProgram, "unexpected argument '" + positional->string() + "' (the commands are robust and merge, first)");
     if (!o.error.empty()) return fd::usageError(kProgram, o.error);
     if (o.help) {
       std::fputs(usage().c_str(), stdout);
       return kExitOk;
     }
-    return sweep(o);
+    if (o.runs && !robustMode) return fd::usageError(kProgram, "--runs: only with formation_sweep robust (the sweep's rows go to --out)");
+    return robustMode ? robust(o) : sweep(o);
   } catch (const formations::scenario::ScenarioError& e) {
     std::fprintf(stderr, "%s: %s\n", kProgram, e.what());
     return kExitRuntime;  // a generated scene the loader refuses is the sweep's own defect

@@ -99,15 +99,18 @@ std::optional<SweepLeader> parseSweepLeader(const std::string& s) noexcept {
   return std::nullopt;
 }
 
-std::string sweepScenarioJson(const SweepFamily& f, std::uint64_t seed, bool collisionChecking, int threads) {
+std::string sweepScenarioJson(const SweepFamily& f, std::uint64_t seed, bool collisionChecking, const SweepSettings& settings) {
   const Kind& k = kindOf(f.vehicle);
   std::mt19937_64 rng(seed);
   const std::vector<Placed> poses = f.start == SweepStart::kScattered ? scattered(k, f.followers, rng) : packed(k, f.followers, rng);
   const double K = f.leader == SweepLeader::kStraight ? 0.0 : k.kMax / 10.0;
   std::string j = "{\n  \"name\": \"" + familyName(f) + "-seed" + std::to_string(seed) + "\",\n";
   j += "  \"dt\": " + number(1.0 / 60.0) + ",\n  \"duration\": " + number(f.duration) + ",\n";
-  j += "  \"seed\": " + std::to_string(seed) + ",\n  \"threads\": " + std::to_string(threads) + ",\n";
+  j += "  \"seed\": " + std::to_string(seed) + ",\n  \"threads\": " + std::to_string(settings.threads) + ",\n";
+  j += "  \"parallel_min_followers\": " + std::to_string(settings.parallelMinFollowers) + ",\n";
+  j += "  \"plan_budget\": " + std::to_string(settings.planBudget) + ",\n";
   j += std::string("  \"collision_checking\": ") + (collisionChecking ? "true" : "false") + ",\n";
+  j += "  \"collision_inflation\": " + number(settings.inflationScale * kDefaultInflationFraction) + ",\n";
   j += "  \"vehicle_types\": {\"" + std::string(k.name) + "\": {\"u_min\": " + number(k.uMin) + ", \"u_max\": " + number(k.uMax) +
        ", \"K_max\": " + number(k.kMax) + ", \"length\": " + number(k.length) + ", \"width\": " + number(k.width) +
        ", \"height\": " + number(k.height) + ", \"radius\": " + number(k.radius) + "}},\n";

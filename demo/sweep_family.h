@@ -3,6 +3,10 @@
 /// formation_sweep's scene families: seeded acquisition scenes of one size, start kind, vehicle
 /// type and leader path, written as scenario JSON so that every scene of a sweep can be run
 /// again on its own by formation_demo or formation_check.
+#include <formations/plan_checker.h>
+#include <formations/team_spec.h>
+
+#include <cstddef>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -34,6 +38,19 @@ struct SweepFamily {
   double duration = 120.0;                         ///< simulated time of each run, s
 };
 
+/// The run settings a sweep writes into each scene, as the scenario keys of the same meaning.
+struct SweepSettings {
+  int threads = 1;                                                 ///< "threads"
+  std::size_t parallelMinFollowers = TeamSpec{}.parallelMinFollowers;  ///< "parallel_min_followers"
+  int planBudget = TeamSpec{}.planBudget;                          ///< "plan_budget"
+  /// "collision_inflation" is this times kDefaultInflationFraction.
+  double inflationScale = 1.0;
+};
+
+/// The largest SweepSettings::inflationScale: the inflation fraction it gives is at most
+/// kMaxInflationFraction.
+constexpr double kMaxInflationScale = kMaxInflationFraction / kDefaultInflationFraction;
+
 /// "car-scattered-straight-10": the family's name in the CSV and the scene names.
 std::string familyName(const SweepFamily& family);
 
@@ -46,7 +63,7 @@ std::optional<SweepVehicle> parseSweepVehicle(const std::string& s) noexcept;
 std::optional<SweepLeader> parseSweepLeader(const std::string& s) noexcept;
 
 /// The scenario JSON of the family's scene for `seed`: dt 1/60 s, a grid formation taken at
-/// t = 0, the followers placed from the seed, collision checking as asked, `threads` threads.
-std::string sweepScenarioJson(const SweepFamily& family, std::uint64_t seed, bool collisionChecking, int threads);
+/// t = 0, the followers placed from the seed, collision checking as asked, and `settings`.
+std::string sweepScenarioJson(const SweepFamily& family, std::uint64_t seed, bool collisionChecking, const SweepSettings& settings);
 
 }  // namespace formations::demo

@@ -11,6 +11,7 @@
 #include <fstream>
 #include <limits>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -176,6 +177,16 @@ TEST(Sweep, BadArgumentsAndFilesExitTwoNamingThem) {
       {{"--shard", "1"}, "--shard: must be K/N"},
       {{"--duration", "-4"}, "--duration: must be a time in (0, 3600] s, got '-4'"},
       {{"--threads", "x"}, "--threads: must be a whole number from 0 to 256"},
+      {{"--inflation-scale", "0"}, "--inflation-scale: must be a number in (0, 4] (the inflation fraction 0.25 times it is at most 1), got '0'"},
+      {{"--inflation-scale", "4.5"}, "--inflation-scale: must be a number in (0, 4]"},
+      {{"--inflation-scale", "nan"}, "--inflation-scale: must be a number in (0, 4]"},
+      {{"--plan-budget", "0"}, "--plan-budget: must be a whole number from 1 to 1000000, got '0'"},
+      {{"--plan-budget", "2.5"}, "--plan-budget: must be a whole number from 1 to 1000000"},
+      {{"--parallel-min-followers", "0"}, "--parallel-min-followers: must be a whole number from 1 to 1000000000"},
+      {{"--runs", "r.csv"}, "--runs: only with formation_sweep robust"},
+      {{"robust", "--shard", "1/2"}, "--shard: robust compares whole seed ranges"},
+      {{"robust", "--plan-budget", "-1"}, "--plan-budget: must be a whole number"},
+      {{"robust", "--runs", "no/such/folder/r.csv", "--seeds", "1"}, "cannot write 'no/such/folder/r.csv.partial' (--out)"},
       {{"--bogus"}, "unknown option '--bogus'"},
       {{"scene.json"}, "unexpected argument 'scene.json'"},
       {{"--out", "no/such/folder/x.csv", "--seeds", "1"}, "cannot write 'no/such/folder/x.csv.partial' (--out)"},
@@ -190,6 +201,144 @@ TEST(Sweep, BadArgumentsAndFilesExitTwoNamingThem) {
     EXPECT_NE(r.err.find(c.says), std::string::npos) << "expected '" << c.says << "' in:\n" << r.err;
   }
   EXPECT_FALSE(fs::exists(dir.path() / "out.csv"));
+  EXPECT_FALSE(fs::exists(dir.path() / "r.csv"));
+}
+
+// The median as the robustness goal means it: a scene not in formation (empty time) counts as
+// infinitely slow; an even count takes the mean of the middle two; infinite gives none.
+std::optional<double> medianOf(std::vector<std::string> times) {
+  std::vector<double> t;
+  for (const std::string& s : times) t.push_back(s.empty() ? std::numeric_limits<double>::infinity() : std::stod(s));
+  std::sort(t.begin(), t.end());
+  const double m = t.size() % 2 ? t[t.size() / 2] : (t[t.size() / 2 - 1] + t[t.size() / 2]) / 2;
+  return std::isfinite(m) ? std::optional<double>(m) : std::nullopt;
+}
+
+TEST(Sweep, RobustSummaryAgreesWithASweepPerVariation) {
+  TempDir dir;
+  const std::vector<std::string> family = {"--size", "5", "--start", "packed", "--seeds", "1-2", "--duration", "20"};
+  auto run = [&](std::vector<std::string> head, std::vector<std::string> tail) {
+    head.insert(head.end(), family.begin(), family.end());
+    head.insert(head.end(), tail.begin(), tail.end());
+    return formations::testing::runProgram(kSweep, head, dir.path());
+  };
+  const auto robust = run({"robust"}, {"--out", "summary.csv", "--runs", "runs.csv", "--write-scenes", "scenes"});
+  const std::vector<std::string> summary = linesOf(dir.path() / "summary.csv");
+  const std::vector<std::string> runs = linesOf(dir.path() / "runs.csv");
+  ASSERT_EQ(summary.size(), 7u) << robust.err;
+  ASSERT_EQ(runs.size(), 13u) << robust.err;
+  std::map<std::pair<std::string, std::string>, std::vector<std::string>> runOf;  // (variation, seed) -> fields
+  for (std::size_t k = 1; k < runs.size(); ++k) {
+    const auto f = formations::testing::csvFields(runs[k]);
+    ASSERT_EQ(f.size(), 14u) << runs[k];
+    runOf[{f[0], f[2]}] = f;
+  }
+
+  // Each variation by the flags that give it, as a sweep of its own (checked and unchecked runs).
+  struct Variation {
+    std::string name;
+    std::vector<std::string> flags;
+    std::string budget, threads;
+    double inflation;
+  };
+  const std::vector<Variation> variations = {
+      {"baseline", {}, "6", "1", 0.25},
+      {"inflation_x0.9", {"--inflation-scale", "0.9"}, "6", "1", 0.225},
+      {"inflation_x1.1", {"--inflation-scale", "1.1"}, "6", "1", 0.275},
+      {"budget_half", {"--plan-budget", "3"}, "3", "1", 0.25},
+      {"budget_double", {"--plan-budget", "12"}, "12", "1", 0.25},
+      {"threads_2", {"--threads", "2", "--parallel-min-followers", "1"}, "6", "2", 0.25},
+  };
+  std::vector<std::vector<std::vector<std::string>>> rows;  // variation -> seed -> the sweep's fields
+  for (const Variation& v : variations) {
+    SCOPED_TRACE(v.name);
+    std::vector<std::string> tail = v.flags;
+    tail.insert(tail.end(), {"--out", v.name + ".csv"});
+    const auto sweep = run({}, tail);
+    const std::vector<std::string> lines = linesOf(dir.path() / (v.name + ".csv"));
+    ASSERT_EQ(lines.size(), 3u) << sweep.err;
+    rows.emplace_back();
+    for (std::size_t k = 1; k < lines.size(); ++k) {
+      const auto f = formations::testing::csvFields(lines[k]);
+      rows.back().push_back(f);
+      const auto& r = runOf.at({v.name, f[1]});
+      EXPECT_EQ(r[3], "5");
+      EXPECT_EQ(r[4], v.budget);
+      EXPECT_NEAR(std::stod(r[5]), v.inflation, 1e-12);
+      EXPECT_EQ(r[6], v.threads);
+      EXPECT_EQ(r[8], f[3]) << "formation time, seed " << f[1];
+      EXPECT_EQ(r[9], f[6]) << "contact steps, seed " << f[1];
+      EXPECT_EQ(r[10], f[7]) << "contact pairs, seed " << f[1];
+      EXPECT_EQ(r[11], f[9]) << "clearance, seed " << f[1];
+    }
+  }
+  // Threads change no bit of a run: the rows on the pool are the baseline's.
+  for (const std::string seed : {"1", "2"}) {
+    const auto &a = runOf.at({"baseline", seed}), &b = runOf.at({"threads_2", seed});
+    for (int c : {8, 9, 10, 11, 12}) EXPECT_EQ(a[c], b[c]) << "seed " << seed << " field " << c;
+  }
+
+  // The summary, computed here from the sweeps' rows.
+  bool allWithin = true;
+  for (std::size_t v = 0; v < variations.size(); ++v) {
+    SCOPED_TRACE(variations[v].name);
+    const auto s = formations::testing::csvFields(summary[v + 1]);
+    ASSERT_EQ(s.size(), 13u) << summary[v + 1];
+    EXPECT_EQ(s[0], variations[v].name);
+    int successes = 0, baseSuccesses = 0, lost = 0;
+    std::vector<std::string> times, baseTimes;
+    for (std::size_t k = 0; k < rows[v].size(); ++k) {
+      const bool ok = !rows[v][k][3].empty() && rows[v][k][7] == "0";
+      const bool baseOk = !rows[0][k][3].empty() && rows[0][k][7] == "0";
+      successes += ok;
+      baseSuccesses += baseOk;
+      lost += baseOk && !ok;
+      times.push_back(rows[v][k][3]);
+      baseTimes.push_back(rows[0][k][3]);
+    }
+    EXPECT_EQ(s[5], "2");
+    EXPECT_EQ(s[6], std::to_string(successes));
+    EXPECT_EQ(s[7], std::to_string(baseSuccesses));
+    EXPECT_EQ(s[8], std::to_string(lost));
+    const auto median = medianOf(times), baseMedian = medianOf(baseTimes);
+    if (median) {
+      EXPECT_NEAR(std::stod(s[9]), *median, 1e-6 * *median);
+    } else {
+      EXPECT_TRUE(s[9].empty());
+    }
+    if (baseMedian) {
+      EXPECT_NEAR(std::stod(s[10]), *baseMedian, 1e-6 * *baseMedian);
+    }
+    std::optional<double> change;
+    if (median && baseMedian) change = 100.0 * (*median / *baseMedian - 1.0);
+    if (change) {
+      EXPECT_NEAR(std::stod(s[11]), *change, 1e-6);
+    } else {
+      EXPECT_TRUE(s[11].empty());
+    }
+    const bool within = lost == 0 && change && std::abs(*change) <= 15.0;
+    EXPECT_EQ(s[12], within ? "yes" : "no");
+    allWithin = allWithin && within;
+  }
+  EXPECT_EQ(robust.exitCode, allWithin ? 0 : 6) << robust.err;
+
+  // A variation's scene carries its settings and runs alone to the same formation time.
+  const fs::path half = dir.path() / "scenes" / "car-packed-straight-5-seed1-budget_half.json";
+  const Json scene = Json::parse(std::ifstream(half));
+  EXPECT_EQ(scene["plan_budget"], 3);
+  EXPECT_EQ(scene["collision_inflation"].get<double>(), 0.25);
+  EXPECT_TRUE(scene["collision_checking"].get<bool>());
+  const Json narrow = Json::parse(std::ifstream(dir.path() / "scenes" / "car-packed-straight-5-seed1-inflation_x0.9.json"));
+  EXPECT_EQ(narrow["collision_inflation"].get<double>(), 0.9 * 0.25);
+  const auto check = formations::testing::runProgram(FORMATIONS_CHECK_EXE, {half.string(), "--out", "alone"}, dir.path());
+  ASSERT_TRUE(check.exitCode == 0 || check.exitCode == 3) << check.err;
+  const Json alone = Json::parse(std::ifstream(dir.path() / "alone" / "summary.json"));
+  const std::string time = runOf.at({"budget_half", "1"})[8];
+  if (time.empty()) {
+    EXPECT_TRUE(alone["formation_time"].is_null());
+  } else {
+    EXPECT_NEAR(alone["formation_time"].get<double>(), std::stod(time), 1e-6);
+  }
 }
 
 }  // namespace
