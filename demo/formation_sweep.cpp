@@ -186,7 +186,7 @@ std::string usage() {
          "\nA success is a run in formation with no contact; the median counts a scene not in formation as\n"
          "infinitely slow; within_goal: no success turned into a failure and the median moved by at most 15%.\n\n"
          "Options:\n" +
-         fd::flagHelp(flags(), 18) +
+         fd::flagHelp(flags(), 28) +
          "\nExit codes: 0 every checked run ended in formation without contacts, 1 runtime failure, 2 bad\n"
          "usage or file, 3 a checked run had a contact, 5 a checked run did not end in formation, 6 (robust)\n"
          "a variation missed the goal, 128 + signal when interrupted (the rows of finished scenes are kept).\n";
@@ -219,11 +219,12 @@ std::optional<std::string> makeScenesFolder(const Options& o) {
 // The CSV sink: stdout, or FILE.partial renamed to FILE by close().
 class CsvOut {
  public:
-  explicit CsvOut(const std::optional<fs::path>& path) : path_(path) {
+  // `flag` names the option that gave the path, for the message when it cannot be written.
+  explicit CsvOut(const std::optional<fs::path>& path, const char* flag = "--out") : path_(path) {
     if (!path_) return;
     partial_ = fs::path(path_->string() + ".partial");
     file_ = std::fopen(partial_.c_str(), "w");
-    if (!file_) throw OutputError("cannot write '" + partial_.string() + "' (--out)");
+    if (!file_) throw OutputError("cannot write '" + partial_.string() + "' (" + flag + ")");
   }
   ~CsvOut() {
     if (file_ && file_ != stdout) std::fclose(file_);
@@ -308,7 +309,7 @@ int robust(const Options& o) {
   std::optional<CsvOut> summary, runs;
   try {
     summary.emplace(o.out);
-    if (o.runs) runs.emplace(o.runs);
+    if (o.runs) runs.emplace(o.runs, "--runs");
   } catch (const OutputError& e) {
     return fd::usageError(kProgram, e.what());
   }

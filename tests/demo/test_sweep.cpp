@@ -186,7 +186,7 @@ TEST(Sweep, BadArgumentsAndFilesExitTwoNamingThem) {
       {{"--runs", "r.csv"}, "--runs: only with formation_sweep robust"},
       {{"robust", "--shard", "1/2"}, "--shard: robust compares whole seed ranges"},
       {{"robust", "--plan-budget", "-1"}, "--plan-budget: must be a whole number"},
-      {{"robust", "--runs", "no/such/folder/r.csv", "--seeds", "1"}, "cannot write 'no/such/folder/r.csv.partial' (--out)"},
+      {{"robust", "--runs", "no/such/folder/r.csv", "--seeds", "1"}, "cannot write 'no/such/folder/r.csv.partial' (--runs)"},
       {{"--bogus"}, "unknown option '--bogus'"},
       {{"scene.json"}, "unexpected argument 'scene.json'"},
       {{"--out", "no/such/folder/x.csv", "--seeds", "1"}, "cannot write 'no/such/folder/x.csv.partial' (--out)"},
