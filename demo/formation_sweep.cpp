@@ -45,8 +45,8 @@ constexpr const char* kHeader =
     "family,seed,followers,formation_time_checked_s,formation_time_unchecked_s,ratio,contact_steps,contact_pairs,"
     "contact_pairs_unchecked,min_clearance_m,worst_step_queries,worst_step_cpu_ms";
 constexpr const char* kRunsHeader =
-    "variation,family,seed,followers,plan_budget,collision_inflation,threads,parallel_min_followers,formation_time_s,"
-    "contact_steps,contact_pairs,min_clearance_m,worst_step_queries,worst_step_cpu_ms";
+    "variation,family,seed,followers,plan_budget,collision_inflation,inflation_m,threads,parallel_min_followers,"
+    "formation_time_s,contact_steps,contact_pairs,min_clearance_m,worst_step_queries,worst_step_cpu_ms";
 constexpr const char* kSummaryHeader =
     "variation,plan_budget,collision_inflation,threads,parallel_min_followers,scenes,successes,baseline_successes,"
     "success_to_failure,median_formation_time_s,baseline_median_formation_time_s,median_change_pct,within_goal";
@@ -332,7 +332,7 @@ int robust(const Options& o) {
       if (interrupted) break;
       if (runs)
         runs->line(variations[v].name + "," + family + "," + std::to_string(seed) + "," + std::to_string(o.family.followers) + "," +
-                   std::to_string(s.planBudget) + "," + inflation(s) + "," + std::to_string(s.threads) + "," +
+                   std::to_string(s.planBudget) + "," + inflation(s) + "," + field(r.inflation) + "," + std::to_string(s.threads) + "," +
                    std::to_string(s.parallelMinFollowers) + "," + field(r.formationTime) + "," + std::to_string(r.contactSteps) +
                    "," + std::to_string(r.contactPairs) + "," + field(r.minClearance) + "," + std::to_string(r.worstStepQueries) +
                    "," + field(r.worstStepCpuMs));

@@ -162,6 +162,8 @@ class RunWorld {
   const bullet::FormationAction& action() const noexcept { return action_; }
   /// The team in its current state.
   const Team& team() const noexcept { return action_.team(); }
+  /// The plan checker (nullptr: the scenario turns collision checking off).
+  const bullet::BulletPlanChecker* checker() const noexcept { return checker_ ? &*checker_ : nullptr; }
 
   /// One step of dt s: the scenario's disturbances due by the middle of the step, then one fixed
   /// Bullet substep. Throws std::runtime_error when Bullet did not run exactly one team step.

@@ -98,6 +98,7 @@ SweepOutcome runSweepScene(const scenario::Scenario& sc, const char* program) {
   RunWorld world(sc, program);
   bullet::FormationAction& action = world.action();
   const Team& team = world.team();
+  if (world.checker()) out.inflation = world.checker()->inflation();
   scenario::FormationTime formation;
   std::set<std::pair<int, int>> pairs;
   auto countContacts = [&] {

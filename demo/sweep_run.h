@@ -24,6 +24,7 @@ struct SweepOutcome {
   double minClearance = 0.0;
   int worstStepQueries = 0;        ///< most plan checker queries in one step (Team::stepChecks)
   double worstStepCpuMs = 0.0;     ///< most CPU time of one world step (team, planning and Bullet; every thread), ms
+  double inflation = 0.0;          ///< the plan checker's inflation δ of every box, m (0: no checking)
   bool interrupted = false;        ///< a signal ended the run early: the rest is of the steps run
 };
 

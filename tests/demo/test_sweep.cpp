@@ -230,7 +230,7 @@ TEST(Sweep, RobustSummaryAgreesWithASweepPerVariation) {
   std::map<std::pair<std::string, std::string>, std::vector<std::string>> runOf;  // (variation, seed) -> fields
   for (std::size_t k = 1; k < runs.size(); ++k) {
     const auto f = formations::testing::csvFields(runs[k]);
-    ASSERT_EQ(f.size(), 14u) << runs[k];
+    ASSERT_EQ(f.size(), 15u) << runs[k];
     runOf[{f[0], f[2]}] = f;
   }
 
@@ -265,17 +265,23 @@ TEST(Sweep, RobustSummaryAgreesWithASweepPerVariation) {
       EXPECT_EQ(r[3], "5");
       EXPECT_EQ(r[4], v.budget);
       EXPECT_NEAR(std::stod(r[5]), v.inflation, 1e-12);
-      EXPECT_EQ(r[6], v.threads);
-      EXPECT_EQ(r[8], f[3]) << "formation time, seed " << f[1];
-      EXPECT_EQ(r[9], f[6]) << "contact steps, seed " << f[1];
-      EXPECT_EQ(r[10], f[7]) << "contact pairs, seed " << f[1];
-      EXPECT_EQ(r[11], f[9]) << "clearance, seed " << f[1];
+      // δ: the fraction of the cars' half-width 0.9 m, or less where the packing caps it.
+      EXPECT_GT(std::stod(r[6]), 0.0);
+      EXPECT_LE(std::stod(r[6]), v.inflation * 0.9 * (1 + 1e-9));
+      EXPECT_EQ(r[7], v.threads);
+      EXPECT_EQ(r[9], f[3]) << "formation time, seed " << f[1];
+      EXPECT_EQ(r[10], f[6]) << "contact steps, seed " << f[1];
+      EXPECT_EQ(r[11], f[7]) << "contact pairs, seed " << f[1];
+      EXPECT_EQ(r[12], f[9]) << "clearance, seed " << f[1];
     }
   }
   // Threads change no bit of a run: the rows on the pool are the baseline's.
   for (const std::string seed : {"1", "2"}) {
     const auto &a = runOf.at({"baseline", seed}), &b = runOf.at({"threads_2", seed});
-    for (int c : {8, 9, 10, 11, 12}) EXPECT_EQ(a[c], b[c]) << "seed " << seed << " field " << c;
+    for (int c : {6, 9, 10, 11, 12, 13}) EXPECT_EQ(a[c], b[c]) << "seed " << seed << " field " << c;
+    // A smaller fraction never gives a larger δ (the cap is a minimum), nor a larger one a smaller.
+    EXPECT_LE(std::stod(runOf.at({"inflation_x0.9", seed})[6]), std::stod(a[6]));
+    EXPECT_GE(std::stod(runOf.at({"inflation_x1.1", seed})[6]), std::stod(a[6]));
   }
 
   // The summary, computed here from the sweeps' rows.
@@ -333,7 +339,7 @@ TEST(Sweep, RobustSummaryAgreesWithASweepPerVariation) {
   const auto check = formations::testing::runProgram(FORMATIONS_CHECK_EXE, {half.string(), "--out", "alone"}, dir.path());
   ASSERT_TRUE(check.exitCode == 0 || check.exitCode == 3) << check.err;
   const Json alone = Json::parse(std::ifstream(dir.path() / "alone" / "summary.json"));
-  const std::string time = runOf.at({"budget_half", "1"})[8];
+  const std::string time = runOf.at({"budget_half", "1"})[9];
   if (time.empty()) {
     EXPECT_TRUE(alone["formation_time"].is_null());
   } else {
