@@ -30,7 +30,7 @@ class ColumnChecker final : public PlanChecker {
   std::optional<std::pair<int, double>> firstConflict(const Team& team, std::size_t follower,
                                                       const control::AcquisitionPlan& plan) override {
     if (follower != 0) return std::nullopt;
-    if (team.followers()[0].slot == 1 && plan.p == -80.0 && plan.q == 0.0) return std::nullopt;
+    if (team.followers()[0].slot == 1 && plan.p == rearP && plan.q == 0.0) return std::nullopt;
     return std::make_pair(1, team.leaderDistance() + 5.0);
   }
   std::optional<std::pair<int, double>> firstConflictMotion(const Team& team, std::size_t, const Controls& c,
@@ -38,6 +38,7 @@ class ColumnChecker final : public PlanChecker {
     if (c.K == 0.0 && std::abs(c.u - team.leaderControls().u) < 1e-9) return std::nullopt;
     return std::make_pair(1, team.leaderDistance() + 1.0);
   }
+  double rearP = -80.0;  // p of slot 1, m
 };
 
 constexpr double kDt = 1.0 / 60.0;
@@ -91,6 +92,37 @@ TEST(SlotTrades, NoSwapWhenNoNeighbourLiesBetweenItAndItsSlot) {
   EXPECT_EQ(team.followers()[0].slot, 0);
   EXPECT_EQ(team.followers()[1].slot, 1);
   EXPECT_EQ(team.followers()[1].mode, FollowerMode::kStatic);
+}
+
+TEST(SlotTrades, ReachAlongAColumnIsMeasuredByItsOwnSpacing) {
+  // Two columns 25 m apart, their rows 60 m apart: slot 0 at (−40, 0), slot 1 at (−100, 0),
+  // slots 2 and 3 beside them at q = 25. Follower 1, static in slot 1, is the neighbour
+  // between follower 0 and its slot 0, though 60 m away, farther than 1.75 times the nearest
+  // slot (25 m, across): its own axis has no nearer slot, so it is the next one in the column.
+  TeamSpec spec = testing::basicSpec(std::make_shared<control::ScriptController>(std::vector<control::ScriptSegment>{{1e6, 60.0, 0.0}}),
+                                     {{"grid", {{-40.0, 0.0}, {-100.0, 0.0}, {-40.0, 25.0}, {-100.0, 25.0}}}});
+  spec.leaderPose = {0.0, 0.0, 0.0};
+  spec.followers = {{"aircraft", geometry::Pose2{-180.0, 0.0, 0.0}},
+                    {"aircraft", std::nullopt}, {"aircraft", std::nullopt}, {"aircraft", std::nullopt}};
+  ColumnChecker checker;
+  checker.rearP = -100.0;
+  Team team(spec);
+  team.setPlanChecker(&checker);
+  ASSERT_EQ(team.followers()[0].slot, 0);
+  ASSERT_EQ(team.followers()[1].slot, 1);
+  int k = 0;
+  while (team.eventTotal(EventKind::kSlotsSwapped) == 0 && k++ < 800) team.step(kDt);
+  ASSERT_EQ(team.eventTotal(EventKind::kSlotsSwapped), 1);
+  EXPECT_EQ(team.followers()[0].slot, 1);
+  EXPECT_EQ(team.followers()[1].slot, 0);
+  for (int s = 0; s < 3600 && (team.followers()[0].mode != FollowerMode::kStatic ||
+                               team.followers()[1].mode != FollowerMode::kStatic); ++s)
+    team.step(kDt);
+  EXPECT_LT(offSlot(team, 0, {-100.0, 0.0}), 0.01);
+  EXPECT_LT(offSlot(team, 1, {-40.0, 0.0}), 0.01);
+  // The other column never moved.
+  EXPECT_LT(offSlot(team, 2, {-40.0, 25.0}), 1e-6);
+  EXPECT_LT(offSlot(team, 3, {-100.0, 25.0}), 1e-6);
 }
 
 }  // namespace

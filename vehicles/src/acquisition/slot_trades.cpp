@@ -20,6 +20,15 @@ void Team::swapSlots(std::size_t i) noexcept {
   const double d = path_.endS();
   const Eigen::Vector2d mine = slotPose(d + hot.slot.p, hot.slot.q).position();
   const double own = (mine - f.pose.position()).norm();
+  // Rows and columns may be spaced differently: a neighbour is measured against the nearest
+  // slot along its own axis (the next row in the column, the next slot in the row).
+  double alongP = std::numeric_limits<double>::infinity(), alongQ = alongP;
+  for (std::size_t j = 0; j < followers_.size(); ++j) {
+    if (j == i) continue;
+    const Slot& os = hot_[j].slot;
+    if (os.q == hot.slot.q && os.p != hot.slot.p) alongP = std::min(alongP, std::abs(os.p - hot.slot.p));
+    if (os.p == hot.slot.p && os.q != hot.slot.q) alongQ = std::min(alongQ, std::abs(os.q - hot.slot.q));
+  }
   std::size_t best = i;
   double bestDistance = own - 0.5 * spacing;  // a real step nearer, not a tie
   for (std::size_t j = 0; j < followers_.size(); ++j) {
@@ -27,7 +36,8 @@ void Team::swapSlots(std::size_t i) noexcept {
     if (j == i || oHot.phase != Phase::kStatic || followers_[j].type != f.type) continue;
     // Only along a row or a column: a diagonal move would cross the lanes of two other slots.
     if (oHot.slot.p != hot.slot.p && oHot.slot.q != hot.slot.q) continue;
-    if (std::hypot(oHot.slot.p - hot.slot.p, oHot.slot.q - hot.slot.q) > kSwapReach * spacing) continue;
+    const double reach = oHot.slot.q == hot.slot.q ? alongP : alongQ;
+    if (std::abs(oHot.slot.p - hot.slot.p) + std::abs(oHot.slot.q - hot.slot.q) > kSwapReach * reach) continue;
     const Eigen::Vector2d theirs = slotPose(d + oHot.slot.p, oHot.slot.q).position();
     const double dist = (theirs - f.pose.position()).norm();
     // The neighbour's slot must lie between i and i's slot (i beyond it, seen from i's slot):
