@@ -185,7 +185,10 @@ TEST(Acceptance, PaperFig1AcquireEndsInDistinctSlotsWithinLimitsFromTelemetry) {
   const std::int64_t disturbedStep = std::llround(d["t"].get<double>() / sc["dt"].get<double>()) + 1;
   const MotionChecker motion = checkMotion(rec, sc, {{3, disturbedStep}});
   EXPECT_TRUE(motion.ok()) << motion.report();
-  EXPECT_GT(motion.maxCurvatureRatio(), 0.99) << "acquisition curves and waiting motions turn at K_max";
+  // The curves that first plans bend around others are replaced by shorter, gentler ones once
+  // free, so this scene turns at 0.83 K_max at most (Acquisition.PredictionStamp... and the
+  // guarantee scenes drive fallback motions at K_max itself).
+  EXPECT_GT(motion.maxCurvatureRatio(), 0.8) << "acquisition curves and waiting motions turn near K_max";
   std::printf("[ acceptance ] paper_fig1_acquire motion: %s\n", motion.summary().c_str());
   // Its static rows hold (p, q) of a vee slot and sit there (error below the 5 mm completion
   // tolerance plus what the curve's last step adds); at the end the five hold five distinct slots,

@@ -375,16 +375,21 @@ namespace {
 // A plan checker that watches Team::predictionStamp: at every query it compares each vehicle's
 // predicted poses with those it saw under the same stamp before (bit for bit), and it reports
 // a conflict for two queries in three, so that the team also reshapes curves, stages and chooses
-// fallback motions between queries.
+// fallback motions between queries. A search for a shorter curve (a follower whose curve was made
+// for the leader's curvature of now) is always answered with a conflict, outside that count, so
+// that the team keeps its curves and the others wait on fallback motions most of the run.
 class StampSpy final : public PlanChecker {
  public:
   std::optional<std::pair<int, double>> firstConflict(const Team& team, std::size_t follower,
                                                       const control::AcquisitionPlan&) override {
-    return watch(team, follower);
+    const control::AcquisitionPlan* curve = team.acquisition(follower);
+    const bool shorter = curve != nullptr && curve->KL == team.leaderControls().K;
+    const auto conflict = watch(team, follower, !shorter);
+    return shorter ? std::make_optional(std::make_pair(-1, team.leaderDistance() + 1.0)) : conflict;
   }
   std::optional<std::pair<int, double>> firstConflictMotion(const Team& team, std::size_t follower,
                                                             const control::Controls&, double) override {
-    return watch(team, follower);
+    return watch(team, follower, true);
   }
   int queries = 0, compared = 0, stale = 0, changed = 0;
 
@@ -394,8 +399,8 @@ class StampSpy final : public PlanChecker {
     std::vector<double> d;
     std::vector<geometry::Pose2> poses;
   };
-  std::optional<std::pair<int, double>> watch(const Team& team, std::size_t follower) {
-    ++queries;
+  std::optional<std::pair<int, double>> watch(const Team& team, std::size_t follower, bool counted) {
+    if (counted) ++queries;
     const int n = static_cast<int>(team.followers().size());
     seen_.resize(static_cast<std::size_t>(n) + 1);
     for (int v = -1; v < n; ++v) {

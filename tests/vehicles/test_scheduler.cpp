@@ -3,6 +3,8 @@
 // expected orders and steps are worked out by hand from the slots of each scene.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
 #include <map>
 #include <vector>
 
@@ -113,6 +115,78 @@ TEST(Scheduler, RetriesAFailedSearchAfterThirtyStepsWithout) {
   for (std::size_t k = 1; k < steps.size(); ++k) EXPECT_EQ(steps[k] - steps[k - 1], 31) << "search " << k;
   EXPECT_EQ(team.acquisition(0), nullptr);
   EXPECT_EQ(team.followers()[0].mode, FollowerMode::kAcquiring);
+}
+
+// Curves shorter than `minLength` (m of leader distance) conflict with the leader: a vehicle in
+// the way of every short curve. Every constant motion is free.
+class DetourChecker final : public PlanChecker {
+ public:
+  std::optional<std::pair<int, double>> firstConflict(const Team& team, std::size_t,
+                                                      const control::AcquisitionPlan& plan) override {
+    if (plan.length < minLength) return std::make_pair(-1, team.leaderDistance() + 5.0);
+    return std::nullopt;
+  }
+  std::optional<std::pair<int, double>> firstConflictMotion(const Team&, std::size_t, const Controls&, double) override {
+    return std::nullopt;
+  }
+  double minLength = 0.0;
+};
+
+// Steps until follower 0 has a curve (at most 100 steps) and returns it.
+control::AcquisitionPlan firstCurve(Team& team) {
+  while (team.acquisition(0) == nullptr && team.stepCount() < 100) team.step(kDt);
+  EXPECT_NE(team.acquisition(0), nullptr);
+  return team.acquisition(0) ? *team.acquisition(0) : control::AcquisitionPlan{};
+}
+
+// Leader distance (m) at which follower 0 is static within 1 cm of slot (−60, 0) on the
+// straight path, stepping at most `steps` steps; infinity if it never is.
+double arrival(Team& team, int steps) {
+  for (int k = 0; k < steps; ++k) {
+    team.step(kDt);
+    const geometry::Pose2& f = team.followers()[0].pose;
+    if (team.followers()[0].mode == FollowerMode::kStatic && std::hypot(f.x - (team.leaderPose().x - 60.0), f.y) < 0.01)
+      return team.leaderDistance();
+  }
+  return std::numeric_limits<double>::infinity();
+}
+
+TEST(Scheduler, ReplacesADetourByAMuchShorterCurveOnceTheWayIsFree) {
+  const TeamSpec spec = acquiringSpec({{-60.0, 0.0}});
+  DetourChecker free;
+  Team direct(spec);
+  direct.setPlanChecker(&free);
+  const control::AcquisitionPlan shortest = firstCurve(direct);
+  // Every curve under five times the direct one conflicts: the search lengthens it to 6x.
+  DetourChecker blocked;
+  blocked.minLength = 5.0 * shortest.length;
+  Team kept(spec), shortened(spec);
+  kept.setPlanChecker(&blocked);
+  DetourChecker opened = blocked;
+  shortened.setPlanChecker(&opened);
+  const control::AcquisitionPlan detour = firstCurve(kept);
+  ASSERT_GE(detour.length, 5.0 * shortest.length);
+  ASSERT_EQ(firstCurve(shortened).length, detour.length);
+  // Two seconds later the way is free for `shortened` only.
+  for (int k = 0; k < 120; ++k) {
+    kept.step(kDt);
+    shortened.step(kDt);
+  }
+  opened.minLength = 0.0;
+  const double d = shortened.leaderDistance();
+  const double remaining = detour.d0 + detour.length - d;
+  // Within one retry interval (30 steps) it searches again and takes a much shorter curve.
+  for (int k = 0; k < 31 && shortened.eventTotal(EventKind::kAcquireReplanned) == 0; ++k) shortened.step(kDt);
+  ASSERT_EQ(shortened.eventTotal(EventKind::kAcquireReplanned), 1);
+  ASSERT_NE(shortened.acquisition(0), nullptr);
+  EXPECT_LT(shortened.acquisition(0)->length, 0.75 * remaining);
+  // It is in its slot long before the detour would have brought it there; the blocked one
+  // drives its detour to the end (the straight path's slot position, measured here).
+  const double early = arrival(shortened, 20000);
+  const double late = arrival(kept, 20000);
+  EXPECT_LT(early, d + 0.5 * remaining);
+  EXPECT_GT(late, detour.d0 + detour.length - 1.0);
+  EXPECT_EQ(kept.eventTotal(EventKind::kAcquireReplanned), 0);
 }
 
 }  // namespace

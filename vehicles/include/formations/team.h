@@ -204,6 +204,7 @@ class Team {
                                            double dNew) const noexcept;
   void delayPending(std::size_t k, double newAt) noexcept;
   void updateAcquisitions() noexcept;
+  void shortenDetours(int budget) noexcept;  // replaces detours by much shorter free curves, within budget curve searches
   enum class PlanResult : std::uint8_t { kPlanned, kNoProjection, kInfeasible, kConflict };
   /// What a search for follower i's curve found: the curve (kPlanned), the first conflict met
   /// on the way, and which variant or staging slot was free.

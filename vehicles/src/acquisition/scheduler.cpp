@@ -1,6 +1,6 @@
-// The acquisition scheduler: reacquire checks, the planning order and budget, retries and
-// replans when the leader's curvature moves a curve's target; it applies what the planner's
-// searches find (planner.cpp).
+// The acquisition scheduler: reacquire checks, the planning order and budget, retries, replans
+// when the leader's curvature moves a curve's target, and shorter curves in place of detours; it
+// applies what the planner's searches find (planner.cpp).
 #include "team/internal.h"
 
 namespace formations {
@@ -41,6 +41,7 @@ Team::PlanResult Team::applyPlan(std::size_t i, const PlanOutcome& out, bool rep
     report(EventKind::kConflictResolved, v, out.staging >= 0 ? 100 + out.staging : out.variant, chosen.length);
   }
   cold.plan = chosen;
+  cold.shortenIn = kRetrySteps;
   setPhase(i, Phase::kOnCurve);
   cold.episodeReported = false;
   cold.conflictReported = false;
@@ -145,6 +146,29 @@ void Team::updateAcquisitions() noexcept {
         }
       }
     }
+  }
+  if (acquisition_.checker) shortenDetours(budget);
+}
+
+void Team::shortenDetours(int budget) noexcept {
+  // A curve chosen around conflicts (stretched, reshaped, or into a staging slot) can be many
+  // times longer than the way into the slot needs, and the vehicles it avoided have often moved
+  // on since. With the budget that first plans left, each such curve is searched again every
+  // kRetrySteps (the first plan's search, checked against everyone's motion), and a free curve
+  // is taken when it is much shorter.
+  const double d = path_.endS();
+  for (std::size_t i : acquisition_.order) {
+    Hot& hot = hot_[i];
+    Cold& cold = cold_[i];
+    if (hot.phase != Phase::kOnCurve || cold.plan.KL != leaderControls_.K || --cold.shortenIn > 0) continue;
+    if (budget <= 0) return;
+    cold.shortenIn = kRetrySteps;
+    const double remaining = cold.plan.d0 + cold.plan.length - d;
+    const double distance = (slotPose(d + hot.slot.p, hot.slot.q).position() - followers_[i].pose.position()).norm();
+    if (remaining <= kDetourFactor * std::max(distance, spec_.vehicleTypes[followers_[i].type].length)) continue;
+    --budget;
+    const PlanOutcome out = planCurve(i, true);
+    if (out.result == PlanResult::kPlanned && out.plan->length < kShorterShare * remaining) applyPlan(i, out, true);
   }
 }
 

@@ -33,6 +33,8 @@ constexpr int kSwapSteps = 600;      // steps of failed curve searches after whi
 constexpr double kSwapReach = 1.75;  // slots in its row or column at most this many times the nearest slot's distance along that axis from a follower's own are its neighbours for swapSlots
 constexpr int kTrappedSteps = 3600;   // steps waiting for a curve after which a follower drifts back out of a gap
 constexpr double kCompletionTolerance = 5e-3;  // m: a curve that ends farther from its slot is followed by another
+constexpr double kDetourFactor = 4.0;  // a curve whose remaining Δd exceeds this many times the follower's distance to its slot is a detour (shortenDetours)
+constexpr double kShorterShare = 0.75; // shortenDetours takes a free curve at most this share of the detour's remaining Δd
 constexpr int kPlanBudget = 6;  // first-plan attempts (tryPlan) per step; the rest wait a step while their motion is safe
 
 inline bool finite(double v) { return std::isfinite(v); }

@@ -82,6 +82,7 @@ struct FollowerCold {
   control::AcquisitionPlan plan;  // the curve of kOnCurve
   std::uint64_t stamp = 0;        // predictionStamp: set by touch() when its own prediction changes
   int swapMark = 0;               // `waited` at its last slot swap (swapSlots)
+  int shortenIn = 0;              // steps until its curve is next searched for a much shorter one (kOnCurve)
 };
 
 static_assert(sizeof(FollowerHot) <= 32, "a static step's per-follower data stays two to a cache line");
