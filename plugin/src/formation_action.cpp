@@ -43,6 +43,25 @@ btVector3 colorOf(const std::array<double, 3>& c) noexcept { return btVector3(c[
 // of the objects still in it but leaves their index. So a body without a proxy whose index is
 // still set was in a world that has been destroyed.
 bool inAWorld(const btCollisionObject& body) noexcept { return body.getBroadphaseHandle() != nullptr; }
+
+// The order in which the constructor adds n bodies: 0 .. n − 1 with their bits reversed.
+// btDbvt::insert puts a leaf beside the nearest one and never rebalances, so boxes added in the
+// team's order (row by row, each row sorted across) chain into a tree about a row deep: adding
+// 1 000 000 vehicles took hours, and every later query walked the chain. In this order
+// consecutive bodies are far apart and the tree stays about 2·log2(n) deep.
+std::vector<std::size_t> insertionOrder(std::size_t n) {
+  std::vector<std::size_t> order;
+  order.reserve(n);
+  int bits = 0;
+  while ((std::size_t{1} << bits) < n) ++bits;
+  for (std::size_t k = 0; k < (std::size_t{1} << bits); ++k) {
+    std::size_t r = 0;
+    for (int j = 0; j < bits; ++j)
+      if ((k >> j) & 1U) r |= std::size_t{1} << (bits - 1 - j);
+    if (r < n) order.push_back(r);
+  }
+  return order;
+}
 bool leftByADestroyedWorld(const btCollisionObject& body) noexcept {
   return body.getBroadphaseHandle() == nullptr && body.getWorldArrayIndex() >= 0;
 }
@@ -156,7 +175,7 @@ FormationAction::FormationAction(btDiscreteDynamicsWorld& world, std::unique_ptr
   if (options_.residency == Residency::kAll) {
     sp.resident.assign(bodies, 1);
     writeBodies();
-    for (auto& body : bodies_) world_.addRigidBody(body.get(), options_.group, options_.mask);
+    for (const std::size_t k : insertionOrder(bodies)) world_.addRigidBody(bodies_[k].get(), options_.group, options_.mask);
     inWorld_.assign(bodies, 1);
   } else {
     sp.resident.assign(bodies, 0);

@@ -137,6 +137,22 @@ void appendTeamLayout(std::vector<geometry::Pose2>& out, const geometry::Pose2& 
     out.push_back({leader.x + c * slot.p - s * slot.q, leader.y + s * slot.p + c * slot.q, leader.theta});
 }
 
+// 0 .. n − 1 with their bits reversed: the order FormationAction adds its bodies in, so that
+// Bullet's dbvt stays balanced (bodies added row by row chain into a tree a row deep).
+std::vector<std::size_t> insertionOrder(std::size_t n) {
+  std::vector<std::size_t> order;
+  order.reserve(n);
+  int bits = 0;
+  while ((std::size_t{1} << bits) < n) ++bits;
+  for (std::size_t k = 0; k < (std::size_t{1} << bits); ++k) {
+    std::size_t r = 0;
+    for (int j = 0; j < bits; ++j)
+      if ((k >> j) & 1U) r |= std::size_t{1} << (bits - 1 - j);
+    if (r < n) order.push_back(r);
+  }
+  return order;
+}
+
 // The vehicles of a team where they are now: the leader, then its followers.
 void appendTeamPoses(std::vector<geometry::Pose2>& out, const Team& team) {
   out.push_back(team.leaderPose());
@@ -267,7 +283,7 @@ std::unique_ptr<World> bareWorld(int n, const BareOptions& options) {
   }
   auto action = std::make_unique<TrivialAction>(*w->world, raw, poses, options.moving, options.fatLeaves);
   action->updateAction(w->world.get(), 0.0);  // bodies in place before they enter the broadphase
-  for (btRigidBody* b : raw) w->world->addRigidBody(b, bullet::kVehicleGroup, options.mask);
+  for (const std::size_t k : insertionOrder(raw.size())) w->world->addRigidBody(raw[k], bullet::kVehicleGroup, options.mask);
   w->world->addAction(action.get());
   w->actions.push_back(std::move(action));
   w->vehicles = poses.size();

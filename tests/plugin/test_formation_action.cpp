@@ -341,6 +341,31 @@ TEST_F(FormationActionTest, BodiesAreKinematicBoxesPerVehicleType) {
   }
 }
 
+// Height of a dbvt subtree: 1 for a leaf.
+int treeHeight(const btDbvtNode* node) {
+  if (!node) return 0;
+  if (node->isleaf()) return 1;
+  return 1 + std::max(treeHeight(node->childs[0]), treeHeight(node->childs[1]));
+}
+
+TEST_F(FormationActionTest, ManyBodiesLeaveTheBroadphaseTreeShallow) {
+  // 4 rows of 1024 cars, 8 m × 5 m apart: added row by row and across each row, Bullet's dbvt
+  // (which inserts beside the nearest leaf and never rebalances) grows a chain per row, about
+  // 1000 deep; a balanced tree over 4097 leaves is 13 deep.
+  std::vector<Slot> slots;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 1024; ++c) slots.push_back({-8.0 * (r + 1), 5.0 * (c - 511.5)});
+  FormationAction& action = addFormation(makeSpec(slots, {{1.0, 2.0, 0.0}}));
+  ASSERT_EQ(action.bodiesInWorld(), 4097U);
+  const btDbvt& tree = bullet_.broadphase.m_sets[0];
+  ASSERT_EQ(tree.m_leaves, 4097);
+  EXPECT_LE(treeHeight(tree.m_root), 3 * 13) << "bodies added in an order that chains the dbvt";
+  // And it stays so once stepping has moved the leaves between the broadphase's two trees.
+  step(10);
+  EXPECT_LE(std::max(treeHeight(bullet_.broadphase.m_sets[0].m_root), treeHeight(bullet_.broadphase.m_sets[1].m_root)),
+            3 * 13);
+}
+
 TEST_F(FormationActionTest, BadOptionsAreRejectedAtConstruction) {
   ActionOptions options;
   options.bodyZ = std::nan("");
