@@ -53,7 +53,7 @@ void reportWorld(benchmark::State& state, World& w) {
   state.counters["contact_pairs_total"] = static_cast<double>(contacts);
 }
 
-enum class Mode { kBare, kFormation, kBareTeams, kTeams, kBarePredict, kFormationPredict, kFormationThreads2 };
+enum class Mode { kBare, kFormation, kBareTeams, kTeams, kBarePredict, kFormationPredict, kFormationThreads2, kBareFat, kFormationDw };
 
 std::unique_ptr<World> makeWorld(Mode mode, int n) {
   switch (mode) {
@@ -72,6 +72,12 @@ std::unique_ptr<World> makeWorld(Mode mode, int n) {
     }
     case Mode::kFormationPredict: return formationWorld(n, Broadphase::kDbvtPredict);
     case Mode::kFormationThreads2: return formationWorld(n, Broadphase::kDbvt, 2);
+    case Mode::kBareFat: {
+      BareOptions o;
+      o.fatLeaves = true;
+      return bareWorld(n, o);
+    }
+    case Mode::kFormationDw: return formationWorld(n, Broadphase::kDbvt, 1, {}, true);
   }
   return nullptr;
 }
@@ -91,6 +97,10 @@ BENCHMARK_CAPTURE(BM_WorldStep, bare, Mode::kBare)->FORMATIONS_WORLD_SIZES;
 BENCHMARK_CAPTURE(BM_WorldStep, formation, Mode::kFormation)->FORMATIONS_WORLD_SIZES;
 BENCHMARK_CAPTURE(BM_WorldStep, bare_teams, Mode::kBareTeams)->FORMATIONS_WORLD_SIZES;
 BENCHMARK_CAPTURE(BM_WorldStep, teams, Mode::kTeams)->FORMATIONS_WORLD_SIZES;
+// The two worlds of BM_WorldStepInterleaved's fair ratio, each on its own (for profiling): the
+// bare mover keeping its leaves as FormationAction does, and the formation in a DynamicsWorld.
+BENCHMARK_CAPTURE(BM_WorldStep, bare_fat_leaves, Mode::kBareFat)->FORMATIONS_WORLD_SIZES;
+BENCHMARK_CAPTURE(BM_WorldStep, formation_dw, Mode::kFormationDw)->FORMATIONS_WORLD_SIZES;
 // The same two worlds with the dbvt's velocity prediction (the best broadphase setting below).
 BENCHMARK_CAPTURE(BM_WorldStep, bare_predict, Mode::kBarePredict)->FORMATIONS_WORLD_SIZES;
 BENCHMARK_CAPTURE(BM_WorldStep, formation_predict, Mode::kFormationPredict)->FORMATIONS_WORLD_SIZES;
