@@ -214,6 +214,18 @@ void FormationAction::forEachBody(F&& f) const {
   }
 }
 
+template <class F>
+void FormationAction::forEachBodyPose(F&& f) const {
+  if (options_.residency == Residency::kAll) {
+    // Straight over the team's poses: poseOf's leader test per body shows at small teams.
+    std::size_t k = 0;
+    if (!options_.virtualLeader) f(k++, team_->leaderPose());
+    for (const FollowerState& follower : team_->followers()) f(k++, follower.pose);
+  } else {
+    for (const std::uint32_t k : spatial_->residents) f(static_cast<std::size_t>(k), poseOf(k));
+  }
+}
+
 bool FormationAction::worldGone() const noexcept {
   // Bodies the action keeps out of the world (Residency::kNear) were never detached by it.
   bool gone = false;
@@ -354,7 +366,7 @@ void FormationAction::writeBody(std::size_t k) noexcept {
   body.setAngularVelocity(w);
   body.setInterpolationLinearVelocity(v);
   body.setInterpolationAngularVelocity(w);
-  if (spatial_->dbvt) fattenLeaf(k, cosine, sine, c->u, c->K);
+  if (spatial_->dbvt) fattenLeaf(k, *pose, cosine, sine, c->u, c->K);
 }
 
 void FormationAction::writeBodies() noexcept {
@@ -416,7 +428,7 @@ void FormationAction::preTick(const btDynamicsWorld* world, btScalar dt) noexcep
   // Bodies the user added or moved since the last substep make the vehicles near them resident
   // before this substep's collision detection.
   if (options_.residency == Residency::kNear) updateResidency(h, true);
-  forEachBody([this](std::size_t k) { before_[k] = poseOf(k); });
+  forEachBodyPose([this](std::size_t k, const geometry::Pose2& p) { before_[k] = p; });
   team_->step(h);
   ++spatial_->teamSteps;
   preStepped_ = true;
@@ -435,7 +447,7 @@ void FormationAction::preTick(const btDynamicsWorld* world, btScalar dt) noexcep
     body.setLinearVelocity(btVector3((to.x - from.x) * inv, (to.y - from.y) * inv, 0.0));
     body.setAngularVelocity(btVector3(0.0, 0.0, turn * inv));
   };
-  forEachBody([&](std::size_t k) { set(*bodies_[k], before_[k], poseOf(k)); });
+  forEachBodyPose([&](std::size_t k, const geometry::Pose2& p) { set(*bodies_[k], before_[k], p); });
 }
 
 void FormationAction::collectContacts() noexcept {

@@ -24,12 +24,12 @@ constexpr double kLeafSlack = 0.05;
 
 }  // namespace
 
-void FormationAction::fattenLeaf(std::size_t k, double c, double s, double u, double K) noexcept {
+void FormationAction::fattenLeaf(std::size_t k, const geometry::Pose2& p, double c, double s, double u,
+                                 double K) noexcept {
   btBroadphaseProxy* proxy = bodies_[k]->getBroadphaseHandle();
   if (!proxy) return;
   detail::SpatialState& sp = *spatial_;
   const std::array<double, 3>& half = sp.half[sp.type[k]];
-  const geometry::Pose2& p = poseOf(k);
   // Bullet's box of the body is its shape's box widened by the contact breaking threshold; this
   // one is a little wider still, for the rounding of both (float far from the origin).
   const double z = options_.bodyZ;

@@ -273,11 +273,13 @@ class FormationAction : public btActionInterface {
   const geometry::Pose2& poseOf(std::size_t k) const noexcept;
   void buildGrid(double margin) const noexcept;
   void freshGrid() const noexcept;
-  void fattenLeaf(std::size_t k, double c, double s, double u, double K) noexcept;
+  void fattenLeaf(std::size_t k, const geometry::Pose2& p, double c, double s, double u, double K) noexcept;
   void updateResidency(double h, bool bodiesOnly) noexcept;
   void setResident(std::size_t k, bool in) noexcept;
   template <class F>
   void forEachBody(F&& f) const;
+  template <class F>
+  void forEachBodyPose(F&& f) const;  // f(k, pose of body k), over the bodies in the world
   double teamStep(btScalar dt) const noexcept;
   void collectContacts() noexcept;
   bool worldGone() const noexcept;
