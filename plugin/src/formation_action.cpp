@@ -44,22 +44,29 @@ btVector3 colorOf(const std::array<double, 3>& c) noexcept { return btVector3(c[
 // still set was in a world that has been destroyed.
 bool inAWorld(const btCollisionObject& body) noexcept { return body.getBroadphaseHandle() != nullptr; }
 
-// The order in which the constructor adds n bodies: 0 .. n − 1 with their bits reversed.
-// btDbvt::insert puts a leaf beside the nearest one and never rebalances, so boxes added in the
-// team's order (row by row, each row sorted across) chain into a tree about a row deep: adding
-// 1 000 000 vehicles took hours, and every later query walked the chain. In this order
-// consecutive bodies are far apart and the tree stays about 2·log2(n) deep.
+// The order in which the constructor adds n bodies. btDbvt::insert puts each leaf beside the
+// nearest one and never rebalances, so boxes added in the team's order (row by row, each row
+// sorted across) chain into a tree about a row deep: adding 1 000 000 vehicles took hours.
+// Added in a spread order (bit-reversed) the tree is balanced, but Bullet then walks bodies,
+// proxies and leaves in that order every step, far apart in memory (1.8x slower steps). So:
+// first every kRun-th body in bit-reversed order, a balanced skeleton, then the rest in the
+// team's order, each run of kRun − 1 settling beside its own first body (depth about
+// log2(n / kRun) + kRun, 81 at 1 000 000).
 std::vector<std::size_t> insertionOrder(std::size_t n) {
+  constexpr std::size_t kRun = 64;
+  const std::size_t runs = (n + kRun - 1) / kRun;
   std::vector<std::size_t> order;
   order.reserve(n);
   int bits = 0;
-  while ((std::size_t{1} << bits) < n) ++bits;
+  while ((std::size_t{1} << bits) < runs) ++bits;
   for (std::size_t k = 0; k < (std::size_t{1} << bits); ++k) {
     std::size_t r = 0;
     for (int j = 0; j < bits; ++j)
       if ((k >> j) & 1U) r |= std::size_t{1} << (bits - 1 - j);
-    if (r < n) order.push_back(r);
+    if (r < runs) order.push_back(r * kRun);
   }
+  for (std::size_t i = 0; i < n; ++i)
+    if (i % kRun != 0) order.push_back(i);
   return order;
 }
 bool leftByADestroyedWorld(const btCollisionObject& body) noexcept {

@@ -137,19 +137,23 @@ void appendTeamLayout(std::vector<geometry::Pose2>& out, const geometry::Pose2& 
     out.push_back({leader.x + c * slot.p - s * slot.q, leader.y + s * slot.p + c * slot.q, leader.theta});
 }
 
-// 0 .. n − 1 with their bits reversed: the order FormationAction adds its bodies in, so that
-// Bullet's dbvt stays balanced (bodies added row by row chain into a tree a row deep).
+// The order FormationAction adds its bodies in (see there), so that Bullet's dbvt stays
+// balanced: every 64th body in bit-reversed order, then the rest in order.
 std::vector<std::size_t> insertionOrder(std::size_t n) {
+  constexpr std::size_t kRun = 64;
+  const std::size_t runs = (n + kRun - 1) / kRun;
   std::vector<std::size_t> order;
   order.reserve(n);
   int bits = 0;
-  while ((std::size_t{1} << bits) < n) ++bits;
+  while ((std::size_t{1} << bits) < runs) ++bits;
   for (std::size_t k = 0; k < (std::size_t{1} << bits); ++k) {
     std::size_t r = 0;
     for (int j = 0; j < bits; ++j)
       if ((k >> j) & 1U) r |= std::size_t{1} << (bits - 1 - j);
-    if (r < n) order.push_back(r);
+    if (r < runs) order.push_back(r * kRun);
   }
+  for (std::size_t i = 0; i < n; ++i)
+    if (i % kRun != 0) order.push_back(i);
   return order;
 }
 
