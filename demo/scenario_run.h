@@ -4,6 +4,7 @@
 /// command-line parser, SIGINT/SIGTERM, loading a scenario (bad input: exit 2), the Bullet world
 /// with its FormationAction and plan checker, one step with the scenario's disturbances, and the
 /// output folder (output budget, lock, staging in DIR/partial, telemetry, summary, commit).
+#include <formations/bullet/dynamics_world.h>
 #include <formations/bullet/formation_action.h>
 #include <formations/bullet/plan_checker.h>
 #include <formations/scenario/scenario.h>
@@ -180,10 +181,11 @@ class RunWorld {
   struct Broadphase : btDbvtBroadphase {
     Broadphase() { setVelocityPrediction(0.5); }
   };
-  /// A world with gravity (set before any body is added).
-  struct World : btDiscreteDynamicsWorld {
+  /// A world with gravity (set before any body is added), as bullet::DynamicsWorld: Bullet's
+  /// velocity estimate for kinematic bodies leaves the vehicles out (the action sets theirs).
+  struct World : bullet::DynamicsWorld {
     World(btDispatcher* d, btBroadphaseInterface* b, btConstraintSolver* s, btCollisionConfiguration* c)
-        : btDiscreteDynamicsWorld(d, b, s, c) {
+        : bullet::DynamicsWorld(d, b, s, c) {
       setGravity(btVector3(0.0, 0.0, -9.81));
     }
   };
