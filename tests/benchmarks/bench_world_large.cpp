@@ -1,8 +1,8 @@
 // BM_WorldStepLarge/<mode>/N: one whole world step (stepSimulation: the action's pre-tick and
 // writes, Bullet's collision detection, solver and contact monitoring) with N kinematic vehicles
 // and a crate on every 1000th vehicle's roof, for N = 10 000 and 100 000, and 1 000 000 when
-// the environment variable FORMATIONS_BENCH_1M is set (near: about 7 GB and 2 minutes; all, a
-// million bodies in Bullet, had not finished building after 7 minutes):
+// the environment variable FORMATIONS_BENCH_1M is set (about 7 GB; a few minutes per mode, most
+// of it warming the team):
 //   bare  the same boxes moved by a trivial action (every box a body in the world);
 //   all   FormationAction with Residency::kAll (every vehicle a body in the world);
 //   all_dw  the same in a bullet::DynamicsWorld (no saveKinematicState for the vehicles);
