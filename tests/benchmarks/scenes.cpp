@@ -35,6 +35,8 @@ class TrivialAction final : public btActionInterface {
                                moving_ ? kBareSpeed * std::sin(p.theta) : 0.0, 0.0);
       cosSin_.push_back({std::cos(p.theta), std::sin(p.theta)});
     }
+    const VehicleType t = car();
+    half_ = {0.5 * t.length, 0.5 * t.width, 0.5 * t.height};
     leafMin_.assign(bodies_.size(), btVector3(0.0, 0.0, 0.0));
     leafMax_.assign(bodies_.size(), btVector3(-1.0, -1.0, -1.0));
   }
@@ -61,8 +63,7 @@ class TrivialAction final : public btActionInterface {
   void fatten(std::size_t i, const btVector3& o, double dt) {
     btBroadphaseProxy* proxy = bodies_[i]->getBroadphaseHandle();
     if (!proxy) return;
-    const VehicleType t = car();
-    const double hl = 0.5 * t.length, hw = 0.5 * t.width, hh = 0.5 * t.height;
+    const double hl = half_[0], hw = half_[1], hh = half_[2];
     const double c = cosSin_[i][0], s = cosSin_[i][1], x = o.x(), y = o.y();
     const double pad = static_cast<double>(gContactBreakingThreshold) + 1e-3;
     const double ac = std::abs(c), as = std::abs(s);
@@ -85,6 +86,7 @@ class TrivialAction final : public btActionInterface {
   std::vector<btVector3> velocities_;
   std::vector<std::array<double, 2>> cosSin_;
   std::vector<btVector3> leafMin_, leafMax_;
+  std::array<double, 3> half_{};  // the car's half extents, m
   bool moving_;
   bool fatLeaves_;
   double t_ = 0.0;
