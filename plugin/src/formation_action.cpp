@@ -43,11 +43,14 @@ btVector3 colorOf(const std::array<double, 3>& c) noexcept { return btVector3(c[
 // of the objects still in it but leaves their index. So a body without a proxy whose index is
 // still set was in a world that has been destroyed.
 bool inAWorld(const btCollisionObject& body) noexcept { return body.getBroadphaseHandle() != nullptr; }
+bool leftByADestroyedWorld(const btCollisionObject& body) noexcept {
+  return body.getBroadphaseHandle() == nullptr && body.getWorldArrayIndex() >= 0;
+}
 
 // The order in which the constructor adds n bodies. btDbvt::insert puts each leaf beside the
 // nearest one and never rebalances, so boxes added in the team's order (row by row, each row
-// sorted across) chain into a tree about a row deep: adding 1 000 000 vehicles took hours.
-// Added in a spread order (bit-reversed) the tree is balanced, but Bullet then walks bodies,
+// sorted across) chain into a tree about a row deep, and adding them is quadratic (hours for
+// 1 000 000). Added in a spread order (bit-reversed) the tree is balanced, but Bullet then walks bodies,
 // proxies and leaves in that order every step, far apart in memory (1.8x slower steps). So:
 // first every kRun-th body in bit-reversed order, a balanced skeleton, then the rest in the
 // team's order, each run of kRun − 1 settling beside its own first body (depth about
@@ -68,9 +71,6 @@ std::vector<std::size_t> insertionOrder(std::size_t n) {
   for (std::size_t i = 0; i < n; ++i)
     if (i % kRun != 0) order.push_back(i);
   return order;
-}
-bool leftByADestroyedWorld(const btCollisionObject& body) noexcept {
-  return body.getBroadphaseHandle() == nullptr && body.getWorldArrayIndex() >= 0;
 }
 
 // Bullet keeps a world's pre-tick callback and its actions protected; these read them (a pointer

@@ -183,9 +183,9 @@ struct ActionOptions {
 /// than half a length apart gain no broadphase pair. No global setting (such as gDbvtMargin)
 /// is changed, and other broadphases are left to Bullet. The constructor adds first every 64th
 /// body, spread over the team (bit-reversed order), then the others in vehicle order: btDbvt
-/// inserts each leaf beside the nearest and never rebalances, so a team added row by row grew a
-/// tree as deep as a row (hours to add a million vehicles). The world's object array therefore
-/// does not list the bodies in vehicle order.
+/// inserts each leaf beside the nearest and never rebalances, so a team added row by row would
+/// grow a tree as deep as a row (hours to add a million vehicles). The world's object array
+/// therefore does not list the bodies in vehicle order.
 ///
 /// Residency (ActionOptions::residency): with Residency::kAll every vehicle is a body in the
 /// world. With Residency::kNear only resident vehicles are: those whose box is within a margin of
