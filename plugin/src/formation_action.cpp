@@ -47,6 +47,32 @@ bool leftByADestroyedWorld(const btCollisionObject& body) noexcept {
   return body.getBroadphaseHandle() == nullptr && body.getWorldArrayIndex() >= 0;
 }
 
+// The order in which the constructor adds n bodies. btDbvt::insert puts each leaf beside the
+// nearest one and never rebalances, so boxes added in the team's order (row by row, each row
+// sorted across) chain into a tree about a row deep, and adding them is quadratic (hours for
+// 1 000 000). Added in a spread order (bit-reversed) the tree is balanced, but Bullet then walks bodies,
+// proxies and leaves in that order every step, far apart in memory (1.8x slower steps). So:
+// first every kRun-th body in bit-reversed order, a balanced skeleton, then the rest in the
+// team's order, each run of kRun − 1 settling beside its own first body (depth about
+// log2(n / kRun) + kRun, 81 at 1 000 000).
+std::vector<std::size_t> insertionOrder(std::size_t n) {
+  constexpr std::size_t kRun = 64;
+  const std::size_t runs = (n + kRun - 1) / kRun;
+  std::vector<std::size_t> order;
+  order.reserve(n);
+  int bits = 0;
+  while ((std::size_t{1} << bits) < runs) ++bits;
+  for (std::size_t k = 0; k < (std::size_t{1} << bits); ++k) {
+    std::size_t r = 0;
+    for (int j = 0; j < bits; ++j)
+      if ((k >> j) & 1U) r |= std::size_t{1} << (bits - 1 - j);
+    if (r < runs) order.push_back(r * kRun);
+  }
+  for (std::size_t i = 0; i < n; ++i)
+    if (i % kRun != 0) order.push_back(i);
+  return order;
+}
+
 // Bullet keeps a world's pre-tick callback and its actions protected; these read them (a pointer
 // to a protected member, formed in a derived class, may be applied to any object of the base).
 struct WorldInternals : btDiscreteDynamicsWorld {
@@ -156,7 +182,7 @@ FormationAction::FormationAction(btDiscreteDynamicsWorld& world, std::unique_ptr
   if (options_.residency == Residency::kAll) {
     sp.resident.assign(bodies, 1);
     writeBodies();
-    for (auto& body : bodies_) world_.addRigidBody(body.get(), options_.group, options_.mask);
+    for (const std::size_t k : insertionOrder(bodies)) world_.addRigidBody(bodies_[k].get(), options_.group, options_.mask);
     inWorld_.assign(bodies, 1);
   } else {
     sp.resident.assign(bodies, 0);
@@ -192,6 +218,18 @@ void FormationAction::forEachBody(F&& f) const {
     for (std::size_t k = 0; k < bodies_.size(); ++k) f(k);
   } else {
     for (const std::uint32_t k : spatial_->residents) f(static_cast<std::size_t>(k));
+  }
+}
+
+template <class F>
+void FormationAction::forEachBodyPose(F&& f) const {
+  if (options_.residency == Residency::kAll) {
+    // Straight over the team's poses: poseOf's leader test per body shows at small teams.
+    std::size_t k = 0;
+    if (!options_.virtualLeader) f(k++, team_->leaderPose());
+    for (const FollowerState& follower : team_->followers()) f(k++, follower.pose);
+  } else {
+    for (const std::uint32_t k : spatial_->residents) f(static_cast<std::size_t>(k), poseOf(k));
   }
 }
 
@@ -335,7 +373,7 @@ void FormationAction::writeBody(std::size_t k) noexcept {
   body.setAngularVelocity(w);
   body.setInterpolationLinearVelocity(v);
   body.setInterpolationAngularVelocity(w);
-  if (spatial_->dbvt) fattenLeaf(k, cosine, sine, c->u, c->K);
+  if (spatial_->dbvt) fattenLeaf(k, *pose, cosine, sine, c->u, c->K);
 }
 
 void FormationAction::writeBodies() noexcept {
@@ -397,7 +435,7 @@ void FormationAction::preTick(const btDynamicsWorld* world, btScalar dt) noexcep
   // Bodies the user added or moved since the last substep make the vehicles near them resident
   // before this substep's collision detection.
   if (options_.residency == Residency::kNear) updateResidency(h, true);
-  forEachBody([this](std::size_t k) { before_[k] = poseOf(k); });
+  forEachBodyPose([this](std::size_t k, const geometry::Pose2& p) { before_[k] = p; });
   team_->step(h);
   ++spatial_->teamSteps;
   preStepped_ = true;
@@ -416,7 +454,7 @@ void FormationAction::preTick(const btDynamicsWorld* world, btScalar dt) noexcep
     body.setLinearVelocity(btVector3((to.x - from.x) * inv, (to.y - from.y) * inv, 0.0));
     body.setAngularVelocity(btVector3(0.0, 0.0, turn * inv));
   };
-  forEachBody([&](std::size_t k) { set(*bodies_[k], before_[k], poseOf(k)); });
+  forEachBodyPose([&](std::size_t k, const geometry::Pose2& p) { set(*bodies_[k], before_[k], p); });
 }
 
 void FormationAction::collectContacts() noexcept {

@@ -35,6 +35,8 @@ class TrivialAction final : public btActionInterface {
                                moving_ ? kBareSpeed * std::sin(p.theta) : 0.0, 0.0);
       cosSin_.push_back({std::cos(p.theta), std::sin(p.theta)});
     }
+    const VehicleType t = car();
+    half_ = {0.5 * t.length, 0.5 * t.width, 0.5 * t.height};
     leafMin_.assign(bodies_.size(), btVector3(0.0, 0.0, 0.0));
     leafMax_.assign(bodies_.size(), btVector3(-1.0, -1.0, -1.0));
   }
@@ -61,8 +63,7 @@ class TrivialAction final : public btActionInterface {
   void fatten(std::size_t i, const btVector3& o, double dt) {
     btBroadphaseProxy* proxy = bodies_[i]->getBroadphaseHandle();
     if (!proxy) return;
-    const VehicleType t = car();
-    const double hl = 0.5 * t.length, hw = 0.5 * t.width, hh = 0.5 * t.height;
+    const double hl = half_[0], hw = half_[1], hh = half_[2];
     const double c = cosSin_[i][0], s = cosSin_[i][1], x = o.x(), y = o.y();
     const double pad = static_cast<double>(gContactBreakingThreshold) + 1e-3;
     const double ac = std::abs(c), as = std::abs(s);
@@ -85,6 +86,7 @@ class TrivialAction final : public btActionInterface {
   std::vector<btVector3> velocities_;
   std::vector<std::array<double, 2>> cosSin_;
   std::vector<btVector3> leafMin_, leafMax_;
+  std::array<double, 3> half_{};  // the car's half extents, m
   bool moving_;
   bool fatLeaves_;
   double t_ = 0.0;
@@ -135,6 +137,26 @@ void appendTeamLayout(std::vector<geometry::Pose2>& out, const geometry::Pose2& 
   const double c = std::cos(leader.theta), s = std::sin(leader.theta);
   for (const Slot& slot : f.slots)
     out.push_back({leader.x + c * slot.p - s * slot.q, leader.y + s * slot.p + c * slot.q, leader.theta});
+}
+
+// The order FormationAction adds its bodies in (see there), so that Bullet's dbvt stays
+// balanced: every 64th body in bit-reversed order, then the rest in order.
+std::vector<std::size_t> insertionOrder(std::size_t n) {
+  constexpr std::size_t kRun = 64;
+  const std::size_t runs = (n + kRun - 1) / kRun;
+  std::vector<std::size_t> order;
+  order.reserve(n);
+  int bits = 0;
+  while ((std::size_t{1} << bits) < runs) ++bits;
+  for (std::size_t k = 0; k < (std::size_t{1} << bits); ++k) {
+    std::size_t r = 0;
+    for (int j = 0; j < bits; ++j)
+      if ((k >> j) & 1U) r |= std::size_t{1} << (bits - 1 - j);
+    if (r < runs) order.push_back(r * kRun);
+  }
+  for (std::size_t i = 0; i < n; ++i)
+    if (i % kRun != 0) order.push_back(i);
+  return order;
 }
 
 // The vehicles of a team where they are now: the leader, then its followers.
@@ -267,7 +289,7 @@ std::unique_ptr<World> bareWorld(int n, const BareOptions& options) {
   }
   auto action = std::make_unique<TrivialAction>(*w->world, raw, poses, options.moving, options.fatLeaves);
   action->updateAction(w->world.get(), 0.0);  // bodies in place before they enter the broadphase
-  for (btRigidBody* b : raw) w->world->addRigidBody(b, bullet::kVehicleGroup, options.mask);
+  for (const std::size_t k : insertionOrder(raw.size())) w->world->addRigidBody(raw[k], bullet::kVehicleGroup, options.mask);
   w->world->addAction(action.get());
   w->actions.push_back(std::move(action));
   w->vehicles = poses.size();

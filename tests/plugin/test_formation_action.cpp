@@ -341,6 +341,31 @@ TEST_F(FormationActionTest, BodiesAreKinematicBoxesPerVehicleType) {
   }
 }
 
+// Height of a dbvt subtree: 1 for a leaf.
+int treeHeight(const btDbvtNode* node) {
+  if (!node) return 0;
+  if (node->isleaf()) return 1;
+  return 1 + std::max(treeHeight(node->childs[0]), treeHeight(node->childs[1]));
+}
+
+TEST_F(FormationActionTest, ManyBodiesLeaveTheBroadphaseTreeShallow) {
+  // 2 rows of 4096 cars, 8 m × 5 m apart. Bullet's dbvt inserts each leaf beside the nearest
+  // and never rebalances: added row by row and across each row, the bodies chain into a tree
+  // about a row deep (each add walking the chain, so that adding is quadratic).
+  std::vector<Slot> slots;
+  for (int r = 0; r < 2; ++r)
+    for (int c = 0; c < 4096; ++c) slots.push_back({-8.0 * (r + 1), 5.0 * (c - 2047.5)});
+  FormationAction& action = addFormation(makeSpec(slots, {{1.0, 2.0, 0.0}}));
+  ASSERT_EQ(action.bodiesInWorld(), 8193U);
+  const btDbvt& tree = bullet_.broadphase.m_sets[0];
+  ASSERT_EQ(tree.m_leaves, 8193);
+  // In the team's order: 2057 deep. Bullet's own incremental rebalancing brings that down only
+  // over the steps that follow (to about 270 after 10).
+  const int height = treeHeight(tree.m_root);
+  RecordProperty("tree_height", height);
+  EXPECT_LE(height, 256) << "bodies added in an order that chains the dbvt";
+}
+
 TEST_F(FormationActionTest, BadOptionsAreRejectedAtConstruction) {
   ActionOptions options;
   options.bodyZ = std::nan("");

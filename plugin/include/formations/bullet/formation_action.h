@@ -181,7 +181,11 @@ struct ActionOptions {
 /// updateAabbs then finds the tight box inside the leaf and leaves the tree alone, instead of
 /// refitting every vehicle's leaf every substep. Leaves stretch only ahead, so neighbours more
 /// than half a length apart gain no broadphase pair. No global setting (such as gDbvtMargin)
-/// is changed, and other broadphases are left to Bullet.
+/// is changed, and other broadphases are left to Bullet. The constructor adds first every 64th
+/// body, spread over the team (bit-reversed order), then the others in vehicle order: btDbvt
+/// inserts each leaf beside the nearest and never rebalances, so a team added row by row would
+/// grow a tree as deep as a row (hours to add a million vehicles). The world's object array
+/// therefore does not list the bodies in vehicle order.
 ///
 /// Residency (ActionOptions::residency): with Residency::kAll every vehicle is a body in the
 /// world. With Residency::kNear only resident vehicles are: those whose box is within a margin of
@@ -270,11 +274,13 @@ class FormationAction : public btActionInterface {
   const geometry::Pose2& poseOf(std::size_t k) const noexcept;
   void buildGrid(double margin) const noexcept;
   void freshGrid() const noexcept;
-  void fattenLeaf(std::size_t k, double c, double s, double u, double K) noexcept;
+  void fattenLeaf(std::size_t k, const geometry::Pose2& p, double c, double s, double u, double K) noexcept;
   void updateResidency(double h, bool bodiesOnly) noexcept;
   void setResident(std::size_t k, bool in) noexcept;
   template <class F>
   void forEachBody(F&& f) const;
+  template <class F>
+  void forEachBodyPose(F&& f) const;  // f(k, pose of body k), over the bodies in the world
   double teamStep(btScalar dt) const noexcept;
   void collectContacts() noexcept;
   bool worldGone() const noexcept;
