@@ -25,7 +25,7 @@ foreach(precision IN ITEMS single double)
     continue()
   endif()
   add_library(${target} src/formation_action.cpp src/residency.cpp src/vehicle_grid.cpp src/plan_checker.cpp
-                        src/dynamics_world.cpp)
+                        src/dynamics_world.cpp src/insertion_order.cpp)
   add_library(Formations::${export} ALIAS ${target})
   string(TOUPPER "${precision}" upper)
   set_target_properties(${target} PROPERTIES EXPORT_NAME ${export} OUTPUT_NAME ${target}

@@ -1,4 +1,5 @@
 #include <formations/bullet/formation_action.h>
+#include <formations/bullet/insertion_order.h>
 
 #include <formations/bullet/dynamics_world.h>
 
@@ -45,32 +46,6 @@ btVector3 colorOf(const std::array<double, 3>& c) noexcept { return btVector3(c[
 bool inAWorld(const btCollisionObject& body) noexcept { return body.getBroadphaseHandle() != nullptr; }
 bool leftByADestroyedWorld(const btCollisionObject& body) noexcept {
   return body.getBroadphaseHandle() == nullptr && body.getWorldArrayIndex() >= 0;
-}
-
-// The order in which the constructor adds n bodies. btDbvt::insert puts each leaf beside the
-// nearest one and never rebalances, so boxes added in the team's order (row by row, each row
-// sorted across) chain into a tree about a row deep, and adding them is quadratic (hours for
-// 1 000 000). Added in a spread order (bit-reversed) the tree is balanced, but Bullet then walks bodies,
-// proxies and leaves in that order every step, far apart in memory (1.8x slower steps). So:
-// first every kRun-th body in bit-reversed order, a balanced skeleton, then the rest in the
-// team's order, each run of kRun − 1 settling beside its own first body (depth about
-// log2(n / kRun) + kRun, 81 at 1 000 000).
-std::vector<std::size_t> insertionOrder(std::size_t n) {
-  constexpr std::size_t kRun = 64;
-  const std::size_t runs = (n + kRun - 1) / kRun;
-  std::vector<std::size_t> order;
-  order.reserve(n);
-  int bits = 0;
-  while ((std::size_t{1} << bits) < runs) ++bits;
-  for (std::size_t k = 0; k < (std::size_t{1} << bits); ++k) {
-    std::size_t r = 0;
-    for (int j = 0; j < bits; ++j)
-      if ((k >> j) & 1U) r |= std::size_t{1} << (bits - 1 - j);
-    if (r < runs) order.push_back(r * kRun);
-  }
-  for (std::size_t i = 0; i < n; ++i)
-    if (i % kRun != 0) order.push_back(i);
-  return order;
 }
 
 // Bullet keeps a world's pre-tick callback and its actions protected; these read them (a pointer

@@ -1,6 +1,7 @@
 #include "scenes.h"
 
 #include <formations/bullet/dynamics_world.h>
+#include <formations/bullet/insertion_order.h>
 #include <formations/control/leader_controller.h>
 
 #include <BulletCollision/BroadphaseCollision/btAxisSweep3.h>
@@ -139,26 +140,6 @@ void appendTeamLayout(std::vector<geometry::Pose2>& out, const geometry::Pose2& 
     out.push_back({leader.x + c * slot.p - s * slot.q, leader.y + s * slot.p + c * slot.q, leader.theta});
 }
 
-// The order FormationAction adds its bodies in (see there), so that Bullet's dbvt stays
-// balanced: every 64th body in bit-reversed order, then the rest in order.
-std::vector<std::size_t> insertionOrder(std::size_t n) {
-  constexpr std::size_t kRun = 64;
-  const std::size_t runs = (n + kRun - 1) / kRun;
-  std::vector<std::size_t> order;
-  order.reserve(n);
-  int bits = 0;
-  while ((std::size_t{1} << bits) < runs) ++bits;
-  for (std::size_t k = 0; k < (std::size_t{1} << bits); ++k) {
-    std::size_t r = 0;
-    for (int j = 0; j < bits; ++j)
-      if ((k >> j) & 1U) r |= std::size_t{1} << (bits - 1 - j);
-    if (r < runs) order.push_back(r * kRun);
-  }
-  for (std::size_t i = 0; i < n; ++i)
-    if (i % kRun != 0) order.push_back(i);
-  return order;
-}
-
 // The vehicles of a team where they are now: the leader, then its followers.
 void appendTeamPoses(std::vector<geometry::Pose2>& out, const Team& team) {
   out.push_back(team.leaderPose());
@@ -289,7 +270,7 @@ std::unique_ptr<World> bareWorld(int n, const BareOptions& options) {
   }
   auto action = std::make_unique<TrivialAction>(*w->world, raw, poses, options.moving, options.fatLeaves);
   action->updateAction(w->world.get(), 0.0);  // bodies in place before they enter the broadphase
-  for (const std::size_t k : insertionOrder(raw.size())) w->world->addRigidBody(raw[k], bullet::kVehicleGroup, options.mask);
+  for (const std::size_t k : bullet::insertionOrder(raw.size())) w->world->addRigidBody(raw[k], bullet::kVehicleGroup, options.mask);
   w->world->addAction(action.get());
   w->actions.push_back(std::move(action));
   w->vehicles = poses.size();

@@ -3,6 +3,7 @@
 // virtual leaders, removal and debug drawing.
 #include "bullet_world.h"
 #include <formations/bullet/formation_action.h>
+#include <formations/bullet/insertion_order.h>
 
 #include <btBulletDynamicsCommon.h>
 #include <gtest/gtest.h>
@@ -364,6 +365,26 @@ TEST_F(FormationActionTest, ManyBodiesLeaveTheBroadphaseTreeShallow) {
   const int height = treeHeight(tree.m_root);
   RecordProperty("tree_height", height);
   EXPECT_LE(height, 256) << "bodies added in an order that chains the dbvt";
+}
+
+TEST(InsertionOrder, IsAPermutationThatStartsWithASpreadSkeleton) {
+  for (const std::size_t n : {0UL, 1UL, 63UL, 64UL, 65UL, 1000UL, 8193UL}) {
+    const std::vector<std::size_t> order = insertionOrder(n);
+    std::vector<std::size_t> sorted = order;
+    std::sort(sorted.begin(), sorted.end());
+    std::vector<std::size_t> all(n);
+    for (std::size_t i = 0; i < n; ++i) all[i] = i;
+    EXPECT_EQ(sorted, all) << "n = " << n;
+  }
+  // 8193 indices: runs start at 0, 64, ..., 8192 (129 runs, 8 bits). Bit-reversed, the first
+  // five are runs 0, 128, 64, 32 and 96 (binary 0, 10000000, 01000000, 00100000, 01100000).
+  const std::vector<std::size_t> order = insertionOrder(8193);
+  EXPECT_EQ(std::vector<std::size_t>(order.begin(), order.begin() + 5),
+            (std::vector<std::size_t>{0, 128 * 64, 64 * 64, 32 * 64, 96 * 64}));
+  // After the 129 run starts, the rest in index order.
+  EXPECT_EQ(order[129], 1U);
+  EXPECT_EQ(order[130], 2U);
+  EXPECT_EQ(order.back(), 8191U);
 }
 
 TEST_F(FormationActionTest, BadOptionsAreRejectedAtConstruction) {

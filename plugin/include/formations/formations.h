@@ -3,6 +3,7 @@
 /// Umbrella header: the core (pure math), the Bullet adapter and scenario files.
 #include <formations/bullet/dynamics_world.h>
 #include <formations/bullet/formation_action.h>
+#include <formations/bullet/insertion_order.h>
 #include <formations/bullet/precision.h>
 #include <formations/bullet/plan_checker.h>
 #include <formations/control/admissible.h>
