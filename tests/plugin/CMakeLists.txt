@@ -18,6 +18,7 @@ foreach(bullet IN ITEMS Double Single)
   formations_add_test(${name}
     SOURCES test_formation_action_release.cpp ${PROJECT_SOURCE_DIR}/plugin/src/formation_action.cpp
             ${PROJECT_SOURCE_DIR}/plugin/src/residency.cpp ${PROJECT_SOURCE_DIR}/plugin/src/vehicle_grid.cpp
+            ${PROJECT_SOURCE_DIR}/plugin/src/insertion_order.cpp
     LIBS Formations::core Formations::Bullet${bullet} ${prefix})
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/plugin/include)
   target_compile_definitions(${name} PRIVATE NDEBUG)
