@@ -36,6 +36,7 @@ enum class EventKind : std::uint8_t {
   kLeaderDiverted,        ///< with checking on, the leader's requested curvature would run it into a follower within the check horizon (its path turning back over the formation): it drove another; value = {K requested, K driven}
   kSwitchConflict,        ///< with checking on, the follower's switch profile would bring it into contact with another vehicle (checked when the switch starts); value = {other vehicle (−1 leader), d of first overlap}; a d at or before the switch's start means the two meet in the checker's inflated boxes already in their slots (slots closer than the inflation, in a turn): that follower keeps its profile, unchecked
   kSwitchRerouted,        ///< a follower whose switch profile met another vehicle at every length tried acquires its new slot by a checked curve instead (mode acquiring); value = {other vehicle, d of first overlap}
+  kYielded,               ///< with checking on, a follower with no free fallback motion was about to meet this acquiring follower, which left its curve or motion for a checked motion that clears the way; value = {the follower it yields to, d of the overlap it avoids}
   kCount
 };
 

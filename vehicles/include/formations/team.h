@@ -226,6 +226,8 @@ class Team {
   double slotSpacing(std::size_t i) noexcept;
   void chooseFallback(std::size_t i) noexcept;
   void recheckFallback(std::size_t i) noexcept;
+  /// Asks the follower that follower i's motion c meets first (`met`) to give way; true if it did.
+  bool yieldTo(std::size_t i, const control::Controls& c, std::pair<int, double> met) noexcept;
   control::Controls divertLeader(control::Controls req) noexcept;
   double fallbackHorizon() const noexcept;
   void swapSlots(std::size_t i) noexcept;

@@ -98,6 +98,7 @@ void Team::chooseFallback(std::size_t i) noexcept {
   const double now = path_.endS();
   double latest = -1.0;
   int other = 0;
+  std::pair<int, double> met[std::size(options)];  // whom option k meets first, and at which d
   for (std::size_t k = 0; k < count; ++k) {
     const Controls& c = options[k];
     const auto conflict = checkMotion(i, c, horizon);
@@ -106,10 +107,21 @@ void Team::chooseFallback(std::size_t i) noexcept {
       cold.fallback = c;
       break;
     }
+    met[k] = *conflict;
     if (conflict->second > latest) {
       latest = conflict->second;
       other = conflict->first;
       cold.fallback = c;
+    }
+  }
+  if (std::isfinite(latest) && !acquisition_.yielding && (latest - now) / (uL * clock_.lastDt) < kYieldSteps) {
+    // Every motion meets someone, and soon. Where the first vehicle an option meets is another
+    // acquiring follower, that one may have room to give way: try the options in their order.
+    for (std::size_t k = 0; k < count; ++k) {
+      if (!yieldTo(i, options[k], met[k])) continue;
+      latest = std::numeric_limits<double>::infinity();
+      cold.fallback = options[k];
+      break;
     }
   }
   cold.safeUntil = std::isfinite(latest) ? latest : now + horizon;
@@ -125,6 +137,43 @@ void Team::chooseFallback(std::size_t i) noexcept {
   // predictPose extrapolates the current controls: followers choosing after this one in the
   // same step must see the motion it has just committed to.
   followers_[i].controls = cold.fallback;
+}
+
+bool Team::yieldTo(std::size_t i, const Controls& c, std::pair<int, double> met) noexcept {
+  // Follower i would drive c, which first meets vehicle j at leader distance met.second. If j is
+  // an acquiring follower on a curve or a fallback motion (not the leader, not holding a slot or
+  // a staging slot: those hold positions others planned around), it chooses a checked motion
+  // again with i's c committed, leaving its curve. Kept only if j's new motion is free and c is
+  // then free of everyone; else j gets back exactly what it had.
+  if (met.first < 0 || static_cast<std::size_t>(met.first) == i) return false;
+  const std::size_t j = static_cast<std::size_t>(met.first);
+  Hot& jHot = hot_[j];
+  if (jHot.phase != Phase::kOnCurve && jHot.phase != Phase::kFallback) return false;
+  const Phase iPhase = hot_[i].phase, jPhase = jHot.phase;
+  const Controls iControls = followers_[i].controls, jControls = followers_[j].controls;
+  const Cold jCold = cold_[j];
+  // predictPose extrapolates the controls of a follower without a curve: j must see c.
+  followers_[i].controls = c;
+  setPhase(i, Phase::kFallback);
+  acquisition_.yielding = true;
+  if (jPhase == Phase::kOnCurve) {
+    setPhase(j, Phase::kWaiting);
+    cold_[j].retryIn = kRetrySteps;
+    cold_[j].blocking = true;
+  }
+  chooseFallback(j);
+  acquisition_.yielding = false;
+  const double horizon = fallbackHorizon();
+  if (!checkMotion(j, cold_[j].fallback, horizon) && !checkMotion(i, c, horizon)) {
+    report(EventKind::kYielded, static_cast<int>(j), static_cast<double>(i), met.second);
+    return true;
+  }
+  cold_[j] = jCold;
+  followers_[j].controls = jControls;
+  setPhase(j, jPhase);
+  followers_[i].controls = iControls;
+  setPhase(i, iPhase);
+  return false;
 }
 
 double Team::fallbackHorizon() const noexcept {

@@ -35,6 +35,7 @@ const char* toString(EventKind kind) noexcept {
     case EventKind::kLeaderDiverted: return "leader_diverted";
     case EventKind::kSwitchConflict: return "switch_conflict";
     case EventKind::kSwitchRerouted: return "switch_rerouted";
+    case EventKind::kYielded: return "yielded";
     case EventKind::kCount: break;
   }
   return "unknown";

@@ -31,6 +31,7 @@ constexpr int kRetrySteps = 30;       // steps between acquisition planning atte
 constexpr int kMaxWaitSteps = 1200;   // longest a follower waits for earlier ones before planning anyway
 constexpr int kSwapSteps = 600;      // steps of failed curve searches after which a follower may trade slots with a static neighbour
 constexpr double kSwapReach = 1.75;  // slots in its row or column at most this many times the nearest slot's distance along that axis from a follower's own are its neighbours for swapSlots
+constexpr int kYieldSteps = 30;      // a fallback with no free motion asks the acquiring follower it would meet within this many steps to give way (yieldTo)
 constexpr int kTrappedSteps = 3600;   // steps waiting for a curve after which a follower drifts back out of a gap
 constexpr double kCompletionTolerance = 5e-3;  // m: a curve that ends farther from its slot is followed by another
 constexpr double kDetourFactor = 4.0;  // a curve whose remaining Δd exceeds this many times the follower's distance to its slot is a detour (shortenDetours)

@@ -188,6 +188,7 @@ struct Acquisitions {
   PlanChecker* checker = nullptr;  ///< not owned
   int stepChecks = 0;              ///< checker queries so far in this step
   std::int64_t stepWork = 0;       ///< checker work so far in this step
+  bool yielding = false;           ///< a follower is choosing a motion to yield (chooseFallback asks no further yields)
 };
 
 /// The followers' advance and what it leaves for the next step.
