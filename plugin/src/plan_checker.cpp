@@ -30,6 +30,9 @@ struct AnyPenetration : btCollisionWorld::ContactResultCallback {
 // and narrowphase), in pose evaluations: a rough calibration of work() on this machine.
 constexpr std::int64_t kContactWork = 4;
 
+// A candidate that holds no slot in its window (a constant motion, a switch profile).
+constexpr std::pair<double, double> kNoSlot{std::numeric_limits<double>::infinity(), 0.0};
+
 // The gap between two rectangles (half extents hx, hy about their centres, x axes along ta and
 // tb, centre of b at `between` from a's) along a unit axis: how far apart their projections are,
 // <= 0 if the projections overlap.
@@ -183,7 +186,8 @@ BulletPlanChecker::~BulletPlanChecker() {
 template <class PoseFn>
 std::optional<std::pair<int, double>> BulletPlanChecker::check(const Team& team, int self, double d0,
                                                                double end, bool extendWindow, bool skipAcquiring,
-                                                               double selfRate, PoseFn&& candidate) {
+                                                               double selfRate, std::pair<double, double> selfHold,
+                                                               PoseFn&& candidate) {
   ++checks_;
   if (!enabled_) return std::nullopt;
   // g: the largest |dX/dd| of any vehicle over the window. For a curve the window also extends
@@ -299,6 +303,20 @@ std::optional<std::pair<int, double>> BulletPlanChecker::check(const Team& team,
   };
   for (int v = -1; v + 1 < nv; ++v)
     if (v != self) park(v);
+  // Where the candidate and another vehicle both hold slots whose points lie ahead of the
+  // recorded path (on the arc of the leader's current controls), the two move as one rigid body
+  // and their gap stays as it is: once found free there, that vehicle is free for the rest of the
+  // window (a long window of a team in its slots is otherwise sampled to its end, pair by pair).
+  rigidFrom_.assign(static_cast<std::size_t>(nv), std::numeric_limits<double>::infinity());
+  rigidFree_.assign(static_cast<std::size_t>(nv), 0);
+  if (std::isfinite(selfHold.first)) {
+    const double now = team.leaderDistance();
+    for (int v = -1; v + 1 < nv; ++v) {
+      if (v == self) continue;
+      const auto [from, p] = team.slotHeldFrom(v);
+      rigidFrom_[static_cast<std::size_t>(v + 1)] = std::max({selfHold.first, from, now - std::min(selfHold.second, p)});
+    }
+  }
   std::vector<int>& near = near_;
   near.clear();
   std::vector<int>& due = nearDue_;         // per near vehicle: the next sample that must measure it
@@ -320,6 +338,7 @@ std::optional<std::pair<int, double>> BulletPlanChecker::check(const Team& team,
       for (int v = -1; v + 1 < nv; ++v) {
         if (v == self) continue;
         if (skipAcquiring && v >= 0 && team.followers()[static_cast<std::size_t>(v)].mode == FollowerMode::kAcquiring) continue;
+        if (rigidFree_[static_cast<std::size_t>(v + 1)]) continue;
         Eigen::Vector2d lo, hi;
         chunkBox(v, c, lo, hi);
         if ((lo.array() <= selfHi.array()).all() && (hi.array() >= selfLo.array()).all()) near.push_back(v);
@@ -375,7 +394,10 @@ std::optional<std::pair<int, double>> BulletPlanChecker::check(const Team& team,
         const Eigen::Vector2d t(std::cos(nearPoses_[m].theta), std::sin(nearPoses_[m].theta));
         clear = std::max(clear, separatingGap(between, selfT, selfFp, t, fp) / (g * (selfFp.rate + fp.rate)));
       }
-      if (clear > 0.0) {
+      if (clear > 0.0 && d >= rigidFrom_[o]) {
+        rigidFree_[o] = 1;  // apart now, and for good
+        due[m] = limit;
+      } else if (clear > 0.0) {
         const double skip = std::floor(clear / step);
         due[m] = skip >= limit - 1 - k ? limit : k + static_cast<int>(skip) + 1;
       } else {
@@ -408,6 +430,15 @@ std::optional<std::pair<int, double>> BulletPlanChecker::check(const Team& team,
     cb.self = selfObj;
     world_->contactTest(selfObj, cb);
     if (cb.other != -2) return std::make_pair(cb.other, d);
+    for (std::size_t m = 0; m < near.size(); ++m) {
+      const std::size_t o = static_cast<std::size_t>(near[m] + 1);
+      if (d >= rigidFrom_[o]) {
+        rigidFree_[o] = 1;  // Bullet found the pair apart, and they move as one from here
+        due[m] = limit;
+      }
+    }
+    next = limit;
+    for (std::size_t m = 0; m < near.size(); ++m) next = std::min(next, due[m]);
     k = next - 1;
   }
   return std::nullopt;
@@ -420,7 +451,7 @@ std::optional<std::pair<int, double>> BulletPlanChecker::firstConflict(const Tea
   const double d1 = plan.d0 + plan.length;
   // The candidate: on its curve, then in its slot.
   return check(team, static_cast<int>(follower), plan.d0, d1, true, false, std::max(plan.hMax, 1.0 + std::abs(target.q) * team.admissible().curvatureBound()),
-               [&](double d) { return d <= d1 ? plan.poseAt(d) : team.slotPose(d + target.p, target.q); });
+               std::make_pair(d1, target.p), [&](double d) { return d <= d1 ? plan.poseAt(d) : team.slotPose(d + target.p, target.q); });
 }
 
 std::optional<std::pair<int, double>> BulletPlanChecker::firstConflictMotion(const Team& team, std::size_t follower,
@@ -428,7 +459,7 @@ std::optional<std::pair<int, double>> BulletPlanChecker::firstConflictMotion(con
   const double d0 = team.leaderDistance();
   const double uL = std::max(team.leaderControls().u, 1e-9);
   const geometry::Pose2 start = team.followers()[follower].pose;
-  return check(team, static_cast<int>(follower), d0, d0 + horizon, false, false, c.u / uL,
+  return check(team, static_cast<int>(follower), d0, d0 + horizon, false, false, c.u / uL, kNoSlot,
                [&](double d) { return geometry::advanceArc(start, c.K, c.u * (d - d0) / uL); });
 }
 
@@ -436,7 +467,7 @@ std::optional<std::pair<int, double>> BulletPlanChecker::firstConflictLeader(con
                                                                              double horizon) {
   const double d0 = team.leaderDistance();
   const geometry::Pose2 start = team.leaderPose();
-  return check(team, -1, d0, d0 + horizon, false, false, 1.0,
+  return check(team, -1, d0, d0 + horizon, false, false, 1.0, kNoSlot,
                [&](double d) { return geometry::advanceArc(start, c.K, d - d0); });
 }
 
@@ -445,7 +476,7 @@ std::optional<std::pair<int, double>> BulletPlanChecker::firstConflictPredicted(
   const double d0 = team.leaderDistance();
   const FollowerState& f = team.followers()[follower];
   const double rate = std::max(team.switchRate(follower), 1.0 + std::abs(f.reference.q) * team.admissible().curvatureBound());
-  return check(team, static_cast<int>(follower), d0, std::max(end, d0), false, true, rate,
+  return check(team, static_cast<int>(follower), d0, std::max(end, d0), false, true, rate, kNoSlot,
                [&](double d) { return team.predictPose(static_cast<int>(follower), d); });
 }
 

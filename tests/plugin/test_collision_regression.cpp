@@ -592,10 +592,10 @@ struct FarCase {
 void PrintTo(const FarCase& c, std::ostream* os) { *os << c.name; }
 
 const FarCase kFarCases[] = {
-    {"seed3", [] { return makeScene(3, 5, 20); }, 12, 25, 0, 730, 65079},
-    {"seed7", [] { return makeScene(7, 5, 20); }, 11, 24, 0, 398, 19904},
-    {"packed14", [] { return Scene{formations::testing::packedSweepScene(14, 0.0), 14}; }, 10, 19, 0, 553, 64250},
-    {"packed14_turning", [] { return Scene{formations::testing::packedSweepScene(14, 0.0015), 14}; }, 11, 15, 0, 427, 43457},
+    {"seed3", [] { return makeScene(3, 5, 20); }, 12, 25, 0, 730, 56324},
+    {"seed7", [] { return makeScene(7, 5, 20); }, 11, 24, 0, 398, 18771},
+    {"packed14", [] { return Scene{formations::testing::packedSweepScene(14, 0.0), 14}; }, 10, 19, 0, 553, 63691},
+    {"packed14_turning", [] { return Scene{formations::testing::packedSweepScene(14, 0.0015), 14}; }, 11, 15, 0, 427, 42646},
 };
 
 class FarFromOrigin : public ::testing::TestWithParam<FarCase> {};

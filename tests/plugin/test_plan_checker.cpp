@@ -155,3 +155,51 @@ TEST(PlanChecker, FirstConflictMotionFindsEveryOverlapThatBruteForceFinds) {
   EXPECT_GT(free, 20);
   std::printf("firstConflictMotion vs brute force: %d motions, %d overlapping (all found), %d free\n", motions, overlapping, free);
 }
+
+TEST(PlanChecker, ACurveIntoASlotCostsTheSameHoweverLongAnotherCurveRuns) {
+  // A curve's check runs on while any other committed curve runs (the candidate then in its
+  // slot). Vehicles holding slots on the leader's arc move with the candidate's slot as one rigid
+  // body, so once found apart they are not sampled again: the check of follower 3's short curve
+  // into the grid must cost about the same whether follower 13's curve, far from it, ends after
+  // 1 km or after 4 km of leader distance. And it must agree with brute force: exact squares
+  // every 0.5 m of leader distance over the whole window.
+  struct Result { std::int64_t samples; double window; bool conflict, overlap; };
+  auto run = [](double farBehind) {
+    TeamSpec s = formations::testing::sweepLeader(0.0);
+    s.formations = {formations::testing::sweepGrid(14)};
+    s.schedule = {{0.0, "grid"}};
+    s.followers.assign(14, {"aircraft", std::nullopt});
+    s.followers[3].pose = geometry::Pose2{-60.0, 30.0, 0.0};          // beside its slot (−60, 0)
+    s.followers[13].pose = geometry::Pose2{-farBehind, 600.0, 0.0};  // slot (−120, 180), far behind
+    Team team(s);
+    bullet::BulletPlanChecker checker(team);
+    team.setPlanChecker(&checker);
+    for (int k = 0; k < 600 && !(team.acquisition(3) && team.acquisition(13)); ++k) team.step(1.0 / 60.0);
+    Result r{0, 0.0, false, false};
+    const control::AcquisitionPlan* mine = team.acquisition(3);
+    const control::AcquisitionPlan* far = team.acquisition(13);
+    EXPECT_NE(mine, nullptr);
+    EXPECT_NE(far, nullptr);
+    if (!mine || !far) return r;
+    const control::AcquisitionPlan plan = *mine;
+    const double d1 = plan.d0 + plan.length, end = std::max(d1, far->d0 + far->length);
+    r.window = end - plan.d0;
+    const std::int64_t before = checker.samples();
+    r.conflict = checker.firstConflict(team, 3, plan).has_value();
+    r.samples = checker.samples() - before;
+    auto self = [&](double d) { return d <= d1 ? plan.poseAt(d) : team.slotPose(d + plan.p, plan.q); };
+    for (double d = plan.d0; d <= end && !r.overlap; d += 0.5)
+      for (int v = -1; v < 14 && !r.overlap; ++v)
+        if (v != 3) r.overlap = squaresOverlap(self(d), team.predictPose(v, d), 8.5);
+    return r;
+  };
+  const Result shorter = run(1500.0), longer = run(6000.0);
+  std::printf("curve into a slot: window %.0f m -> %lld samples, window %.0f m -> %lld samples\n", shorter.window,
+              static_cast<long long>(shorter.samples), longer.window, static_cast<long long>(longer.samples));
+  ASSERT_GT(longer.window, 3.0 * shorter.window) << "premise: the far curve sets the window";
+  EXPECT_FALSE(shorter.overlap);
+  EXPECT_FALSE(longer.overlap);
+  EXPECT_EQ(shorter.conflict, shorter.overlap);
+  EXPECT_EQ(longer.conflict, longer.overlap);
+  EXPECT_LT(static_cast<double>(longer.samples), 1.5 * static_cast<double>(shorter.samples) + 10.0);
+}

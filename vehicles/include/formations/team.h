@@ -53,6 +53,12 @@ class Team {
   /// ones follow their profile (heading along their own motion, θ_path + atan2(q', (1 + p')·N)),
   /// acquiring ones their committed curve, others keep their controls.
   geometry::Pose2 predictPose(int v, double d) const noexcept;
+  /// Where predictPose(v, ·) becomes a slot's pose: the leader distance from which it holds a
+  /// slot (a static follower's or a staging slot now, an acquiring one's at the end of its curve;
+  /// the leader, on its own arc, from now) and that slot's p (the leader: 0). From +∞ where the
+  /// prediction holds no slot (a waiting, fallback or switching follower). Two vehicles holding
+  /// slots whose points lie ahead of the recorded path move as one rigid body from then on.
+  std::pair<double, double> slotHeldFrom(int v) const noexcept;
   /// While follower i switches, the largest speed of its motion per unit leader speed over the
   /// switch (the maximum of Q, Eq. 6, over the profile, a bound on |dX/dd|); 0 otherwise.
   double switchRate(std::size_t i) const noexcept {

@@ -96,6 +96,19 @@ geometry::Pose2 Team::predictPose(int v, double d) const noexcept {
   return slotPose(d + hot.slot.p, hot.slot.q);
 }
 
+std::pair<double, double> Team::slotHeldFrom(int v) const noexcept {
+  const double now = path_.endS();
+  if (v < 0) return {now, 0.0};
+  const Hot& hot = hot_[static_cast<std::size_t>(v)];
+  const Cold& cold = cold_[static_cast<std::size_t>(v)];
+  switch (hot.phase) {
+    case Phase::kStatic: return {now, hot.slot.p};
+    case Phase::kStaged: return {now, cold.stage.p};
+    case Phase::kOnCurve: return {cold.plan.d0 + cold.plan.length, cold.plan.p};
+    default: return {std::numeric_limits<double>::infinity(), 0.0};
+  }
+}
+
 void Team::disturb(std::size_t i, double dx, double dy, double dtheta) noexcept {
   if (i >= followers_.size() || !finite(dx) || !finite(dy) || !finite(dtheta)) return;
   followers_[i].pose.x += dx;

@@ -55,7 +55,10 @@ struct Footprint {
 /// Team::predictionStamp says that vehicle's prediction changed. Within a chunk, samples
 /// where the inflated boxes' bounding spheres are apart by G skip the next G/(2g) metres of d
 /// (conservative advancement: no centre moves faster than g), so Bullet is asked only where
-/// two bodies can touch.
+/// two bodies can touch. Where the candidate holds its slot and another vehicle holds one too
+/// (Team::slotHeldFrom), both on the arc of the leader's current controls, the two move as one
+/// rigid body: once found apart there, that vehicle is not sampled again in this check, so a
+/// long window (another follower's long curve) costs no more than the part where things move.
 ///
 /// Precision: every pose, bound and cull is computed in double; Bullet is asked in a frame
 /// centred on the candidate's pose at each sample (offsets taken in double), so its
@@ -107,7 +110,8 @@ class BulletPlanChecker final : public PlanChecker {
  private:
   template <class PoseFn>
   std::optional<std::pair<int, double>> check(const Team& team, int self, double d0, double end,
-                                              bool extendWindow, bool skipAcquiring, double selfRate, PoseFn&& candidate);
+                                              bool extendWindow, bool skipAcquiring, double selfRate,
+                                              std::pair<double, double> selfHold, PoseFn&& candidate);
 
   std::unique_ptr<btCollisionConfiguration> config_;
   std::unique_ptr<btCollisionDispatcher> dispatcher_;
@@ -136,6 +140,8 @@ class BulletPlanChecker final : public PlanChecker {
   std::vector<geometry::Pose2> nearPoses_;  // scratch: poses of the near vehicles at a sample
   std::vector<int> nearDue_;                // scratch: per near vehicle, the next sample that measures it
   std::vector<int> nearPosedAt_;            // scratch: per near vehicle, the sample nearPoses_ holds it at
+  std::vector<double> rigidFrom_;           // scratch: per vehicle, the d from which it and the candidate move as one body
+  std::vector<char> rigidFree_;             // scratch: per vehicle, found free of the candidate where both move as one body
   std::vector<double> radius_;           // bounding-sphere radius of every inflated box, m
   std::vector<Footprint> footprint_;     // every inflated box seen from above
   std::int64_t culled_ = 0;
