@@ -81,7 +81,8 @@ const std::vector<Flag>& flags() {
          [](Options& o, const std::string& v) { o.golden = fs::path(v); }},
         {"--write-golden", "FILE", "write the run's telemetry hashes to golden FILE (creating or replacing it)",
          [](Options& o, const std::string& v) { o.writeGolden = fs::path(v); }},
-        {"--out", "DIR", "keep telemetry.csv and summary.json (and frames, plots) in DIR (default: a temporary folder, removed)",
+        {"--out", "DIR", "keep telemetry.csv, events.csv and summary.json (and frames, plots) in DIR "
+                         "(default: a temporary folder, removed)",
          [](Options& o, const std::string& v) { o.out = fs::path(v); }},
         {"--frames", nullptr, "also render frames, plots and video into DIR as formation_demo does (needs --out)",
          [](Options& o, const std::string&) { o.render.enabled = true; }},
@@ -246,6 +247,7 @@ int run(const Options& options) {
     summary.observe(team);
     observer.observe(team, {}, team.time());
     render->observe();
+    output->events().write(team);
     action.team().clearEvents();
     for (; done < steps && !fd::receivedSignal(); ++done) {
       // Bullet's collision pass of this substep sees the poses written by the previous one.
@@ -255,6 +257,7 @@ int run(const Options& options) {
       summary.observe(team);
       observer.observe(team, action.contacts(), posesAt);
       render->observe();
+      output->events().write(team);
       action.team().clearEvents();
     }
     if (done == 0 && fd::receivedSignal()) return fd::interruptedBeforeRun(kProgram, "the first step");
@@ -304,7 +307,7 @@ int run(const Options& options) {
               formed ? ("in formation at t = " + number(*formed) + " s").c_str() : "not in formation at the end",
               largest(observer, true).c_str(), largest(observer, false).c_str(), fd::hex64(digest.file).c_str());
   if (options.writeGolden) std::printf("%s: wrote golden %s\n", kProgram, options.writeGolden->string().c_str());
-  if (options.out) std::printf("%s: telemetry and summary in %s\n", kProgram, out.string().c_str());
+  if (options.out) std::printf("%s: telemetry, events and summary in %s\n", kProgram, out.string().c_str());
   render->printOutputs(out);
 
   const fd::ExitCode code = fd::exitCodeOf(failures);

@@ -1,5 +1,5 @@
-// formation_demo: runs a scenario file in a real Bullet world and writes telemetry.csv and
-// summary.json. The library prints nothing; everything the user sees comes from here.
+// formation_demo: runs a scenario file in a real Bullet world and writes telemetry.csv,
+// events.csv and summary.json. The library prints nothing; everything the user sees comes from here.
 //
 // Exit codes: 0 success, 1 runtime failure (I/O during the run, internal error), 2 bad usage or
 // bad scenario or unusable output folder (also one in use by another run), 3 a vehicle–vehicle contact happened, 4 a follower
@@ -63,7 +63,8 @@ using Flag = fd::CommandFlag<Options>;
 const std::vector<Flag>& flags() {
   static const std::vector<Flag> table = [] {
     std::vector<Flag> t = {
-      {"--out", "DIR", "write telemetry.csv, summary.json, frames/, plots/ and run.mp4 to DIR (default: out/<scenario name>)",
+      {"--out", "DIR", "write telemetry.csv, events.csv, summary.json, frames/, plots/ and run.mp4 to DIR (default: "
+               "out/<scenario name>)",
        [](Options& o, const std::string& v) { o.out = fs::path(v); }},
       {"--no-render", nullptr, "no frames and no video: telemetry and summary only (plots with --plots)",
        [](Options& o, const std::string&) { o.render.enabled = false; }},
@@ -192,8 +193,11 @@ class Progress {
   bool shown_ = false, onLine_ = false;
 };
 
-/// Prints the team's new events (at most kMaxEventLines over the run) and forgets them.
-std::int64_t printEvents(formations::Team& team, std::int64_t printedSoFar, Progress& progress) {
+/// Writes the team's new events to events.csv, prints them (at most kMaxEventLines over the run)
+/// and forgets them.
+std::int64_t drainEvents(formations::Team& team, formations::scenario::EventWriter& events, std::int64_t printedSoFar,
+                         Progress& progress) {
+  events.write(team);
   std::int64_t printed = 0;
   for (const formations::Event& e : team.events()) {
     if (printedSoFar + printed >= kMaxEventLines) break;
@@ -243,6 +247,7 @@ int run(const Options& options, std::optional<std::int64_t> forcedViolationStep)
     return kExitUsage;
   }
   fd::Telemetry& telemetry = output->telemetry();  // rows as --telemetry-every/--telemetry-vehicles ask
+  formations::scenario::EventWriter& eventsCsv = output->events();  // every event, whatever those flags say
 
   const std::int64_t steps = sc.steps();
   formations::scenario::SummaryBuilder summary;
@@ -267,12 +272,13 @@ int run(const Options& options, std::optional<std::int64_t> forcedViolationStep)
     telemetry.write(team);
     summary.observe(team);
     render->observe();
+    printedEvents += drainEvents(action.team(), eventsCsv, printedEvents, progress);
     for (; done < steps && !fd::receivedSignal(); ++done) {
       world.step();
       telemetry.write(team);
       summary.observe(team);
       render->observe();
-      printedEvents += printEvents(action.team(), printedEvents, progress);
+      printedEvents += drainEvents(action.team(), eventsCsv, printedEvents, progress);
       progress.update(done + 1);
     }
     progress.finish(done);
@@ -305,7 +311,11 @@ int run(const Options& options, std::optional<std::int64_t> forcedViolationStep)
     totalEvents += n;
   }
   if (totalEvents > printedEvents)
-    std::fprintf(stderr, "%s: ... %lld more events not shown\n", kProgram, static_cast<long long>(totalEvents - printedEvents));
+    std::fprintf(stderr, "%s: ... %lld more events not shown (in events.csv)\n", kProgram,
+                 static_cast<long long>(totalEvents - printedEvents));
+  if (eventsCsv.dropped() > 0)
+    std::fprintf(stderr, "%s: %lld events did not fit in the team's event store and are not in events.csv "
+                 "(summary.json: events_dropped)\n", kProgram, static_cast<long long>(eventsCsv.dropped()));
   std::fprintf(stderr, "%s: events: %s; leader clamped in %lld steps\n", kProgram, events.empty() ? "none" : events.c_str(),
                static_cast<long long>(team.clampedSteps()));
 
@@ -325,8 +335,9 @@ int run(const Options& options, std::optional<std::int64_t> forcedViolationStep)
                  kProgram, static_cast<long long>(*forcedViolationStep));
     code = kExitLimitViolation;
   }
-  std::printf("%s: wrote %s (%lld rows) and %s\n", kProgram, output->csvPath().string().c_str(),
-              static_cast<long long>(telemetry.rows()), output->summaryPath().string().c_str());
+  std::printf("%s: wrote %s (%lld rows), %s (%lld events) and %s\n", kProgram, output->csvPath().string().c_str(),
+              static_cast<long long>(telemetry.rows()), output->eventsPath().string().c_str(),
+              static_cast<long long>(eventsCsv.rows()), output->summaryPath().string().c_str());
   render->printOutputs(out);
   if (code == kExitOk && !render->ok()) code = kExitFailure;  // gnuplot or ffmpeg ran and failed
   if (const int signo = fd::receivedSignal()) {

@@ -18,7 +18,8 @@ namespace fs = std::filesystem;
 constexpr const char* kLockFile = ".lock";
 constexpr const char* kStaging = "partial";
 // Files of a run at the top of its folder.
-const char* const kTopFiles[] = {"telemetry.csv", "summary.json", "run.mp4", "run.partial.mp4", "ffmpeg.log"};
+const char* const kTopFiles[] = {"telemetry.csv", "events.csv", "summary.json", "run.mp4", "run.partial.mp4",
+                                 "ffmpeg.log"};
 // What the plots tool writes into plots/ (render/src/plots.cpp).
 const std::set<std::string> kPlotFiles = {"err_pos.png", "err_theta.png", "paths.png", "plots.gp", "gnuplot.log", "plot_data"};
 
@@ -134,8 +135,8 @@ fs::path RunFolder::shown(const fs::path& staged) const {
 std::vector<std::string> RunFolder::commit() {
   std::vector<std::string> removed;
   std::error_code ec;
-  // Files first, then the folders; telemetry.csv and summary.json (always staged) replace the
-  // earlier ones by rename, so each is whole at every moment.
+  // Files first, then the folders; telemetry.csv, events.csv and summary.json (always staged)
+  // replace the earlier ones by rename, so each is whole at every moment.
   for (const char* name : kTopFiles) {
     const fs::path from = staging_ / name, to = out_ / name;
     if (present(from)) {

@@ -193,12 +193,13 @@ RunOutput::RunOutput(const fs::path& out, const fs::path& scenarioFile, const sc
     : folder_(checkedAgainstBudget(out, scenarioFile, sc, telemetry, render, maxBytes, advice)) {
   try {
     telemetry_.emplace(folder_.staging() / "telemetry.csv", telemetry, sc.steps());
+    events_.emplace(folder_.staging() / "events.csv");
   } catch (const std::exception& e) {
     throw RunOutputError("output folder " + out.string() + " is not writable: " + e.what());
   }
 }
 
-bool RunOutput::commit(const char* program, const scenario::SummaryBuilder& summary, const bullet::FormationAction& action,
+bool RunOutput::commit(const char* program, scenario::SummaryBuilder& summary, const bullet::FormationAction& action,
                        const std::string& scenarioName, double wallSeconds, const RenderOutput& render) {
   // From here on a signal stays pending (and is dropped at exit): summary.json's "interrupted"
   // and the exit code both read the signal once, now.
@@ -216,6 +217,8 @@ bool RunOutput::commit(const char* program, const scenario::SummaryBuilder& summ
       fs::remove(stagedVideo, ec);  // ffmpeg failed: its output is no video of the run
     }
   }
+  events_->close();
+  summary.setEventsDropped(events_->dropped());
   summary.write(staging() / "summary.json", action.team(), scenarioName, action.contactSteps(), action.contactPairsTotal(),
                 wallSeconds, interrupted);
   for (const std::string& removed : folder_.commit())

@@ -3,10 +3,11 @@
 /// What formation_demo and formation_check share, so that both run a scenario the same way: the
 /// command-line parser, SIGINT/SIGTERM, loading a scenario (bad input: exit 2), the Bullet world
 /// with its FormationAction and plan checker, one step with the scenario's disturbances, and the
-/// output folder (output budget, lock, staging in DIR/partial, telemetry, summary, commit).
+/// output folder (output budget, lock, staging in DIR/partial, telemetry, events, summary, commit).
 #include <formations/bullet/dynamics_world.h>
 #include <formations/bullet/formation_action.h>
 #include <formations/bullet/plan_checker.h>
+#include <formations/scenario/events_csv.h>
 #include <formations/scenario/scenario.h>
 #include <formations/scenario/telemetry.h>
 
@@ -208,7 +209,7 @@ class RunWorld {
 using RunOutputError = RunFolderError;
 
 /// One run's output folder: checked against the output budget (output_budget.h), locked and
-/// staged (run_folder.h), with the telemetry open in DIR/partial. Nothing reaches DIR before
+/// staged (run_folder.h), with the telemetry and the events open in DIR/partial. Nothing reaches DIR before
 /// commit(); a run that ends otherwise leaves DIR as it was.
 class RunOutput {
  public:
@@ -226,15 +227,20 @@ class RunOutput {
   const std::filesystem::path& staging() const noexcept { return folder_.staging(); }
   /// The telemetry (in staging()).
   Telemetry& telemetry() noexcept { return *telemetry_; }
-  /// telemetry.csv and summary.json as they are called once committed.
+  /// events.csv (in staging()): write it with the team's state wherever the telemetry is offered
+  /// one (step 0 and every step), before the team's events are cleared.
+  scenario::EventWriter& events() noexcept { return *events_; }
+  /// telemetry.csv, events.csv and summary.json as they are called once committed.
   std::filesystem::path csvPath() const { return out() / "telemetry.csv"; }
+  std::filesystem::path eventsPath() const { return out() / "events.csv"; }
   std::filesystem::path summaryPath() const { return out() / "summary.json"; }
 
   /// Ends the run's output: blocks SIGINT and SIGTERM (the run's interrupt is now fixed), sets a
-  /// video that ffmpeg did not finish aside (interrupted) or removes it (failed), writes
-  /// summary.json, and commits the folder, printing what of an earlier run it removed. Call
-  /// after the telemetry and `render` have finished. Returns whether the run was interrupted.
-  bool commit(const char* program, const scenario::SummaryBuilder& summary, const bullet::FormationAction& action,
+  /// video that ffmpeg did not finish aside (interrupted) or removes it (failed), closes
+  /// events.csv, writes summary.json (with the events events.csv lacks, if any, recorded in
+  /// `summary`), and commits the folder, printing what of an earlier run it removed. Call after
+  /// the telemetry and `render` have finished. Returns whether the run was interrupted.
+  bool commit(const char* program, scenario::SummaryBuilder& summary, const bullet::FormationAction& action,
               const std::string& scenarioName, double wallSeconds, const RenderOutput& render);
   /// Discards this run's outputs (DIR keeps the earlier run's files) and says so on stderr.
   void discard(const char* program) noexcept;
@@ -242,6 +248,7 @@ class RunOutput {
  private:
   RunFolder folder_;
   std::optional<Telemetry> telemetry_;
+  std::optional<scenario::EventWriter> events_;
 };
 
 }  // namespace formations::demo

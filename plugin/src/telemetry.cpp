@@ -2,11 +2,12 @@
 // complete, so a reader never sees a half-written file under the final name.
 #include <formations/scenario/telemetry.h>
 
+#include "csv_number.h"
+
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <cerrno>
-#include <charconv>
 #include <cmath>
 #include <cstring>
 #include <string>
@@ -23,17 +24,7 @@ std::string ioError(const std::string& what, const std::filesystem::path& path) 
   return what + " " + path.string() + ": " + std::strerror(errno);
 }
 
-// Appends the shortest text that reads back as exactly `v` (std::to_chars round-trip form).
-void appendNumber(std::string& out, double v) {
-  char buf[32];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  out.append(buf, r.ptr);
-}
-void appendNumber(std::string& out, std::int64_t v) {
-  char buf[24];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  out.append(buf, r.ptr);
-}
+using detail::appendNumber;
 
 // Renames `from` to `to`, replacing `to`; throws naming both on failure.
 void commit(const std::filesystem::path& from, const std::filesystem::path& to) {
@@ -317,6 +308,7 @@ void SummaryBuilder::write(const std::filesystem::path& path, const Team& team, 
     events[toString(kind)] = team.eventTotal(kind);
   }
   j["events"] = std::move(events);
+  if (eventsDropped_ > 0) j["events_dropped"] = eventsDropped_;
   j["leader_clamped_steps"] = team.clampedSteps();
   j["lock_held_steps"] = team.lockHeldSteps();
   j["limit_violations"] = team.limitViolations();

@@ -17,6 +17,7 @@
 #include <formations/geometry/arc.h>
 #include <formations/geometry/leader_path.h>
 #include <formations/geometry/pose.h>
+#include <formations/scenario/events_csv.h>
 #include <formations/scenario/scenario.h>
 #include <formations/scenario/telemetry.h>
 #include <formations/team.h>

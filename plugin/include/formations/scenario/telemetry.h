@@ -114,9 +114,12 @@ class SummaryBuilder {
   /// The formation time of the states observed so far (FormationTime): summary.json's
   /// `formation_time` and the followers' `acquired_at`.
   const FormationTime& formationTime() const noexcept { return formation_; }
+  /// Events the team reported but could not keep for events.csv (EventWriter::dropped); when
+  /// above 0, write() adds `events_dropped` so that the file's rows are not taken for all.
+  void setEventsDropped(std::int64_t n) noexcept { eventsDropped_ = n; }
   /// Writes `path` atomically: per follower max and final err_pos, err_theta (rad, the final one
   /// signed), max err_pos by mode and `acquired_at` (s or null); `formation_time` (s or null);
-  /// event totals by toString(EventKind); vehicle contact steps
+  /// event totals by toString(EventKind) (and `events_dropped` when set above 0); vehicle contact steps
   /// and pairs; leader clamp and lock-held steps; limit violations; steps; simulated and wall
   /// time (s); whether the run was interrupted. Throws std::runtime_error naming the file.
   void write(const std::filesystem::path& path, const Team& team, const std::string& scenarioName,
@@ -132,6 +135,7 @@ class SummaryBuilder {
   std::vector<PerFollower> followers_;
   FormationTime formation_;
   std::int64_t observed_ = 0;
+  std::int64_t eventsDropped_ = 0;
 };
 
 }  // namespace formations::scenario
