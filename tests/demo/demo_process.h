@@ -1,5 +1,6 @@
 #pragma once
-/// @file Runs the real formation_demo binary and reads what it wrote (telemetry CSV, summary).
+/// @file Runs the real formation_demo binary and reads what it wrote (telemetry and events CSV,
+/// summary).
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -229,6 +230,61 @@ inline std::vector<Row> readTelemetry(const fs::path& file, std::string* header 
     r.q = num(12);
     r.errPos = num(13);
     r.errTheta = num(14);
+    rows.push_back(std::move(r));
+  }
+  return rows;
+}
+
+/// One parsed events.csv row; the number fields also as written (to compare text with text).
+struct EventRow {
+  long long step = 0;
+  double t = 0, d = 0, a = 0, b = 0;
+  std::string kind, vehicle;
+  std::string tText, dText;
+};
+
+/// The exact events.csv header.
+inline constexpr const char* kEventsHeader = "step,t,d,kind,vehicle,a,b";
+
+/// Reads events.csv: checks the header and that every line has 7 fields, numbers where numbers
+/// belong and a complete last line.
+inline std::vector<EventRow> readEvents(const fs::path& file) {
+  std::vector<EventRow> rows;
+  const std::string text = readFile(file);
+  if (text.empty() || text.back() != '\n') {
+    ADD_FAILURE() << file << ": empty, or the last line is not complete";
+    return rows;
+  }
+  std::istringstream in(text);
+  std::string line;
+  std::getline(in, line);
+  if (line != kEventsHeader) ADD_FAILURE() << file << ": header " << line;
+  std::size_t lineNo = 1;
+  while (std::getline(in, line)) {
+    ++lineNo;
+    const std::vector<std::string> f = csvFields(line);
+    if (f.size() != 7) {
+      ADD_FAILURE() << file << ":" << lineNo << ": " << f.size() << " fields: " << line;
+      return rows;
+    }
+    auto num = [&](int k) {
+      char* end = nullptr;
+      const double v = std::strtod(f[k].c_str(), &end);
+      if (f[k].empty() || *end != '\0') ADD_FAILURE() << file << ":" << lineNo << ": field " << k << " is not a number: " << f[k];
+      return v;
+    };
+    EventRow r;
+    r.step = static_cast<long long>(num(0));
+    if (std::to_string(r.step) != f[0]) ADD_FAILURE() << file << ":" << lineNo << ": step is not a whole number: " << f[0];
+    r.t = num(1);
+    r.d = num(2);
+    r.kind = f[3];
+    r.vehicle = f[4];
+    r.a = num(5);
+    r.b = num(6);
+    r.tText = f[1];
+    r.dText = f[2];
+    if (r.kind.empty() || r.vehicle.empty()) ADD_FAILURE() << file << ":" << lineNo << ": empty kind or vehicle: " << line;
     rows.push_back(std::move(r));
   }
   return rows;

@@ -295,6 +295,8 @@ TEST(Check, AnInterruptedCheckCommitsItsFilesAndExits130) {
   Json j = Json::parse(readFile(scene("straight_line.json")));
   j["name"] = "long";
   j["duration"] = 36000.0;
+  // f1 knocked 1 cm aside every second of the first hour: events keep coming when it stops.
+  for (int k = 1; k <= 3600; ++k) j["disturbances"].push_back({{"t", k}, {"follower", 1}, {"offset", {0.0, k % 2 ? 0.01 : -0.01, 0.0}}});
   writeFile(dir.path() / "long.json", j.dump());
   const std::string command = "cd '" + dir.path().string() + "' && exec timeout --preserve-status -s INT 0.5 '" +
                               std::string(FORMATIONS_CHECK_EXE) + "' long.json --out run > c.stdout 2> c.stderr";
@@ -313,6 +315,15 @@ TEST(Check, AnInterruptedCheckCommitsItsFilesAndExits130) {
   EXPECT_EQ(rows.back().step, summary["steps"].get<std::int64_t>());
   EXPECT_LT(rows.back().step, 2160000);
   EXPECT_FALSE(fs::exists(dir.path() / "run" / "partial"));
+  // events.csv whole, with every event of the steps run: the disturbance at t = k s is reported
+  // in the state of step 60 k and moves f1 in step 60 k + 1.
+  const std::vector<EventRow> events = readEvents(dir.path() / "run" / "events.csv");
+  long long expected = 0;
+  for (long long k = 1; k <= 3600; ++k) expected += 60 * k + 1 <= rows.back().step;
+  EXPECT_GT(expected, 0) << "stopped at step " << rows.back().step;
+  EXPECT_EQ(static_cast<long long>(events.size()), expected) << "stopped at step " << rows.back().step;
+  EXPECT_EQ(summary["events"]["disturbed"].get<long long>(), expected);
+  for (const EventRow& e : events) EXPECT_EQ(e.kind + " " + e.vehicle, "disturbed f1") << "step " << e.step;
 }
 
 TEST(Check, ARunOverTheOutputBudgetExitsTwoAndTouchesNothing) {

@@ -420,16 +420,23 @@ TEST(Demo, CollisionCheckingFieldDecidesWhetherCrossingCurvesCollide) {
 }
 
 // Starts a long run, waits until it is stepping (its telemetry has reached the disk), and
-// sends `signo`; the demo must stop at the next step and leave complete files.
+// sends `signo`; the demo must stop at the next step and leave complete files. The follower is
+// knocked 1 cm aside every second of the first hour, so that events keep coming when it stops.
 void interruptLongRun(int signo, int expectedExit) {
   TempDir dir;
-  writeFile(dir.path() / "long.json", smallScenario(360000.0, 1));  // 2.16e7 steps: far longer than the test waits
+  Json scene = Json::parse(smallScenario(360000.0, 1));  // 2.16e7 steps: far longer than the test waits
+  constexpr int kDisturbances = 3600;
+  for (int j = 1; j <= kDisturbances; ++j)
+    scene["disturbances"].push_back({{"t", j}, {"follower", 0}, {"offset", {0.0, j % 2 ? 0.01 : -0.01, 0.0}}});
+  writeFile(dir.path() / "long.json", scene.dump());
   DemoProcess p({"long.json", "--out", "run", "--no-render"}, dir.path(), dir.path());
-  const fs::path tmp = dir.path() / "run" / "telemetry.csv.tmp";
+  // The run writes into run/partial/ until it commits.
+  const fs::path tmp = dir.path() / "run" / "partial" / "telemetry.csv.tmp";
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
   std::error_code ec;
   while (!(fs::exists(tmp, ec) && fs::file_size(tmp, ec) > 0) && std::chrono::steady_clock::now() < deadline)
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  ASSERT_TRUE(fs::exists(tmp, ec)) << "the run did not start writing within 30 s";
   p.sendSignal(signo);
   const DemoResult r = p.wait();
   EXPECT_EQ(r.exitCode, expectedExit) << r.err;
@@ -438,6 +445,7 @@ void interruptLongRun(int signo, int expectedExit) {
   const fs::path csv = dir.path() / "run" / "telemetry.csv";
   ASSERT_TRUE(fs::exists(csv));
   EXPECT_FALSE(fs::exists(tmp));
+  EXPECT_FALSE(fs::exists(dir.path() / "run" / "partial"));
   const std::string text = readFile(csv);
   ASSERT_FALSE(text.empty());
   EXPECT_EQ(text.back(), '\n') << "the last row is complete";
@@ -453,6 +461,24 @@ void interruptLongRun(int signo, int expectedExit) {
   const Json s = Json::parse(readFile(dir.path() / "run" / "summary.json"));
   EXPECT_EQ(s["interrupted"], true);
   EXPECT_EQ(s["steps"].get<long long>(), lastStep);
+
+  // events.csv, staged as the telemetry: whole, with every event up to the last step. The
+  // disturbance at t = j s is reported in the state of step 60 j, before step 60 j + 1 moves it.
+  EXPECT_FALSE(fs::exists(dir.path() / "run" / "events.csv.tmp"));
+  const std::vector<EventRow> events = readEvents(dir.path() / "run" / "events.csv");
+  long long expected = 0;
+  for (int j = 1; j <= kDisturbances; ++j) expected += 60LL * j + 1 <= lastStep;
+  ASSERT_GT(expected, 0) << "the run stopped before the first disturbance: step " << lastStep;
+  ASSERT_EQ(static_cast<long long>(events.size()), expected) << "step " << lastStep;
+  EXPECT_EQ(s["events"]["disturbed"].get<long long>(), expected);
+  for (std::size_t k = 0; k < events.size(); ++k) {
+    const EventRow& e = events[k];
+    const long long j = static_cast<long long>(k) + 1;
+    EXPECT_EQ(e.kind, "disturbed");
+    EXPECT_EQ(e.vehicle, "f0");
+    EXPECT_EQ(e.step, 60 * j);
+    EXPECT_EQ(e.b, j % 2 ? 0.01 : -0.01);
+  }
 }
 
 TEST(Demo, SigintStopsWithCompleteFilesAndExit130) { interruptLongRun(SIGINT, 130); }
