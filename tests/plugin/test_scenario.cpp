@@ -1,5 +1,6 @@
 // Scenario loading and validation (one test per class of bad input), the shipped assets, and
 // telemetry round-trips.
+#include <formations/scenario/events_csv.h>
 #include <formations/scenario/scenario.h>
 #include <formations/scenario/telemetry.h>
 
@@ -802,6 +803,75 @@ TEST(Summary, WritesEveryFieldAtomically) {
   EXPECT_EQ(j["max_err_theta_static"].get<double>(), summary.maxErrThetaStatic());
   EXPECT_LT(summary.maxErrThetaStatic(), 1e-9);
   EXPECT_GT(summary.maxErrTheta(), 0.01) << "followers turn away from the path heading while switching";
+  fs::remove_all(dir);
+}
+
+// The lines of a file.
+std::vector<std::string> fileLines(const fs::path& file) {
+  std::ifstream in(file);
+  std::vector<std::string> lines;
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  return lines;
+}
+
+TEST(EventWriter, RowsAreTheStoredEventsAndWhatTheStoreDroppedIsCountedAndReported) {
+  const auto sc = parseScenario(validScenario().dump(), kFile);
+  formations::Team team(sc.freshTeamSpec());
+  const fs::path dir = tempDir("events_csv");
+  formations::scenario::EventWriter events(dir / "events.csv");
+  // 5000 refused steps: one invalid_step event each, more than the team's store holds.
+  constexpr std::int64_t kReported = 5000;
+  for (std::int64_t k = 0; k < kReported; ++k) team.step(-0.5);
+  const auto kept = static_cast<std::int64_t>(team.events().size());
+  ASSERT_LT(kept, kReported) << "the store is bounded";
+  events.write(team);
+  team.clearEvents();
+  EXPECT_EQ(events.rows(), kept);
+  EXPECT_EQ(events.dropped(), kReported - kept);
+  EXPECT_FALSE(fs::exists(dir / "events.csv")) << "only a closed writer has a file";
+  events.close();
+  EXPECT_FALSE(fs::exists(dir / "events.csv.tmp"));
+  const std::vector<std::string> lines = fileLines(dir / "events.csv");
+  ASSERT_EQ(static_cast<std::int64_t>(lines.size()), 1 + kept);
+  EXPECT_EQ(lines[0], "step,t,d,kind,vehicle,a,b");
+  for (std::size_t k = 1; k < lines.size(); ++k) ASSERT_EQ(lines[k], "0,0,0,invalid_step,leader,-0.5,0") << k;
+
+  // summary.json says how many events.csv lacks, and only a run that lacks some has the key.
+  formations::scenario::SummaryBuilder summary;
+  summary.observe(team);
+  summary.write(dir / "whole.json", team, sc.name, 0, 0, 0.0, false);
+  summary.setEventsDropped(events.dropped());
+  summary.write(dir / "summary.json", team, sc.name, 0, 0, 0.0, false);
+  std::ifstream whole(dir / "whole.json"), in(dir / "summary.json");
+  const Json w = Json::parse(whole), j = Json::parse(in);
+  EXPECT_FALSE(w.contains("events_dropped"));
+  EXPECT_EQ(j["events_dropped"], kReported - kept);
+  EXPECT_EQ(j["events"]["invalid_step"], kReported) << "the totals count every event";
+  fs::remove_all(dir);
+}
+
+TEST(EventWriter, AnEventOfAStepNotWrittenIsRefusedAndAnUnclosedWriterLeavesNoFile) {
+  const auto sc = parseScenario(validScenario().dump(), kFile);
+  formations::Team team(sc.freshTeamSpec());
+  const fs::path dir = tempDir("events_csv_refused");
+  {
+    formations::scenario::EventWriter events(dir / "events.csv");
+    events.write(team);
+    team.step(sc.dt);
+    events.write(team);
+    team.disturb(0, 0.1, 0.2, 0.0);  // an event of step 1, between steps
+    team.step(sc.dt);
+    events.write(team);  // step 2: the disturbance has step 1's d
+    team.clearEvents();
+    team.step(sc.dt);
+    team.disturb(1, 0.1, 0.2, 0.0);  // step 3, not written
+    team.step(sc.dt);
+    team.step(sc.dt);
+    EXPECT_THROW(events.write(team), std::logic_error) << "step 3 was never written, so its d is unknown";
+    EXPECT_EQ(events.rows(), 1);
+  }
+  EXPECT_FALSE(fs::exists(dir / "events.csv"));
+  EXPECT_FALSE(fs::exists(dir / "events.csv.tmp"));
   fs::remove_all(dir);
 }
 
