@@ -11,7 +11,7 @@
 #     switching exceeds m metres (exit 6);
 #   - GOLDEN file: the telemetry's hashes differ from the golden file's (exit 7).
 # Relative SCENARIO and GOLDEN paths are taken from the calling CMakeLists.txt's folder. The
-# run's telemetry.csv and summary.json stay in <build>/formations_scenario_tests/<name>/. The
+# run's telemetry.csv, events.csv and summary.json stay in <build>/formations_scenario_tests/<name>/. The
 # case carries the label `formations_scenario` besides LABELS. ARGS go to formation_check as
 # they are (e.g. --threads 1).
 #

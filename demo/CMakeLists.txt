@@ -1,4 +1,4 @@
-# formation_demo: runs a scenario file in a Bullet world, writes telemetry.csv and summary.json.
+# formation_demo: runs a scenario file in a Bullet world, writes telemetry.csv, events.csv and summary.json.
 # scenario_run.cpp is what both tools share: the command line, signals, loading, the world and the
 # output folder (lock, staging, budget).
 add_executable(formations_demo formation_demo.cpp scenario_run.cpp output_budget.cpp run_folder.cpp telemetry_output.cpp)

@@ -66,10 +66,10 @@ const std::vector<Flag>& flags() {
       {"--out", "DIR", "write telemetry.csv, events.csv, summary.json, frames/, plots/ and run.mp4 to DIR (default: "
                "out/<scenario name>)",
        [](Options& o, const std::string& v) { o.out = fs::path(v); }},
-      {"--no-render", nullptr, "no frames and no video: telemetry and summary only (plots with --plots)",
+      {"--no-render", nullptr, "no frames and no video: telemetry, events and summary only (plots with --plots)",
        [](Options& o, const std::string&) { o.render.enabled = false; }},
       {"--threads", "N", "threads that advance the followers, 0 to 256 (0: one per core; default: the scenario's "
-                         "\"threads\", else 0); telemetry and summary are identical for every N",
+                         "\"threads\", else 0); telemetry, events and summary are identical for every N",
        [](Options& o, const std::string& v) { fail(o, fd::parseThreads(v, o.threads)); }},
       {"--residency", "all|near", "which vehicles are bodies in the Bullet world: all (default) or near (only those "
                                   "near another vehicle or a dynamic body; for big teams); the output does not change",

@@ -1,5 +1,5 @@
 // formation_demo --threads through the real binary: shipped multi-follower scenarios (with an
-// acquisition and disturbances, with switches) give byte-identical telemetry and the same
+// acquisition and disturbances, with switches) give byte-identical telemetry and events and the same
 // summary (but for the wall time) with 1, 2 and 3 threads, and bad values exit with 2 naming
 // the flag or the scenario field.
 #include "demo_process.h"
@@ -32,10 +32,10 @@ Json summaryWithoutWallTime(const fs::path& file) {
 
 class DemoThreads : public ::testing::TestWithParam<const char*> {};
 
-TEST_P(DemoThreads, TelemetryAndSummaryAreTheSameForEveryThreadCount) {
+TEST_P(DemoThreads, TelemetryEventsAndSummaryAreTheSameForEveryThreadCount) {
   TempDir dir;
   writeFile(dir.path() / "scenario.json", parallelCopy(GetParam()));
-  std::string telemetry;
+  std::string telemetry, events;
   Json summary;
   for (const char* threads : {"1", "2", "3"}) {
     SCOPED_TRACE(std::string("--threads ") + threads);
@@ -43,14 +43,18 @@ TEST_P(DemoThreads, TelemetryAndSummaryAreTheSameForEveryThreadCount) {
     const DemoResult r = runDemo({"scenario.json", "--no-render", "--out", out, "--threads", threads}, dir.path());
     ASSERT_EQ(r.exitCode, 0) << r.err;
     const std::string csv = readFile(dir.path() / out / "telemetry.csv");
+    const std::string ev = readFile(dir.path() / out / "events.csv");
     const Json s = summaryWithoutWallTime(dir.path() / out / "summary.json");
     if (telemetry.empty()) {
       telemetry = csv;
+      events = ev;
       summary = s;
       EXPECT_GT(csv.size(), 100000u);
+      EXPECT_GT(std::count(ev.begin(), ev.end(), '\n'), 2) << "events beyond the header";
       continue;
     }
     EXPECT_TRUE(csv == telemetry) << "telemetry.csv differs";
+    EXPECT_TRUE(ev == events) << "events.csv differs";
     EXPECT_EQ(s, summary);
   }
 }
