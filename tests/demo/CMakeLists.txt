@@ -62,7 +62,7 @@ target_compile_definitions(formations_sweep_tests PRIVATE FORMATIONS_SWEEP_EXE="
   FORMATIONS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(formations_sweep_tests formations_sweep formations_check)
 # events.csv through the real binaries: against summary.json, the telemetry and the printed lines;
-# the same bytes from both tools, twice and at any thread count.
+# the same bytes from both tools, twice, at any thread count and with the telemetry flags.
 formations_add_test(formations_demo_events_tests SOURCES test_events.cpp LIBS nlohmann_json::nlohmann_json)
 target_compile_definitions(formations_demo_events_tests PRIVATE FORMATIONS_DEMO_EXE="$<TARGET_FILE:formations_demo>"
   FORMATIONS_CHECK_EXE="$<TARGET_FILE:formations_check>" FORMATIONS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -1,7 +1,7 @@
 // events.csv through the real binaries: every event of an acquisition scene with collision
 // checking, checked against summary.json's totals, the telemetry's rows and modes, the scenario's
-// disturbance and the lines the demo prints; the same bytes from both tools, twice and at any
-// thread count.
+// disturbance and the lines the demo prints; the same bytes from both tools, twice, at any
+// thread count and whatever the telemetry flags select.
 #include "check_process.h"
 
 #include <gtest/gtest.h>
@@ -127,7 +127,7 @@ TEST(EventsCsv, EveryEventOfAnAcquisitionSceneAgreesWithSummaryAndTelemetry) {
       << r.err;
 }
 
-TEST(EventsCsv, TheSameBytesTwiceFromBothToolsAndForAnyThreadCount) {
+TEST(EventsCsv, TheSameBytesTwiceFromBothToolsForAnyThreadCountAndTelemetryFlags) {
   TempDir dir;
   Json scene = Json::parse(readFile(acquisitionScene()));
   scene["parallel_min_followers"] = 1;  // threads advance even these five followers
@@ -141,6 +141,8 @@ TEST(EventsCsv, TheSameBytesTwiceFromBothToolsAndForAnyThreadCount) {
       {FORMATIONS_DEMO_EXE, {"scene.json", "--out", "b", "--no-render", "--threads", "1"}},
       {FORMATIONS_DEMO_EXE, {"scene.json", "--out", "c", "--no-render", "--threads", "2"}},
       {FORMATIONS_CHECK_EXE, {"scene.json", "--out", "d", "--threads", "2"}},
+      // The telemetry flags thin telemetry.csv only.
+      {FORMATIONS_DEMO_EXE, {"scene.json", "--out", "e", "--no-render", "--telemetry-every", "7", "--telemetry-vehicles", "f0"}},
   };
   for (const Run& run : runs) {
     const ProgramResult r = runProgram(run.exe, run.args, dir.path());
@@ -148,7 +150,7 @@ TEST(EventsCsv, TheSameBytesTwiceFromBothToolsAndForAnyThreadCount) {
   }
   const std::string a = readFile(dir.path() / "a" / "events.csv");
   EXPECT_GT(a.size(), 4000u);
-  for (const char* other : {"b", "c", "d"}) EXPECT_TRUE(a == readFile(dir.path() / other / "events.csv")) << other;
+  for (const char* other : {"b", "c", "d", "e"}) EXPECT_TRUE(a == readFile(dir.path() / other / "events.csv")) << other;
   EXPECT_TRUE(readFile(dir.path() / "a" / "telemetry.csv") == readFile(dir.path() / "d" / "telemetry.csv"));
 }
 
