@@ -33,10 +33,11 @@ target_compile_definitions(formations_scenario_input_tests PRIVATE
 
 # Collision-regression suite for acquisition (seeded random scenes in a real Bullet world), once
 # per adapter; with it, BulletPlanChecker asked directly (clearance, inflation,
-# firstConflictMotion). The full sweep (label "sweep", left out of scripts/test;
-# scripts/collision-sweep) runs with the default adapter only.
+# firstConflictMotion) and the constructed deadlock scenes that form (test_deadlock_scenes.cpp).
+# The full sweep (label "sweep", left out of scripts/test; scripts/collision-sweep) runs with the
+# default adapter only.
 formations_add_adapter_test(formations_collision_tests SOURCES test_collision_regression.cpp test_plan_checker.cpp
-                            test_switch_check.cpp)
+                            test_switch_check.cpp test_deadlock_scenes.cpp)
 if(FORMATIONS_ADAPTER)
   formations_add_test(formations_collision_sweep SOURCES test_collision_regression.cpp LIBS ${FORMATIONS_ADAPTER}
                       LABELS sweep)

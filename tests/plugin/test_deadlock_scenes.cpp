@@ -1,0 +1,112 @@
+// Constructed deadlock scenes (tests/plugin/deadlock_scenes.h) that acquisition resolves: a
+// follower boxed in by held slots, one trapped in a gap of the formation, two in each other's
+// slots, a packed lane. Each must end with every follower static within 1 cm and 1e-3 rad of a
+// distinct slot of the rebuilt leader path, no two rectangles ever overlapping, no limit left,
+// and in formation within a bound of three times the time measured (quoted beside it), so that
+// a regression to a deadlock, or to a much slower way out, fails. Those whose slot the current
+// planner never reaches are in test_deadlock_open.cpp (label "open").
+#include <gtest/gtest.h>
+
+#include "deadlock_scenes.h"
+
+#include <cmath>
+#include <string>
+
+using namespace formations;
+using namespace formations::testing;
+
+namespace {
+
+// Runs `scene` (at most 300 s) and checks it against the independent truth. `bound` (s) is
+// three times the formation time measured, rounded up. `blocked`: the scene's direct way in
+// is expected to be blocked (at least one conflict), else it is not the case it claims to be.
+DeadlockRun expectFormsWithin(const DeadlockScene& scene, double bound, bool blocked = true) {
+  SCOPED_TRACE(scene.name);
+  const DeadlockRun r = runDeadlockScene(scene, 300.0);
+  printDeadlockRun(scene, r);
+  EXPECT_TRUE(r.formed) << r.stuck;
+  EXPECT_EQ(r.matched, static_cast<int>(scene.spec.followers.size()))
+      << "slot error up to " << r.maxSlotError << " m, " << r.maxHeadingError << " rad";
+  EXPECT_GE(r.formationTime, 0.0);
+  EXPECT_LE(r.formationTime, bound) << "in formation later than 3x the measured time";
+  EXPECT_EQ(r.overlapSteps, 0) << "first overlap: " << r.firstOverlap;
+  EXPECT_EQ(r.motionBreaches, 0) << r.motionReport;
+  if (blocked) {
+    EXPECT_GE(r.conflicts, 1) << "no conflict: the way in was not blocked as constructed";
+  }
+  ::testing::Test::RecordProperty("formation_time_s", std::to_string(r.formationTime));
+  ::testing::Test::RecordProperty("worst_step_ms", std::to_string(r.worstStepMs));
+  return r;
+}
+
+}  // namespace
+
+// Measured (double-precision adapter, RelWithDebInfo): in formation after 15.38 s; one slot
+// swap with the follower behind the centre (no staging slot fits in the 2.2 m column gaps).
+TEST(DeadlockScenes, BoxedInFromBehind) {
+  const DeadlockRun r = expectFormsWithin(boxedIn(true, 0.0), 47.0);
+  EXPECT_GE(r.swaps, 1) << "the centre slot was expected to be reachable only by a swap";
+}
+
+// Measured: 12.87 s, one swap.
+TEST(DeadlockScenes, BoxedInFromBeside) {
+  const DeadlockRun r = expectFormsWithin(boxedIn(false, 0.0), 39.0);
+  EXPECT_GE(r.swaps, 1);
+}
+
+// The leader on K = 0.004 1/m (250 m radius). Measured: 15.28 s, one swap.
+TEST(DeadlockScenes, BoxedInFromBehindTurning) { expectFormsWithin(boxedIn(true, 0.004), 46.0); }
+
+// Measured: 13.10 s, one swap.
+TEST(DeadlockScenes, BoxedInFromBesideTurning) { expectFormsWithin(boxedIn(false, 0.004), 40.0); }
+
+// The centre of a 5 × 5 grid (two rings of held slots), from behind (p = −100). Measured:
+// 23.48 s, two swaps (the follower works inwards one slot at a time).
+TEST(DeadlockScenes, BoxedInTwoRingsDeep) {
+  const DeadlockRun r = expectFormsWithin(carScene("boxed-in 5 x 5", carGrid(5, 5, -10.0, 10.0, 4.0),
+                                                   {{12, geometry::Pose2{-100.0, 0.0, 0.0}}}, 0.0),
+                                          71.0);
+  EXPECT_GE(r.swaps, 2);
+}
+
+// Measured: 34.58 s, two swaps along the front row.
+TEST(DeadlockScenes, TrappedBesideSlotAhead) { expectFormsWithin(trappedBeside(true), 104.0); }
+
+// Measured: 34.13 s, one swap.
+TEST(DeadlockScenes, TrappedBesideSlotBehind) { expectFormsWithin(trappedBeside(false), 103.0); }
+
+// Measured: 4.80 s, no swap.
+TEST(DeadlockScenes, MutualBlockInOpenLane) { expectFormsWithin(mutualBlock(false), 15.0); }
+
+// Measured: 11.45 s, no swap (the lane is open behind the formation).
+TEST(DeadlockScenes, MutualBlockInWalledLane) { expectFormsWithin(mutualBlock(true), 35.0); }
+
+// Two followers in each other's slots in the centre column of a held 3 × 3 grid (front and
+// middle rows), walled in on every side. Measured: 34.08 s, one swap.
+TEST(DeadlockScenes, MutualBlockInsideGridColumn) {
+  expectFormsWithin(carScene("mutual block in a grid column", carGrid(3, 3, -10.0, 10.0, 4.0),
+                             {{1, geometry::Pose2{-20.0, 0.0, 0.0}}, {4, geometry::Pose2{-10.0, 0.0, 0.0}}}, 0.0),
+                    103.0);
+}
+
+// Measured: 48.95 s with slots assigned by the team, no swap.
+TEST(DeadlockScenes, PackedLaneOfSix) { expectFormsWithin(packedLane(), 147.0); }
+
+// The overlap test the scenes rely on, against cases whose answer is known exactly: cars
+// (half extents 2.25 × 0.9) side by side, nose to tail, crossed at 90° and at 45°.
+TEST(DeadlockScenes, OverlapTestSeparatesKnownPairs) {
+  const double hl = 2.25, hw = 0.9;
+  EXPECT_TRUE(boxesOverlap({0, 0, 0}, {0, 1.79, 0}, hl, hw));   // side by side, 1 cm overlap
+  EXPECT_FALSE(boxesOverlap({0, 0, 0}, {0, 1.81, 0}, hl, hw));  // 1 cm apart
+  EXPECT_TRUE(boxesOverlap({0, 0, 0}, {4.49, 0, 0}, hl, hw));   // nose to tail
+  EXPECT_FALSE(boxesOverlap({0, 0, 0}, {4.51, 0, 0}, hl, hw));
+  const double halfPi = 1.5707963267948966;
+  EXPECT_TRUE(boxesOverlap({0, 0, 0}, {3.14, 0, halfPi}, hl, hw));  // T: 2.25 + 0.9 = 3.15
+  EXPECT_FALSE(boxesOverlap({0, 0, 0}, {3.16, 0, halfPi}, hl, hw));
+  // Turned by 45°, a car's rearmost corner lies (hl + hw)/√2 behind its centre and
+  // (hl − hw)/√2 to its right: with its centre that far to the left, the corner meets the
+  // middle of the first car's front end.
+  const double back = (hl + hw) / std::sqrt(2.0), left = (hl - hw) / std::sqrt(2.0);
+  EXPECT_TRUE(boxesOverlap({0, 0, 0}, {hl + back - 0.01, left, 0.5 * halfPi}, hl, hw));
+  EXPECT_FALSE(boxesOverlap({0, 0, 0}, {hl + back + 0.01, left, 0.5 * halfPi}, hl, hw));
+}
