@@ -42,4 +42,8 @@ if(FORMATIONS_ADAPTER)
   formations_add_test(formations_collision_sweep SOURCES test_collision_regression.cpp LIBS ${FORMATIONS_ADAPTER}
                       LABELS sweep)
   target_compile_definitions(formations_collision_sweep PRIVATE FORMATIONS_COLLISION_SWEEP)
+  # Constructed deadlock scenes the planner does not resolve yet (label "open", left out of
+  # scripts/test and scripts/test-sanitizers with the sweep; `ctest -L open` runs them).
+  formations_add_test(formations_deadlock_open SOURCES test_deadlock_open.cpp LIBS ${FORMATIONS_ADAPTER}
+                      LABELS open)
 endif()
