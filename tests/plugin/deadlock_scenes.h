@@ -310,6 +310,23 @@ inline DeadlockScene trappedBeside(bool ahead) {
                   {{6, geometry::Pose2{-16.25, 0.0, 0.0}}}, 0.0);
 }
 
+/// trappedBeside's two held rows with the follower in their gap at (−16.25, 0), its slot
+/// `slot` (off the held rows and columns); the leader on curvature K (1/m).
+inline DeadlockScene trappedOffTheGrid(const Slot& slot, double K, std::string name) {
+  std::vector<Slot> slots = carGrid(2, 3, -10.0, 12.5, 4.0);
+  slots.push_back(slot);
+  return carScene(std::move(name), slots, {{6, geometry::Pose2{-16.25, 0.0, 0.0}}}, K);
+}
+
+/// A held 3 × 3 grid (slot 3k + c at p = −10 − 10·k, q = 4·(c − 1): 5.5 m gaps between rows,
+/// 2.2 m between columns) in which the followers `moved` start at the given points (p, q),
+/// heading along the path, instead of in their slots; the leader on curvature K (1/m).
+inline DeadlockScene heldGridWith(std::string name, const std::vector<std::pair<std::size_t, Slot>>& moved, double K) {
+  std::vector<std::pair<std::size_t, geometry::Pose2>> starts;
+  for (const auto& [i, at] : moved) starts.push_back({i, geometry::Pose2{at.p, at.q, 0.0}});
+  return carScene(std::move(name), carGrid(3, 3, -10.0, 10.0, 4.0), starts, K);
+}
+
 /// Two followers in one column (slots −10 and −20 at q = 0), each starting in the other's
 /// slot; `walled`: the columns beside them (q = ±4, 2.2 m gaps) held, so that neither can
 /// pass the other within the lane.

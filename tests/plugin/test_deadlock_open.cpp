@@ -31,18 +31,15 @@ void expectFormsWithin(const DeadlockScene& scene, double bound) {
 
 }  // namespace
 
-// Trapped beside, its slot behind the rear row but off its columns (−35, 2): the rear row
-// blocks every curve back and the drift-back at u_min alike, no held slot shares the slot's p
-// or q (no swap partner), and every staging slot lies behind the rear row too. The way out is
-// sideways along the 8 m gap between the rows (a car turned by α spans 4.5·cos α + 1.8·sin α
-// <= 4.85 m along the path), then back past the formation's side. Bound: 3 × 34.13 s, the
-// same scene with the slot on the centre column (TrappedBesideSlotBehind), rounded up.
+// Trapped beside (trappedBeside's two held rows, the follower in their 8 m gap), its slot
+// behind the rear row but off its columns (−35, 2): the rear row blocks every curve back and
+// the drift-back at u_min alike, no held slot shares the slot's p or q (no swap partner), and
+// every staging slot lies behind the rear row too. The way out is sideways along the gap (a
+// car turned by α spans 4.5·cos α + 1.8·sin α <= 4.85 m along the path), then back past the
+// formation's side. Bound: 3 × 34.13 s, the same scene with the slot on the centre column
+// (DeadlockScenes.TrappedBesideSlotBehind), rounded up.
 TEST(DeadlockOpen, TrappedBesideSlotBehindOffTheColumns) {
-  std::vector<Slot> slots = carGrid(2, 3, -10.0, 12.5, 4.0);
-  slots.push_back({-35.0, 2.0});
-  expectFormsWithin(carScene("trapped-beside, slot behind off the columns", slots,
-                             {{6, geometry::Pose2{-16.25, 0.0, 0.0}}}, 0.0),
-                    103.0);
+  expectFormsWithin(trappedOffTheGrid({-35.0, 2.0}, 0.0, "trapped-beside, slot behind off the columns"), 103.0);
 }
 
 // Two followers each in the other's slot, side by side in the middle row of a held 3 × 3 grid
@@ -50,16 +47,12 @@ TEST(DeadlockOpen, TrappedBesideSlotBehindOffTheColumns) {
 // leave through a 5.5 m row gap. Bound: 3 × 34.08 s, the same block in a grid column
 // (MutualBlockInsideGridColumn), rounded up.
 TEST(DeadlockOpen, MutualBlockSideBySideInARow) {
-  expectFormsWithin(carScene("mutual block side by side, middle row", carGrid(3, 3, -10.0, 10.0, 4.0),
-                             {{3, geometry::Pose2{-20.0, 0.0, 0.0}}, {4, geometry::Pose2{-20.0, -4.0, 0.0}}}, 0.0),
-                    103.0);
+  expectFormsWithin(heldGridWith("mutual block side by side, middle row", {{3, {-20.0, 0.0}}, {4, {-20.0, -4.0}}}, 0.0), 103.0);
 }
 
 // The same in the front row (slots 0 and 1), right behind the leader. Bound as above.
 TEST(DeadlockOpen, MutualBlockSideBySideInTheFrontRow) {
-  expectFormsWithin(carScene("mutual block side by side, front row", carGrid(3, 3, -10.0, 10.0, 4.0),
-                             {{0, geometry::Pose2{-10.0, 0.0, 0.0}}, {1, geometry::Pose2{-10.0, -4.0, 0.0}}}, 0.0),
-                    103.0);
+  expectFormsWithin(heldGridWith("mutual block side by side, front row", {{0, {-10.0, 0.0}}, {1, {-10.0, -4.0}}}, 0.0), 103.0);
 }
 
 // The two outer followers of the middle row in each other's slots (3 and 5), the centre one
@@ -67,7 +60,19 @@ TEST(DeadlockOpen, MutualBlockSideBySideInTheFrontRow) {
 // in the next one's slot. Bound: 3 × 36.60 s, the same scene behind a turning leader
 // (K = 0.004 1/m), which forms, rounded up.
 TEST(DeadlockOpen, MutualBlockAcrossARow) {
-  expectFormsWithin(carScene("mutual block across a row", carGrid(3, 3, -10.0, 10.0, 4.0),
-                             {{3, geometry::Pose2{-20.0, 4.0, 0.0}}, {5, geometry::Pose2{-20.0, -4.0, 0.0}}}, 0.0),
-                    110.0);
+  expectFormsWithin(heldGridWith("mutual block across a row", {{3, {-20.0, 4.0}}, {5, {-20.0, -4.0}}}, 0.0), 110.0);
+}
+
+// The same trap, its slot behind the rear row and beside the held columns (−35, −6). Bound:
+// 3 × 34.13 s (TrappedBesideSlotBehind), rounded up.
+TEST(DeadlockOpen, TrappedBesideSlotBehindBesideTheColumns) {
+  expectFormsWithin(trappedOffTheGrid({-35.0, -6.0}, 0.0, "trapped-beside, slot behind beside the columns"), 103.0);
+}
+
+// Two followers in each other's slots on a diagonal (slots 0 and 4: front right, centre). Two
+// slot swaps with static neighbours (at 10.35 s and 20.68 s) turn the pair into a cycle of four,
+// two of them staged, none of them in a pair that tradeStages undoes. Bound: 3 × 34.08 s
+// (MutualBlockInsideGridColumn), rounded up.
+TEST(DeadlockOpen, MutualBlockOnADiagonal) {
+  expectFormsWithin(heldGridWith("mutual block on a diagonal", {{0, {-20.0, 0.0}}, {4, {-10.0, -4.0}}}, 0.0), 103.0);
 }

@@ -89,6 +89,43 @@ TEST(DeadlockScenes, MutualBlockInsideGridColumn) {
                     103.0);
 }
 
+// Trapped beside, its slot ahead at (−10, 10), off the held columns. Measured: 3.97 s, through
+// a staging slot (the only scene here that uses one).
+TEST(DeadlockScenes, TrappedBesideSlotAheadOffTheColumns) {
+  const DeadlockRun r = expectFormsWithin(trappedOffTheGrid({-10.0, 10.0}, 0.0, "trapped-beside, slot ahead off the columns"), 12.0);
+  EXPECT_GE(r.staged, 1);
+}
+
+// DeadlockOpen.TrappedBesideSlotBehindOffTheColumns behind a turning leader (K = 0.004 1/m),
+// which forms. Measured: 18.68 s, no swap.
+TEST(DeadlockScenes, TrappedBesideSlotBehindOffTheColumnsTurning) {
+  expectFormsWithin(trappedOffTheGrid({-35.0, 2.0}, 0.004, "trapped-beside, slot behind off the columns, turning"), 57.0);
+}
+
+// Two followers side by side in each other's slots in the rear row of the held 3 × 3 grid
+// (slots 6 and 7; open behind). Measured: 4.25 s, no swap.
+TEST(DeadlockScenes, MutualBlockSideBySideInTheRearRow) {
+  expectFormsWithin(heldGridWith("mutual block side by side, rear row", {{6, {-30.0, 0.0}}, {7, {-30.0, -4.0}}}, 0.0), 13.0);
+}
+
+// DeadlockOpen.MutualBlockSideBySideInARow behind a turning leader (K = 0.004 1/m), which
+// forms. Measured: 10.00 s, no swap.
+TEST(DeadlockScenes, MutualBlockSideBySideInARowTurning) {
+  expectFormsWithin(heldGridWith("mutual block side by side, middle row, turning", {{3, {-20.0, 0.0}}, {4, {-20.0, -4.0}}}, 0.004), 30.0);
+}
+
+// DeadlockOpen.MutualBlockAcrossARow behind a turning leader (K = 0.004 1/m), which forms.
+// Measured: 36.60 s, two swaps.
+TEST(DeadlockScenes, MutualBlockAcrossARowTurning) {
+  expectFormsWithin(heldGridWith("mutual block across a row, turning", {{3, {-20.0, 4.0}}, {5, {-20.0, -4.0}}}, 0.004), 110.0);
+}
+
+// Three followers of the centre column each in the next one's slot (1 -> 4 -> 7 -> 1).
+// Measured: 24.92 s, no swap.
+TEST(DeadlockScenes, CycleOfThreeInAGridColumn) {
+  expectFormsWithin(heldGridWith("cycle of three in a grid column", {{1, {-20.0, 0.0}}, {4, {-30.0, 0.0}}, {7, {-10.0, 0.0}}}, 0.0), 75.0);
+}
+
 // Measured: 48.95 s with slots assigned by the team, no swap.
 TEST(DeadlockScenes, PackedLaneOfSix) { expectFormsWithin(packedLane(), 147.0); }
 
