@@ -104,6 +104,8 @@ struct DeadlockRun {
   double worstStepMs = 0.0;       ///< largest CPU time of one stepSimulation call, ms
   double worstStepAt = 0.0;       ///< s
   std::int64_t worstStepChecks = 0;
+  std::int64_t checkedSteps = 0;  ///< steps with at least one plan-checker query (curves, staging slots, fallbacks)
+  std::int64_t checks = 0;        ///< plan-checker queries in all
   std::string stuck;            ///< for an unformed run: what each follower not in its slot is doing
 };
 
@@ -178,6 +180,8 @@ inline DeadlockRun runDeadlockScene(const DeadlockScene& scene, double maxSecond
       run.worstStepAt = (k + 1) * dt;
       run.worstStepChecks = team.stepChecks();
     }
+    if (team.stepChecks() > 0) ++run.checkedSteps;
+    run.checks += team.stepChecks();
     motion.observe(k + 1, posesOf(team));
     path.append(team.leaderControls().K, team.leaderControls().u * dt);
     d += team.leaderControls().u * dt;
@@ -273,13 +277,15 @@ inline DeadlockRun runDeadlockScene(const DeadlockScene& scene, double maxSecond
 inline void printDeadlockRun(const DeadlockScene& scene, const DeadlockRun& r) {
   std::printf("%s: %s at %.2f s (run %.1f s); %lld swaps, %lld staged, %lld plans, %lld conflicts, %lld unresolved, "
               "%lld missed; %lld follower-steps without a curve (%lld at u_min, first at %.2f s); worst step %.2f ms CPU "
-              "at %.2f s (%lld checks); %d overlap steps; slot error <= %.2g m, %.2g rad; %d matched\n",
+              "at %.2f s (%lld checks); %lld checks in %lld steps; %d overlap steps; slot error <= %.2g m, %.2g rad; "
+              "%d matched\n",
               scene.name.c_str(), r.formed ? "in formation" : "NOT in formation", r.formationTime, r.seconds,
               static_cast<long long>(r.swaps), static_cast<long long>(r.staged), static_cast<long long>(r.plans),
               static_cast<long long>(r.conflicts), static_cast<long long>(r.unresolved),
               static_cast<long long>(r.missed), static_cast<long long>(r.waitingSteps),
               static_cast<long long>(r.slowSteps), r.firstSlowAt, r.worstStepMs, r.worstStepAt,
-              static_cast<long long>(r.worstStepChecks), r.overlapSteps, r.maxSlotError, r.maxHeadingError, r.matched);
+              static_cast<long long>(r.worstStepChecks), static_cast<long long>(r.checks),
+              static_cast<long long>(r.checkedSteps), r.overlapSteps, r.maxSlotError, r.maxHeadingError, r.matched);
   if (!r.stuck.empty()) std::printf("%s", r.stuck.c_str());
 }
 

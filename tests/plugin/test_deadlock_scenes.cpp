@@ -5,6 +5,7 @@
 // and in formation within a bound of three times the time measured (quoted beside it), so that
 // a regression to a deadlock, or to a much slower way out, fails. Those whose slot the current
 // planner never reaches are in test_deadlock_open.cpp (label "open").
+#include <formations/control/hermite.h>
 #include <gtest/gtest.h>
 
 #include "deadlock_scenes.h"
@@ -124,6 +125,47 @@ TEST(DeadlockScenes, MutualBlockAcrossARowTurning) {
 // Measured: 24.92 s, no swap.
 TEST(DeadlockScenes, CycleOfThreeInAGridColumn) {
   expectFormsWithin(heldGridWith("cycle of three in a grid column", {{1, {-20.0, 0.0}}, {4, {-30.0, 0.0}}, {7, {-10.0, 0.0}}}, 0.0), 75.0);
+}
+
+// DeadlockOpen.TrappedBesideSlotBehindOffTheColumns is not a trap without a way out: from
+// its start, a Hermite curve within the limits (Eqs. 12–14) leads along the 8 m gap out of
+// the formation's side to (−16.25, 7), free of every other car (the checker says so, and so
+// does the exact rectangle test every 5 cm of leader distance against the held slots and the
+// leader, all on the straight path); and a follower that starts there forms. Measured: 4.62 s.
+TEST(DeadlockScenes, TrappedBesideOffTheColumnsHasAWayOut) {
+  const DeadlockScene scene = trappedOffTheGrid({-35.0, 2.0}, 0.0, "trapped-beside way out");
+  Team team(scene.spec);
+  bullet::BulletPlanChecker checker(team);
+  team.setPlanChecker(&checker);
+  team.step(1.0 / 60.0);
+  control::AcquisitionRequest r;
+  r.follower = team.followers()[6].pose;
+  r.followerSpeed = team.followers()[6].controls.u;
+  r.limits = deadlockCar().limits;
+  r.p = -16.25;
+  r.q = 7.0;
+  r.uL = team.leaderControls().u;
+  r.KL = 0.0;
+  const auto plan = control::planAcquisition(team.path(), r);
+  ASSERT_TRUE(plan.has_value()) << "no curve within the limits out of the gap";
+  EXPECT_FALSE(checker.firstConflict(team, 6, *plan).has_value());
+  // Independently: the straight path puts slot (p, q) at world (d + p, q), heading 0.
+  const double hl = 2.25, hw = 0.9;
+  int samples = 0;
+  for (double d = plan->d0; d <= plan->d0 + plan->length; d += 0.05, ++samples) {
+    const geometry::Pose2 x = plan->poseAt(d);
+    const RefPose self{x.x, x.y, x.theta};
+    EXPECT_FALSE(boxesOverlap(self, {d, 0.0, 0.0}, hl, hw)) << "leader at d = " << d;
+    for (std::size_t j = 0; j < 6; ++j) {
+      const Slot& o = scene.spec.formations.front().slots[j];
+      EXPECT_FALSE(boxesOverlap(self, {d + o.p, o.q, 0.0}, hl, hw)) << "f" << j << " at d = " << d;
+    }
+  }
+  EXPECT_GT(samples, 100);
+  std::vector<Slot> slots = carGrid(2, 3, -10.0, 12.5, 4.0);
+  slots.push_back({-35.0, 2.0});
+  expectFormsWithin(carScene("trapped-beside, from the gap's end", slots, {{6, geometry::Pose2{-16.25, 7.0, 0.0}}}, 0.0), 14.0,
+                    false);
 }
 
 // Measured: 48.95 s with slots assigned by the team, no swap.
