@@ -1,7 +1,7 @@
 #pragma once
 // Constructed deadlock scenes for acquisition (tests/plugin/test_deadlock_scenes.cpp and
 // test_deadlock_open.cpp): small, hand-placed grids of cars in which followers hold their slots
-// and one or two others must get in, run with a real BulletPlanChecker in a real Bullet world.
+// and others must get in, run with a real BulletPlanChecker in a real Bullet world.
 //
 // The outcome is judged against independent truth, not the team's own flags:
 // - the slots' poses come from the leader's path rebuilt from its controls
