@@ -272,3 +272,51 @@ TEST(Guarantees, RandomValidScenes) {
 }
 
 }  // namespace
+
+namespace {
+
+// Exact overlap of two l × w rectangles (centre poses from telemetry) by separating axes.
+bool rectanglesOverlap(const Row& a, const Row& b, double l, double w) {
+  const double dx = b.x - a.x, dy = b.y - a.y;
+  const double axes[4][2] = {{std::cos(a.theta), std::sin(a.theta)}, {-std::sin(a.theta), std::cos(a.theta)},
+                             {std::cos(b.theta), std::sin(b.theta)}, {-std::sin(b.theta), std::cos(b.theta)}};
+  auto extent = [&](const Row& r, const double* ax) {
+    return 0.5 * l * std::abs(std::cos(r.theta) * ax[0] + std::sin(r.theta) * ax[1]) +
+           0.5 * w * std::abs(-std::sin(r.theta) * ax[0] + std::cos(r.theta) * ax[1]);
+  };
+  for (const auto& ax : axes)
+    if (std::abs(dx * ax[0] + dy * ax[1]) > extent(a, ax) + extent(b, ax)) return false;
+  return true;
+}
+
+}  // namespace
+
+TEST(Guarantees, AFollowerGivesWayToOneWithNoFreeMotion) {
+  // tests/demo/scenes/packed20_yield.json (the sweep's car packed straight 20, seed 10): at
+  // t = 25.25 s follower 2, without a curve in the 2.2 m gap between two columns of cars, has no
+  // motion free for the next 30 steps, and followers that it would meet give way. From the
+  // outputs alone: events.csv names them (`yielded`, a = the follower given way to), and no two
+  // 4.5 × 1.8 m cars overlap in any telemetry row, by an exact rectangle test of our own.
+  TempDir dir;
+  const fs::path scene = fs::path(FORMATIONS_SOURCE_DIR) / "tests" / "demo" / "scenes" / "packed20_yield.json";
+  const ProgramResult r = runProgram(FORMATIONS_CHECK_EXE, {scene.string(), "--out", "run"}, dir.path());
+  ASSERT_EQ(r.exitCode, 0) << r.err;
+  int yields = 0;
+  for (const EventRow& e : readEvents(dir.path() / "run" / "events.csv")) {
+    if (e.kind != "yielded") continue;
+    ++yields;
+    EXPECT_NE("f" + std::to_string(static_cast<int>(e.a)), e.vehicle) << "a follower yielded to itself at step " << e.step;
+  }
+  EXPECT_GE(yields, 1) << "the scene no longer needs a follower to give way: it proves nothing";
+  std::map<long long, std::vector<Row>> byStep;
+  for (Row& row : readTelemetry(dir.path() / "run" / "telemetry.csv")) byStep[row.step].push_back(std::move(row));
+  ASSERT_EQ(byStep.size(), 7201u);
+  int overlaps = 0;
+  for (const auto& [step, rows] : byStep)
+    for (std::size_t a = 0; a < rows.size(); ++a)
+      for (std::size_t b = a + 1; b < rows.size(); ++b)
+        if (rectanglesOverlap(rows[a], rows[b], 4.5, 1.8) && ++overlaps <= 5)
+          ADD_FAILURE() << rows[a].id << " and " << rows[b].id << " overlap at step " << step;
+  EXPECT_EQ(overlaps, 0);
+  std::printf("packed20_yield: %d followers gave way, no overlap in %zu steps\n", yields, byStep.size());
+}

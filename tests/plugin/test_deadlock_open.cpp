@@ -42,37 +42,8 @@ TEST(DeadlockOpen, TrappedBesideSlotBehindOffTheColumns) {
   expectFormsWithin(trappedOffTheGrid({-35.0, 2.0}, 0.0, "trapped-beside, slot behind off the columns"), 103.0);
 }
 
-// Two followers each in the other's slot, side by side in the middle row of a held 3 × 3 grid
-// (slots 3 and 4). Trading the two slots puts both in formation at once; driving, each must
-// leave through a 5.5 m row gap. Bound: 3 × 34.08 s, the same block in a grid column
-// (MutualBlockInsideGridColumn), rounded up.
-TEST(DeadlockOpen, MutualBlockSideBySideInARow) {
-  expectFormsWithin(heldGridWith("mutual block side by side, middle row", {{3, {-20.0, 0.0}}, {4, {-20.0, -4.0}}}, 0.0), 103.0);
-}
-
-// The same in the front row (slots 0 and 1), right behind the leader. Bound as above.
-TEST(DeadlockOpen, MutualBlockSideBySideInTheFrontRow) {
-  expectFormsWithin(heldGridWith("mutual block side by side, front row", {{0, {-10.0, 0.0}}, {1, {-10.0, -4.0}}}, 0.0), 103.0);
-}
-
-// The two outer followers of the middle row in each other's slots (3 and 5), the centre one
-// held between them. A slot swap with the centre turns the pair into a cycle of three, each
-// in the next one's slot. Bound: 3 × 36.60 s, the same scene behind a turning leader
-// (K = 0.004 1/m), which forms, rounded up.
-TEST(DeadlockOpen, MutualBlockAcrossARow) {
-  expectFormsWithin(heldGridWith("mutual block across a row", {{3, {-20.0, 4.0}}, {5, {-20.0, -4.0}}}, 0.0), 110.0);
-}
-
 // The same trap, its slot behind the rear row and beside the held columns (−35, −6). Bound:
 // 3 × 34.13 s (TrappedBesideSlotBehind), rounded up.
 TEST(DeadlockOpen, TrappedBesideSlotBehindBesideTheColumns) {
   expectFormsWithin(trappedOffTheGrid({-35.0, -6.0}, 0.0, "trapped-beside, slot behind beside the columns"), 103.0);
-}
-
-// Two followers in each other's slots on a diagonal (slots 0 and 4: front right, centre). Two
-// slot swaps with static neighbours (at 10.35 s and 20.68 s) turn the pair into a cycle of four,
-// two of them staged, none of them in a pair that tradeStages undoes. Bound: 3 × 34.08 s
-// (MutualBlockInsideGridColumn), rounded up.
-TEST(DeadlockOpen, MutualBlockOnADiagonal) {
-  expectFormsWithin(heldGridWith("mutual block on a diagonal", {{0, {-20.0, 0.0}}, {4, {-10.0, -4.0}}}, 0.0), 103.0);
 }

@@ -83,11 +83,11 @@ TEST(DeadlockScenes, MutualBlockInOpenLane) { expectFormsWithin(mutualBlock(fals
 TEST(DeadlockScenes, MutualBlockInWalledLane) { expectFormsWithin(mutualBlock(true), 35.0); }
 
 // Two followers in each other's slots in the centre column of a held 3 × 3 grid (front and
-// middle rows), walled in on every side. Measured: 34.08 s, one swap.
+// middle rows), walled in on every side. Measured: 11.87 s; the two trade targets (one swap).
 TEST(DeadlockScenes, MutualBlockInsideGridColumn) {
   expectFormsWithin(carScene("mutual block in a grid column", carGrid(3, 3, -10.0, 10.0, 4.0),
                              {{1, geometry::Pose2{-20.0, 0.0, 0.0}}, {4, geometry::Pose2{-10.0, 0.0, 0.0}}}, 0.0),
-                    103.0);
+                    36.0);
 }
 
 // Trapped beside, its slot ahead at (−10, 10), off the held columns. Measured: 3.97 s, through
@@ -109,16 +109,42 @@ TEST(DeadlockScenes, MutualBlockSideBySideInTheRearRow) {
   expectFormsWithin(heldGridWith("mutual block side by side, rear row", {{6, {-30.0, 0.0}}, {7, {-30.0, -4.0}}}, 0.0), 13.0);
 }
 
-// DeadlockOpen.MutualBlockSideBySideInARow behind a turning leader (K = 0.004 1/m), which
-// forms. Measured: 10.00 s, no swap.
+// MutualBlockSideBySideInARow behind a turning leader (K = 0.004 1/m). Measured: 11.87 s,
+// no swap.
 TEST(DeadlockScenes, MutualBlockSideBySideInARowTurning) {
   expectFormsWithin(heldGridWith("mutual block side by side, middle row, turning", {{3, {-20.0, 0.0}}, {4, {-20.0, -4.0}}}, 0.004), 30.0);
 }
 
-// DeadlockOpen.MutualBlockAcrossARow behind a turning leader (K = 0.004 1/m), which forms.
-// Measured: 36.60 s, two swaps.
+// MutualBlockAcrossARow behind a turning leader (K = 0.004 1/m). Measured: 22.27 s, one swap.
 TEST(DeadlockScenes, MutualBlockAcrossARowTurning) {
-  expectFormsWithin(heldGridWith("mutual block across a row, turning", {{3, {-20.0, 4.0}}, {5, {-20.0, -4.0}}}, 0.004), 110.0);
+  expectFormsWithin(heldGridWith("mutual block across a row, turning", {{3, {-20.0, 4.0}}, {5, {-20.0, -4.0}}}, 0.004), 67.0);
+}
+
+// Two followers each in the other's slot, side by side in the middle row of a held 3 × 3 grid
+// (slots 3 and 4). Neither can leave through the 5.5 m row gaps while the other holds its
+// place; after 10 s of failed searches they trade targets and are in their slots. Measured:
+// 10.95 s, one swap (the trade).
+TEST(DeadlockScenes, MutualBlockSideBySideInARow) {
+  const DeadlockRun r = expectFormsWithin(heldGridWith("mutual block side by side, middle row", {{3, {-20.0, 0.0}}, {4, {-20.0, -4.0}}}, 0.0), 33.0);
+  EXPECT_GE(r.swaps, 1) << "the pair was expected to form only by trading targets";
+}
+
+// The same in the front row (slots 0 and 1), right behind the leader. Measured: 10.95 s.
+TEST(DeadlockScenes, MutualBlockSideBySideInTheFrontRow) {
+  expectFormsWithin(heldGridWith("mutual block side by side, front row", {{0, {-10.0, 0.0}}, {1, {-10.0, -4.0}}}, 0.0), 33.0);
+}
+
+// The two outer followers of the middle row in each other's slots (3 and 5), the centre one
+// held between them. A swap with the centre would make a cycle of three; trading targets
+// comes first. Measured: 13.23 s, one swap.
+TEST(DeadlockScenes, MutualBlockAcrossARow) {
+  expectFormsWithin(heldGridWith("mutual block across a row", {{3, {-20.0, 4.0}}, {5, {-20.0, -4.0}}}, 0.0), 40.0);
+}
+
+// Two followers in each other's slots on a diagonal (slots 0 and 4: front right, centre).
+// Measured: 10.95 s, one swap.
+TEST(DeadlockScenes, MutualBlockOnADiagonal) {
+  expectFormsWithin(heldGridWith("mutual block on a diagonal", {{0, {-20.0, 0.0}}, {4, {-10.0, -4.0}}}, 0.0), 33.0);
 }
 
 // Three followers of the centre column each in the next one's slot (1 -> 4 -> 7 -> 1).

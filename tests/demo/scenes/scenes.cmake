@@ -20,8 +20,9 @@ formations_add_scenario_test(NAME scene/packed50 SCENARIO "${_guarantee_scenes}/
 # The sweep's car-packed-straight-20 seed 10: at t = 28.7 s follower 2, without a curve in the
 # narrow gap between two columns (4 m apart for 1.8 m cars) with the leader ahead in its lane,
 # had no free motion while follower 17 came up behind it on a committed curve; the least-bad
-# motion ran it into 17, then into the static 6 and 5. Follower 17 now gives way (event
-# `yielded`) and the team is in formation at 84.2 s with no contact.
+# motion ran it into 17, then into the static 6 and 5. Followers 17 and 7 now give way (event
+# `yielded`, checked by Guarantees.AFollowerGivesWayToOneWithNoFreeMotion) and the team is in
+# formation at 99.65 s with no contact.
 formations_add_scenario_test(NAME scene/packed20_yield SCENARIO "${_guarantee_scenes}/packed20_yield.json" LABELS scene
-  NO_CONTACTS FORMATION_BY 100 MAX_STATIC_ERROR 5e-3)
+  NO_CONTACTS FORMATION_BY 110 MAX_STATIC_ERROR 5e-3)
 unset(_guarantee_scenes)

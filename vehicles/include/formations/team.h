@@ -237,6 +237,7 @@ class Team {
   control::Controls divertLeader(control::Controls req) noexcept;
   double fallbackHorizon() const noexcept;
   void swapSlots(std::size_t i) noexcept;
+  bool tradeTargets(std::size_t i) noexcept;
   bool tradeStages(std::size_t i) noexcept;
   std::optional<std::pair<int, double>> checkPlan(std::size_t i, const control::AcquisitionPlan& plan) noexcept;
   std::optional<std::pair<int, double>> checkMotion(std::size_t i, const control::Controls& c, double horizon) noexcept;

@@ -140,37 +140,61 @@ void Team::chooseFallback(std::size_t i) noexcept {
 }
 
 bool Team::yieldTo(std::size_t i, const Controls& c, std::pair<int, double> met) noexcept {
-  // Follower i would drive c, which first meets vehicle j at leader distance met.second. If j is
-  // an acquiring follower on a curve or a fallback motion (not the leader, not holding a slot or
-  // a staging slot: those hold positions others planned around), it chooses a checked motion
-  // again with i's c committed, leaving its curve. Kept only if j's new motion is free and c is
-  // then free of everyone; else j gets back exactly what it had.
-  if (met.first < 0 || static_cast<std::size_t>(met.first) == i) return false;
-  const std::size_t j = static_cast<std::size_t>(met.first);
-  Hot& jHot = hot_[j];
-  if (jHot.phase != Phase::kOnCurve && jHot.phase != Phase::kFallback) return false;
-  const Phase iPhase = hot_[i].phase, jPhase = jHot.phase;
-  const Controls iControls = followers_[i].controls, jControls = followers_[j].controls;
-  const Cold jCold = cold_[j];
-  // predictPose extrapolates the controls of a follower without a curve: j must see c.
+  // Follower i would drive c, which first meets follower j at leader distance met.second. j
+  // (static in its slot, on a curve or on a fallback motion; not the leader, not one holding a
+  // staging slot or switching) chooses a checked motion again with i's c committed, leaving its
+  // slot or curve. If c then meets another follower, that one is asked too, up to kYieldChain
+  // followers in all. Kept only if every one's new motion is free and c is then free of
+  // everyone; else each gets back exactly what it had.
+  struct Saved {
+    std::size_t j;
+    Phase phase;
+    bool exact;
+    Controls controls;
+    Cold cold;
+  };
+  Saved saved[kYieldChain];
+  int n = 0;
+  const Phase iPhase = hot_[i].phase;
+  const Controls iControls = followers_[i].controls;
+  // predictPose extrapolates the controls of a follower without a curve: the others must see c.
   followers_[i].controls = c;
   setPhase(i, Phase::kFallback);
-  acquisition_.yielding = true;
-  if (jPhase == Phase::kOnCurve) {
-    setPhase(j, Phase::kWaiting);
-    cold_[j].retryIn = kRetrySteps;
-    cold_[j].blocking = true;
-  }
-  chooseFallback(j);
-  acquisition_.yielding = false;
   const double horizon = fallbackHorizon();
-  if (!checkMotion(j, cold_[j].fallback, horizon) && !checkMotion(i, c, horizon)) {
-    report(EventKind::kYielded, static_cast<int>(j), static_cast<double>(i), met.second);
+  bool freed = false;
+  for (std::optional<std::pair<int, double>> next = met; next && n < kYieldChain;) {
+    if (next->first < 0 || static_cast<std::size_t>(next->first) == i) break;
+    const std::size_t j = static_cast<std::size_t>(next->first);
+    Hot& jHot = hot_[j];
+    const Phase phase = jHot.phase;
+    if (phase != Phase::kStatic && phase != Phase::kOnCurve && phase != Phase::kFallback && phase != Phase::kWaiting) break;
+    saved[n++] = {j, phase, jHot.exact, followers_[j].controls, cold_[j]};
+    if (phase != Phase::kFallback) {
+      jHot.exact = false;
+      cold_[j].retryIn = kRetrySteps;
+      cold_[j].blocking = true;
+      cold_[j].waited = 0;
+      cold_[j].swapMark = 0;
+      setPhase(j, Phase::kWaiting);
+    }
+    acquisition_.yielding = true;
+    chooseFallback(j);
+    acquisition_.yielding = false;
+    if (checkMotion(j, cold_[j].fallback, horizon)) break;
+    next = checkMotion(i, c, horizon);
+    freed = !next;
+  }
+  if (freed) {
+    for (int k = 0; k < n; ++k) report(EventKind::kYielded, static_cast<int>(saved[k].j), static_cast<double>(i), met.second);
     return true;
   }
-  cold_[j] = jCold;
-  followers_[j].controls = jControls;
-  setPhase(j, jPhase);
+  for (int k = n - 1; k >= 0; --k) {
+    const Saved& x = saved[k];
+    cold_[x.j] = x.cold;
+    followers_[x.j].controls = x.controls;
+    hot_[x.j].exact = x.exact;
+    setPhase(x.j, x.phase);
+  }
   followers_[i].controls = iControls;
   setPhase(i, iPhase);
   return false;

@@ -113,7 +113,9 @@ void Team::updateAcquisitions() noexcept {
         --budget;
         r = tryPlan(i, false);
         // Its search found curves, all in conflict, and so has every search for kSwapSteps.
-        if (r == PlanResult::kConflict && hot.phase != Phase::kStaged && cold.waited - cold.swapMark >= kSwapSteps) swapSlots(i);
+        // Another waiting follower may sit in (or before) its slot while it sits before that
+        // one's: trading targets first, else a static neighbour's slot.
+        if (r == PlanResult::kConflict && hot.phase != Phase::kStaged && cold.waited - cold.swapMark >= kSwapSteps && !tradeTargets(i)) swapSlots(i);
         // Held in a staging slot that another follower, staged in this one's slot, is to take.
         if (r == PlanResult::kConflict && hot.phase == Phase::kStaged && tradeStages(i)) continue;
       }

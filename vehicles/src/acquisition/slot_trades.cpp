@@ -73,6 +73,53 @@ void Team::swapSlots(std::size_t i) noexcept {
          std::hypot(oHot.slot.p - hot.slot.p, oHot.slot.q - hot.slot.q));
 }
 
+bool Team::tradeTargets(std::size_t i) noexcept {
+  // Follower i has found no free curve for kSwapSteps. Where another follower of its type that
+  // has no curve either (waiting or on a fallback motion) is nearer to i's slot than to its
+  // own, and i nearer to that one's (by at least half a slot spacing in all), the two trade
+  // targets: typically each blocks the other's way, sitting in or before its slot. Every
+  // trade shortens the summed distance of the waiting followers to their slots, so trades
+  // cannot cycle while they stand still, and a ring of followers each in the next one's slot
+  // comes apart pair by pair.
+  Hot& hot = hot_[i];
+  if (schedule_.running) return false;
+  const double d = path_.endS();
+  const FollowerState& f = followers_[i];
+  const Eigen::Vector2d mine = slotPose(d + hot.slot.p, hot.slot.q).position();
+  std::size_t best = i;
+  double bestGain = 0.5 * slotSpacing(i);
+  for (std::size_t j = 0; j < followers_.size(); ++j) {
+    const Hot& oHot = hot_[j];
+    if (j == i || followers_[j].type != f.type || (oHot.phase != Phase::kWaiting && oHot.phase != Phase::kFallback)) continue;
+    const Eigen::Vector2d theirs = slotPose(d + oHot.slot.p, oHot.slot.q).position();
+    const Eigen::Vector2d& a = f.pose.position();
+    const Eigen::Vector2d& b = followers_[j].pose.position();
+    // Both must come nearer: a trade that helps one at the other's cost only moves the block.
+    const double gainA = (mine - a).norm() - (theirs - a).norm(), gainB = (theirs - b).norm() - (mine - b).norm();
+    const double gain = gainA + gainB;
+    if (gainA > 0.0 && gainB > 0.0 && gain > bestGain) {
+      best = j;
+      bestGain = gain;
+    }
+  }
+  if (best == i) return false;
+  Hot& oHot = hot_[best];
+  std::swap(followers_[i].slot, followers_[best].slot);
+  std::swap(hot.slot, oHot.slot);
+  for (std::size_t k : {i, best}) {
+    Cold& c = cold_[k];
+    c.neighbour = -1.0;
+    c.retryIn = 0;
+    c.swapMark = c.waited;
+    c.episodeReported = false;
+    c.conflictReported = false;
+    touch(k);
+  }
+  report(EventKind::kSlotsSwapped, static_cast<int>(i), static_cast<double>(best),
+         std::hypot(oHot.slot.p - hot.slot.p, oHot.slot.q - hot.slot.q));
+  return true;
+}
+
 bool Team::tradeStages(std::size_t i) noexcept {
   // Two followers each holding, as a staging slot, the slot the other is to take (after a swap,
   // one may stage in the slot the other then heads for): neither can enter while the other is
