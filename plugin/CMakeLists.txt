@@ -45,7 +45,7 @@ set(FORMATIONS_BULLET_ADAPTERS "${_formations_adapters}" CACHE INTERNAL "the ada
 # Formations::scenario: JSON scenario files -> TeamSpec, telemetry CSV and summary JSON writers.
 find_package(nlohmann_json 3 REQUIRED)
 add_library(formations_scenario src/json_document.cpp src/json_fields.cpp src/scenario.cpp src/scenario_sections.cpp
-                               src/telemetry.cpp src/events_csv.cpp)
+                               src/telemetry.cpp src/events_csv.cpp src/staged_file.cpp)
 add_library(Formations::scenario ALIAS formations_scenario)
 set_target_properties(formations_scenario PROPERTIES EXPORT_NAME scenario OUTPUT_NAME formations_scenario)
 target_include_directories(formations_scenario PUBLIC

@@ -3,42 +3,22 @@
 
 #include "csv_number.h"
 
-#include <cerrno>
-#include <cstring>
 #include <stdexcept>
-#include <system_error>
 
 namespace formations::scenario {
 namespace {
 
 constexpr std::size_t kBufferBytes = std::size_t{1} << 16;  // flushed when this full
 
-std::string ioError(const std::string& what, const std::filesystem::path& path) {
-  return what + " " + path.string() + ": " + std::strerror(errno);
-}
-
 }  // namespace
 
-EventWriter::EventWriter(std::filesystem::path path) : path_(std::move(path)) {
-  tmp_ = path_;
-  tmp_ += ".tmp";
-  file_ = std::fopen(tmp_.c_str(), "wb");
-  if (!file_) throw std::runtime_error(ioError("cannot open for writing", tmp_));
-  buffer_ += kEventsHeader;
-  buffer_ += '\n';
-}
-
-EventWriter::~EventWriter() {
-  // Not closed: the run failed, and its rows must not replace an earlier run's file.
-  if (!file_) return;
-  std::fclose(file_);
-  file_ = nullptr;
-  std::error_code ec;
-  std::filesystem::remove(tmp_, ec);
+EventWriter::EventWriter(std::filesystem::path path) : file_(std::move(path), kBufferBytes) {
+  file_.buffer() += kEventsHeader;
+  file_.buffer() += '\n';
 }
 
 void EventWriter::write(const Team& team) {
-  if (!file_) throw std::logic_error("EventWriter::write after close(): " + path_.string());
+  if (!file_.isOpen()) throw std::logic_error("EventWriter::write after close(): " + path().string());
   if (team.stepCount() != step_) {
     previousStep_ = step_;
     previousD_ = d_;
@@ -46,14 +26,14 @@ void EventWriter::write(const Team& team) {
     d_ = team.leaderDistance();
   }
   using detail::appendNumber;
-  std::string& b = buffer_;
+  std::string& b = file_.buffer();
   // step,t,d,kind,vehicle,a,b
   for (const Event& e : team.events()) {
     double d = d_;
     if (e.step == previousStep_) {
       d = previousD_;
     } else if (e.step != step_) {
-      throw std::logic_error(path_.string() + ": an event of step " + std::to_string(e.step) + " drained at step " +
+      throw std::logic_error(path().string() + ": an event of step " + std::to_string(e.step) + " drained at step " +
                              std::to_string(step_) + ": EventWriter::write must see every step's state");
     }
     appendNumber(b, e.step);
@@ -76,37 +56,11 @@ void EventWriter::write(const Team& team) {
     appendNumber(b, e.value[1]);
     b += '\n';
     ++rows_;
-    if (b.size() >= kBufferBytes) flush();
+    file_.flushIfFull();
   }
   dropped_ += team.droppedEvents();
 }
 
-void EventWriter::flush() {
-  if (!buffer_.empty() && std::fwrite(buffer_.data(), 1, buffer_.size(), file_) != buffer_.size())
-    throw std::runtime_error(ioError("cannot write", tmp_));
-  buffer_.clear();
-}
-
-void EventWriter::close() {
-  if (!file_) return;
-  std::FILE* f = file_;
-  try {
-    flush();
-  } catch (...) {
-    file_ = nullptr;
-    std::fclose(f);
-    std::error_code ec;
-    std::filesystem::remove(tmp_, ec);
-    throw;
-  }
-  file_ = nullptr;
-  std::error_code ec;
-  if (std::fclose(f) != 0) {
-    std::filesystem::remove(tmp_, ec);
-    throw std::runtime_error(ioError("cannot close", tmp_));
-  }
-  std::filesystem::rename(tmp_, path_, ec);
-  if (ec) throw std::runtime_error("cannot rename " + tmp_.string() + " to " + path_.string() + ": " + ec.message());
-}
+void EventWriter::close() { file_.close(); }
 
 }  // namespace formations::scenario

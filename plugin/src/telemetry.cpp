@@ -7,12 +7,9 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
-#include <cerrno>
 #include <cmath>
-#include <cstring>
 #include <string>
 #include <stdexcept>
-#include <system_error>
 
 namespace formations::scenario {
 namespace {
@@ -20,18 +17,7 @@ namespace {
 constexpr std::size_t kBufferBytes = std::size_t{1} << 20;  // flushed when this full
 constexpr std::size_t kMaxRowBytes = 512;                  // 15 fields, each well under 32 bytes
 
-std::string ioError(const std::string& what, const std::filesystem::path& path) {
-  return what + " " + path.string() + ": " + std::strerror(errno);
-}
-
 using detail::appendNumber;
-
-// Renames `from` to `to`, replacing `to`; throws naming both on failure.
-void commit(const std::filesystem::path& from, const std::filesystem::path& to) {
-  std::error_code ec;
-  std::filesystem::rename(from, to, ec);
-  if (ec) throw std::runtime_error("cannot rename " + from.string() + " to " + to.string() + ": " + ec.message());
-}
 
 }  // namespace
 
@@ -47,35 +33,29 @@ GroundTruth groundTruth(const Team& team, std::size_t i) noexcept {
 
 // ----------------------------------------------------------------------------- TelemetryWriter
 
-TelemetryWriter::TelemetryWriter(std::filesystem::path path, TelemetryVehicles vehicles, std::int64_t every)
-    : path_(std::move(path)), vehicles_(std::move(vehicles)), every_(every) {
-  if (every_ < 1) throw std::invalid_argument("TelemetryWriter: every must be >= 1, got " + std::to_string(every_));
-  tmp_ = path_;
-  tmp_ += ".tmp";
-  file_ = std::fopen(tmp_.c_str(), "wb");
-  if (!file_) throw std::runtime_error(ioError("cannot open for writing", tmp_));
-  buffer_.reserve(kBufferBytes + kMaxRowBytes);
-  buffer_ += kTelemetryHeader;
-  buffer_ += '\n';
+namespace {
+
+std::int64_t checkedEvery(std::int64_t every) {
+  if (every < 1) throw std::invalid_argument("TelemetryWriter: every must be >= 1, got " + std::to_string(every));
+  return every;
 }
 
-TelemetryWriter::~TelemetryWriter() {
-  // Not closed: the run failed (an exception unwound past it), so its rows are not a run's
-  // telemetry and must not replace a file an earlier run left under the final name.
-  if (!file_) return;
-  std::fclose(file_);
-  file_ = nullptr;
-  std::error_code ec;
-  std::filesystem::remove(tmp_, ec);
+}  // namespace
+
+TelemetryWriter::TelemetryWriter(std::filesystem::path path, TelemetryVehicles vehicles, std::int64_t every)
+    : vehicles_(std::move(vehicles)), every_(checkedEvery(every)), file_(std::move(path), kBufferBytes) {
+  file_.buffer().reserve(kBufferBytes + kMaxRowBytes);
+  file_.buffer() += kTelemetryHeader;
+  file_.buffer() += '\n';
 }
 
 void TelemetryWriter::write(const Team& team) {
-  if (!file_) throw std::logic_error("TelemetryWriter::write after close(): " + path_.string());
+  if (!file_.isOpen()) throw std::logic_error("TelemetryWriter::write after close(): " + path().string());
   if (team.stepCount() % every_ == 0) writeRows(team);
 }
 
 void TelemetryWriter::finish(const Team& team) {
-  if (!file_) throw std::logic_error("TelemetryWriter::finish after close(): " + path_.string());
+  if (!file_.isOpen()) throw std::logic_error("TelemetryWriter::finish after close(): " + path().string());
   if (team.stepCount() != lastWritten_) writeRows(team);
   close();
 }
@@ -84,7 +64,7 @@ void TelemetryWriter::writeRows(const Team& team) {
   const std::int64_t step = team.stepCount();
   const double t = team.time(), d = team.leaderDistance();
   lastWritten_ = step;
-  std::string& b = buffer_;
+  std::string& b = file_.buffer();
 
   // step,t,id,role,mode,x,y,theta,u,K,d,p,q,err_pos,err_theta
   if (vehicles_.all || vehicles_.leader) {
@@ -145,37 +125,11 @@ void TelemetryWriter::writeRows(const Team& team) {
     appendNumber(b, g.errTheta);
     b += '\n';
     ++rows_;
-    if (b.size() >= kBufferBytes) flush();
+    file_.flushIfFull();
   }
-  if (b.size() >= kBufferBytes) flush();
 }
 
-void TelemetryWriter::flush() {
-  if (!buffer_.empty() && std::fwrite(buffer_.data(), 1, buffer_.size(), file_) != buffer_.size())
-    throw std::runtime_error(ioError("cannot write", tmp_));
-  buffer_.clear();
-}
-
-void TelemetryWriter::close() {
-  if (!file_) return;
-  std::FILE* f = file_;
-  try {
-    flush();
-  } catch (...) {
-    file_ = nullptr;
-    std::fclose(f);
-    std::error_code ec;
-    std::filesystem::remove(tmp_, ec);
-    throw;
-  }
-  file_ = nullptr;
-  if (std::fclose(f) != 0) {
-    std::error_code ec;
-    std::filesystem::remove(tmp_, ec);
-    throw std::runtime_error(ioError("cannot close", tmp_));
-  }
-  commit(tmp_, path_);
-}
+void TelemetryWriter::close() { file_.close(); }
 
 // ----------------------------------------------------------------------------- FormationTime
 
@@ -314,15 +268,10 @@ void SummaryBuilder::write(const std::filesystem::path& path, const Team& team, 
   j["limit_violations"] = team.limitViolations();
   j["vehicle_contacts"] = {{"steps", contactSteps}, {"pairs", contactPairs}};
 
-  std::filesystem::path tmp = path;
-  tmp += ".tmp";
-  std::FILE* f = std::fopen(tmp.c_str(), "wb");
-  if (!f) throw std::runtime_error(ioError("cannot open for writing", tmp));
   // Non-finite numbers (none expected) would be written as null, which keeps the file valid JSON.
-  const std::string text = j.dump(2) + "\n";
-  const bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size();
-  if (std::fclose(f) != 0 || !ok) throw std::runtime_error(ioError("cannot write", tmp));
-  commit(tmp, path);
+  detail::StagedFile file(path, 0);
+  file.buffer() = j.dump(2) + "\n";
+  file.close();
 }
 
 }  // namespace formations::scenario

@@ -2,10 +2,10 @@
 /// @file
 /// events.csv: every event a team reports, one row each in the order reported, written
 /// atomically (temp name, then rename) as telemetry.csv is.
+#include <formations/scenario/staged_file.h>
 #include <formations/team.h>
 
 #include <cstdint>
-#include <cstdio>
 #include <filesystem>
 #include <string>
 
@@ -25,10 +25,7 @@ class EventWriter {
   /// Opens `path`.tmp for writing and writes the header; throws std::runtime_error naming the
   /// path if it cannot.
   explicit EventWriter(std::filesystem::path path);
-  /// Without close() first (a failed run), removes `path`.tmp and leaves `path` as it was.
-  ~EventWriter();
-  EventWriter(const EventWriter&) = delete;
-  EventWriter& operator=(const EventWriter&) = delete;
+  /// Without close() first (a failed run), `path`.tmp is removed and `path` left as it was.
 
   /// Appends a row for each event in `team`'s store and adds the events the store had no room
   /// for to dropped(). Call it for the state after construction and after every step, and
@@ -45,14 +42,10 @@ class EventWriter {
   /// events.csv lacks them. The per-kind totals (Team::eventTotal) count them.
   std::int64_t dropped() const noexcept { return dropped_; }
   /// The final file name.
-  const std::filesystem::path& path() const noexcept { return path_; }
+  const std::filesystem::path& path() const noexcept { return file_.path(); }
 
  private:
-  void flush();
-
-  std::filesystem::path path_, tmp_;
-  std::FILE* file_ = nullptr;
-  std::string buffer_;
+  detail::StagedFile file_;
   std::int64_t rows_ = 0, dropped_ = 0;
   // The two latest states written: the current one and the one before (−1: none).
   std::int64_t step_ = -1, previousStep_ = -1;

@@ -1,6 +1,7 @@
 #pragma once
 /// @file
 /// Telemetry CSV and the run summary, written atomically (temp name, then rename).
+#include <formations/scenario/staged_file.h>
 #include <formations/team.h>
 
 #include <cstdint>
@@ -42,11 +43,8 @@ class TelemetryWriter {
   /// Opens `path`.tmp for writing; throws std::runtime_error naming the path if it cannot, and
   /// std::invalid_argument for every < 1.
   explicit TelemetryWriter(std::filesystem::path path, TelemetryVehicles vehicles = {}, std::int64_t every = 1);
-  /// Without close() or finish() first (a failed run), removes `path`.tmp and leaves `path` as
+  /// Without close() or finish() first (a failed run), `path`.tmp is removed and `path` left as
   /// it was: only a closed writer replaces the file.
-  ~TelemetryWriter();
-  TelemetryWriter(const TelemetryWriter&) = delete;
-  TelemetryWriter& operator=(const TelemetryWriter&) = delete;
 
   /// Appends the rows of the selected vehicles in the team's current state (the leader, then
   /// followers by index) if its step is a multiple of `every`.
@@ -60,18 +58,15 @@ class TelemetryWriter {
   /// Rows written so far (not counting the header).
   std::int64_t rows() const noexcept { return rows_; }
   /// The final file name.
-  const std::filesystem::path& path() const noexcept { return path_; }
+  const std::filesystem::path& path() const noexcept { return file_.path(); }
 
  private:
-  void flush();
   void writeRows(const Team& team);
 
-  std::filesystem::path path_, tmp_;
   TelemetryVehicles vehicles_;
-  std::int64_t every_ = 1;
+  std::int64_t every_ = 1;         // checked before file_ opens
   std::int64_t lastWritten_ = -1;  // step of the newest rows, −1 before any
-  std::FILE* file_ = nullptr;
-  std::string buffer_;
+  detail::StagedFile file_;
   std::int64_t rows_ = 0;
 };
 
