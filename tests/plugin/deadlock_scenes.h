@@ -14,6 +14,8 @@
 #include <formations/control/leader_controller.h>
 #include <formations/team.h>
 
+#include <gtest/gtest.h>
+
 #include "bullet_world.h"
 #include "motion_check.h"
 #include "reference_geometry.h"
@@ -352,6 +354,28 @@ inline DeadlockScene packedLane() {
   DeadlockScene s = carScene("packed lane of 6", carGrid(2, 3, -10.0, 10.0, 4.0), starts, 0.0);
   s.spec.assignSlots = true;
   return s;
+}
+
+// Runs `scene` (at most 300 s) and checks it against the independent truth. `bound` (s) is
+// three times the formation time measured, rounded up. `blocked`: the scene's direct way in
+// is expected to be blocked (at least one conflict), else it is not the case it claims to be.
+inline DeadlockRun expectFormsWithin(const DeadlockScene& scene, double bound, bool blocked = true) {
+  SCOPED_TRACE(scene.name);
+  const DeadlockRun r = runDeadlockScene(scene, 300.0);
+  printDeadlockRun(scene, r);
+  EXPECT_TRUE(r.formed) << r.stuck;
+  EXPECT_EQ(r.matched, static_cast<int>(scene.spec.followers.size()))
+      << "slot error up to " << r.maxSlotError << " m, " << r.maxHeadingError << " rad";
+  EXPECT_GE(r.formationTime, 0.0);
+  EXPECT_LE(r.formationTime, bound) << "in formation later than 3x the measured time";
+  EXPECT_EQ(r.overlapSteps, 0) << "first overlap: " << r.firstOverlap;
+  EXPECT_EQ(r.motionBreaches, 0) << r.motionReport;
+  if (blocked) {
+    EXPECT_GE(r.conflicts, 1) << "no conflict: the way in was not blocked as constructed";
+  }
+  ::testing::Test::RecordProperty("formation_time_s", std::to_string(r.formationTime));
+  ::testing::Test::RecordProperty("worst_step_ms", std::to_string(r.worstStepMs));
+  return r;
 }
 
 }  // namespace formations::testing

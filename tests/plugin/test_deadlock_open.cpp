@@ -14,23 +14,6 @@
 using namespace formations;
 using namespace formations::testing;
 
-namespace {
-
-void expectFormsWithin(const DeadlockScene& scene, double bound) {
-  SCOPED_TRACE(scene.name);
-  const DeadlockRun r = runDeadlockScene(scene, 300.0);
-  printDeadlockRun(scene, r);
-  EXPECT_TRUE(r.formed) << r.stuck;
-  EXPECT_EQ(r.matched, static_cast<int>(scene.spec.followers.size()))
-      << "slot error up to " << r.maxSlotError << " m, " << r.maxHeadingError << " rad";
-  EXPECT_GE(r.formationTime, 0.0);
-  EXPECT_LE(r.formationTime, bound);
-  EXPECT_EQ(r.overlapSteps, 0) << "first overlap: " << r.firstOverlap;
-  EXPECT_EQ(r.motionBreaches, 0) << r.motionReport;
-}
-
-}  // namespace
-
 // Trapped beside (trappedBeside's two held rows, the follower in their 8 m gap), its slot
 // behind the rear row but off its columns (−35, 2): the rear row blocks every curve back and
 // the drift-back at u_min alike, no held slot shares the slot's p or q (no swap partner), and
