@@ -189,6 +189,30 @@ struct Row {
   double x = 0, y = 0, theta = 0, u = 0, K = 0, d = 0, p = 0, q = 0, errPos = 0, errTheta = 0;
 };
 
+/// Reads the lines of `in` after its header (line 1): each must have `count` comma-separated
+/// fields, else the test fails and reading stops. Calls row(fields, num, lineNo, line), where
+/// num(k) is field k as a number (the test fails where it is not one).
+template <class RowFn>
+void forEachCsvRow(std::istream& in, const fs::path& file, std::size_t count, RowFn&& row) {
+  std::string line;
+  std::size_t lineNo = 1;
+  while (std::getline(in, line)) {
+    ++lineNo;
+    const std::vector<std::string> f = csvFields(line);
+    if (f.size() != count) {
+      ADD_FAILURE() << file << ":" << lineNo << ": " << f.size() << " fields: " << line;
+      return;
+    }
+    auto num = [&](int k) {
+      char* end = nullptr;
+      const double v = std::strtod(f[k].c_str(), &end);
+      if (f[k].empty() || *end != '\0') ADD_FAILURE() << file << ":" << lineNo << ": field " << k << " is not a number: " << f[k];
+      return v;
+    };
+    row(f, num, lineNo, line);
+  }
+}
+
 /// Reads telemetry.csv: checks the header and that every line has 15 well-formed fields.
 inline std::vector<Row> readTelemetry(const fs::path& file, std::string* header = nullptr) {
   std::vector<Row> rows;
@@ -199,21 +223,7 @@ inline std::vector<Row> readTelemetry(const fs::path& file, std::string* header 
     return rows;
   }
   if (header) *header = line;
-  std::vector<std::string> f;
-  std::size_t lineNo = 1;
-  while (std::getline(in, line)) {
-    ++lineNo;
-    f = csvFields(line);
-    if (f.size() != 15) {
-      ADD_FAILURE() << file << ":" << lineNo << ": " << f.size() << " fields: " << line;
-      return rows;
-    }
-    auto num = [&](int k) {
-      char* end = nullptr;
-      const double v = std::strtod(f[k].c_str(), &end);
-      if (f[k].empty() || *end != '\0') ADD_FAILURE() << file << ":" << lineNo << ": field " << k << " is not a number: " << f[k];
-      return v;
-    };
+  forEachCsvRow(in, file, 15, [&](const std::vector<std::string>& f, auto num, std::size_t, const std::string&) {
     Row r;
     r.step = static_cast<long long>(num(0));
     r.t = num(1);
@@ -231,7 +241,7 @@ inline std::vector<Row> readTelemetry(const fs::path& file, std::string* header 
     r.errPos = num(13);
     r.errTheta = num(14);
     rows.push_back(std::move(r));
-  }
+  });
   return rows;
 }
 
@@ -259,20 +269,7 @@ inline std::vector<EventRow> readEvents(const fs::path& file) {
   std::string line;
   std::getline(in, line);
   if (line != kEventsHeader) ADD_FAILURE() << file << ": header " << line;
-  std::size_t lineNo = 1;
-  while (std::getline(in, line)) {
-    ++lineNo;
-    const std::vector<std::string> f = csvFields(line);
-    if (f.size() != 7) {
-      ADD_FAILURE() << file << ":" << lineNo << ": " << f.size() << " fields: " << line;
-      return rows;
-    }
-    auto num = [&](int k) {
-      char* end = nullptr;
-      const double v = std::strtod(f[k].c_str(), &end);
-      if (f[k].empty() || *end != '\0') ADD_FAILURE() << file << ":" << lineNo << ": field " << k << " is not a number: " << f[k];
-      return v;
-    };
+  forEachCsvRow(in, file, 7, [&](const std::vector<std::string>& f, auto num, std::size_t lineNo, const std::string& line) {
     EventRow r;
     r.step = static_cast<long long>(num(0));
     if (std::to_string(r.step) != f[0]) ADD_FAILURE() << file << ":" << lineNo << ": step is not a whole number: " << f[0];
@@ -286,7 +283,7 @@ inline std::vector<EventRow> readEvents(const fs::path& file) {
     r.dText = f[2];
     if (r.kind.empty() || r.vehicle.empty()) ADD_FAILURE() << file << ":" << lineNo << ": empty kind or vehicle: " << line;
     rows.push_back(std::move(r));
-  }
+  });
   return rows;
 }
 
