@@ -237,6 +237,8 @@ class Team {
   control::Controls divertLeader(control::Controls req) noexcept;
   double fallbackHorizon() const noexcept;
   void swapSlots(std::size_t i) noexcept;
+  /// Trades targets between follower i and another follower without a curve when both come
+  /// nearer their slots; true if it did.
   bool tradeTargets(std::size_t i) noexcept;
   bool tradeStages(std::size_t i) noexcept;
   std::optional<std::pair<int, double>> checkPlan(std::size_t i, const control::AcquisitionPlan& plan) noexcept;

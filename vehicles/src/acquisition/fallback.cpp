@@ -116,7 +116,8 @@ void Team::chooseFallback(std::size_t i) noexcept {
   }
   if (std::isfinite(latest) && !acquisition_.yielding && (latest - now) / (uL * clock_.lastDt) < kYieldSteps) {
     // Every motion meets someone, and soon. Where the first vehicle an option meets is another
-    // acquiring follower, that one may have room to give way: try the options in their order.
+    // follower (static, on a curve or on a motion of its own), that one may have room to give
+    // way (yieldTo): try the options in their order.
     for (std::size_t k = 0; k < count; ++k) {
       if (!yieldTo(i, options[k], met[k])) continue;
       latest = std::numeric_limits<double>::infinity();
